@@ -1,0 +1,16 @@
+find_package(benchmark REQUIRED)
+
+function(t2m_add_bench name)
+  cmake_parse_arguments(B "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${B_SOURCES})
+  target_link_libraries(${name} PRIVATE ${B_LIBS} benchmark::benchmark benchmark::benchmark_main)
+  target_compile_definitions(${name} PRIVATE T2M_SHARED_DIR="${T2M_SHARED_DIR}")
+endfunction()
+
+include(skeleton_bench.cmake OPTIONAL)
+if(T2M_BUILD_MODEL)
+  include(model_bench.cmake OPTIONAL)
+endif()
+if(T2M_BUILD_RENDER)
+  include(render_bench.cmake OPTIONAL)
+endif()

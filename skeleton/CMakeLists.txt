@@ -1,0 +1,7 @@
+# skeleton/: pure C++17 and GLM. No torch, no GL.
+add_library(skeleton STATIC
+  atomic_file.cpp
+  skeleton_def.cpp
+)
+target_include_directories(skeleton PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(skeleton PUBLIC glm::glm ZLIB::ZLIB)

@@ -1,0 +1,1 @@
+# Tests of skeleton/ (no torch, no GL). One executable per unit.
