@@ -1,11 +1,172 @@
-// t2m motion convert|info (filled in once the skeleton layer's converters land).
+// t2m motion convert|info: moving motions between HumanML3D features, joint positions and BVH.
+#include <algorithm>
+#include <cmath>
+#include <atomic>
+#include <cstdio>
+#include <filesystem>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
 #include "app/commands.h"
+#include "skeleton/error.h"
+#include "skeleton/features.h"
+#include "skeleton/motion_file.h"
+#include "skeleton/progress.h"
+
+namespace fs = std::filesystem;
 
 namespace t2m::app {
+namespace {
+
+struct ConvertOptions {
+  std::string in;
+  std::string out;
+  std::string from;      // "", features, joints, bvh
+  std::string to;        // "", features, joints, bvh
+  std::string skeleton;  // "", t2m, kit
+  int threads = 0;       // 0: all cores
+};
+
+// The output form: --to, else the extension (.bvh), else the other .npy form.
+MotionForm output_form(const ConvertOptions& o, MotionForm input, const fs::path& out) {
+  if (!o.to.empty()) return parse_motion_form(o.to, "--to");
+  if (is_bvh_path(out)) return MotionForm::Bvh;
+  return input == MotionForm::Joints ? MotionForm::Features : MotionForm::Joints;
+}
+
+std::string out_extension(MotionForm form) { return form == MotionForm::Bvh ? ".bvh" : ".npy"; }
+
+void convert_one(const ConvertOptions& o, const fs::path& in, const fs::path& out) {
+  const SkeletonDef* skel = o.skeleton.empty() ? nullptr : &skeleton_by_name(o.skeleton);
+  LoadedMotion m = load_motion(in, o.from.empty() ? std::nullopt
+                                                  : std::optional<MotionForm>(parse_motion_form(o.from, "--from")),
+                               skel);
+  MotionForm to = output_form(o, m.form, out);
+  save_motion(out, m, to);
+}
+
+// Every motion file directly in `dir`, sorted so that runs are reproducible.
+std::vector<fs::path> motion_files_in(const fs::path& dir) {
+  std::vector<fs::path> files;
+  for (const auto& e : fs::directory_iterator(dir))
+    if (e.is_regular_file() && (is_bvh_path(e.path()) || e.path().extension() == ".npy")) files.push_back(e.path());
+  std::sort(files.begin(), files.end());
+  return files;
+}
+
+int convert_folder(const ConvertOptions& o) {
+  const fs::path in = o.in, out = o.out;
+  std::vector<fs::path> files = motion_files_in(in);
+  if (files.empty()) fail(in.string(), "", "no .npy, .bvh or .bvh.gz files in this folder");
+  std::error_code ec;
+  fs::create_directories(out, ec);
+  if (!fs::is_directory(out)) fail(out.string(), "", "cannot create the output folder: " + ec.message());
+
+  const int threads = std::max(1, o.threads > 0 ? o.threads : static_cast<int>(std::thread::hardware_concurrency()));
+  std::atomic<std::size_t> next{0};
+  std::atomic<int> done{0};
+  std::mutex mutex;  // guards errors and the progress bar
+  std::vector<std::string> errors;
+  ProgressBar bar(static_cast<int>(files.size()), "files");
+  auto worker = [&] {
+    for (std::size_t i = next++; i < files.size(); i = next++) {
+      const fs::path& f = files[i];
+      try {
+        // The output form decides the extension; the stem drops .bvh from .bvh.gz too.
+        MotionForm in_form = o.from.empty() ? guess_motion_form(f) : parse_motion_form(o.from, "--from");
+        MotionForm to = !o.to.empty() ? parse_motion_form(o.to, "--to")
+                                      : (in_form == MotionForm::Joints ? MotionForm::Features : MotionForm::Joints);
+        convert_one(o, f, out / (motion_stem(f) + out_extension(to)));
+      } catch (const std::exception& e) {
+        std::lock_guard<std::mutex> lock(mutex);
+        errors.push_back(e.what());
+      }
+      std::lock_guard<std::mutex> lock(mutex);
+      bar.update(++done);
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int t = 0; t < threads; ++t) pool.emplace_back(worker);
+  for (auto& t : pool) t.join();
+  bar.finish();
+  for (const auto& e : errors) std::fprintf(stderr, "t2m: error: %s\n", e.c_str());
+  std::printf("converted %zu of %zu files into %s\n", files.size() - errors.size(), files.size(), out.c_str());
+  return errors.empty() ? 0 : 1;
+}
+
+void print_info(const std::string& path) {
+  LoadedMotion m = load_motion(path, std::nullopt, nullptr);
+  const SkeletonDef& skel = *m.skeleton;
+  const JointMotion& j = m.joints;
+  std::printf("file:      %s\n", path.c_str());
+  std::printf("form:      %s\n", motion_form_name(m.form));
+  if (m.form == MotionForm::Features)
+    std::printf("shape:     (%d, %d) features\n", m.features.num_frames, m.features.dim);
+  else
+    std::printf("shape:     (%d, %d, 3) joints\n", j.num_frames, j.num_joints);
+  if (m.form == MotionForm::Bvh) std::printf("source:    %s\n", m.bvh_description.c_str());
+  std::printf("skeleton:  %s (%d joints)\n", skel.name.c_str(), skel.num_joints);
+  std::printf("frames:    %d at %g fps = %.2f s\n", j.num_frames, static_cast<double>(j.fps),
+              j.num_frames / static_cast<double>(j.fps));
+  // Height range and travel, in the skeleton's units (metres for t2m).
+  float ymin = 1e30f, ymax = -1e30f;
+  for (const auto& p : j.positions) {
+    ymin = std::min(ymin, p.y);
+    ymax = std::max(ymax, p.y);
+  }
+  const glm::vec3 d = j.at(j.num_frames - 1, 0) - j.at(0, 0);
+  std::printf("height:    %.3f .. %.3f\n", ymin, ymax);
+  std::printf("root path: %.3f (straight line, XZ)\n", std::sqrt(d.x * d.x + d.z * d.z));
+  if (j.num_frames >= 2) {
+    FootContactsJob job;
+    job.joints = &j;
+    job.skeleton = &skel;
+    job.source = path;
+    std::vector<float> c = job.run();
+    double sum = 0;
+    for (float v : c) sum += v;
+    std::printf("contacts:  %.1f %% of foot-frames on the ground (left ankle, left toe, right ankle, right toe)\n",
+                c.empty() ? 0.0 : 100.0 * sum / c.size());
+  }
+}
+
+}  // namespace
 
 void add_motion_commands(CLI::App& root) {
   auto* motion = root.add_subcommand("motion", "Convert and inspect motions (features, joints, BVH)");
   motion->require_subcommand(1);
+
+  static ConvertOptions opt;
+  auto* convert = motion->add_subcommand(
+      "convert",
+      "Convert a motion file, or every motion file of a folder, between HumanML3D features (.npy, F x 263),\n"
+      "joint positions (.npy, F x 22 x 3) and BVH. Joints -> features runs the official process_file\n"
+      "(F frames in, F-1 out); BVH input is retargeted to the 22 SMPL joints at 20 fps.");
+  convert->add_option("IN", opt.in, "input file or folder")->required();
+  convert->add_option("OUT", opt.out, "output file or folder")->required();
+  convert->add_option("--from", opt.from, "input form (default: from the file)")
+      ->check(CLI::IsMember({"features", "joints", "bvh"}));
+  convert->add_option("--to", opt.to, "output form (default: .bvh by extension, else the other .npy form)")
+      ->check(CLI::IsMember({"features", "joints", "bvh"}));
+  convert->add_option("--skeleton", opt.skeleton, "t2m (22 joints) or kit (21); default: from the data")
+      ->check(CLI::IsMember({"t2m", "kit"}));
+  convert->add_option("--threads", opt.threads, "threads for folders (default: all cores)")->check(CLI::NonNegativeNumber);
+  convert->callback([] {
+    if (fs::is_directory(opt.in)) {
+      int rc = convert_folder(opt);
+      if (rc != 0) throw CLI::RuntimeError(rc);
+      return;
+    }
+    convert_one(opt, opt.in, opt.out);
+    std::printf("wrote %s\n", opt.out.c_str());
+  });
+
+  static std::string info_path;
+  auto* info = motion->add_subcommand("info", "Shape, frames, seconds and foot-contact ratio of a motion file");
+  info->add_option("FILE", info_path, "features or joints .npy, or .bvh / .bvh.gz")->required();
+  info->callback([] { print_info(info_path); });
 }
 
 }  // namespace t2m::app
