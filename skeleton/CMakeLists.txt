@@ -2,6 +2,14 @@
 add_library(skeleton STATIC
   atomic_file.cpp
   skeleton_def.cpp
+  kinematics.cpp
+  features.cpp
+  npy.cpp
+  bvh.cpp
+  rig_map.cpp
+  bvh_writer.cpp
+  progress.cpp
+  motion_file.cpp
 )
 target_include_directories(skeleton PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(skeleton PUBLIC glm::glm ZLIB::ZLIB)
