@@ -1,0 +1,84 @@
+#!/usr/bin/env bash
+# Trains 300-d word vectors for the T2M text encoders when the official GloVe matrix
+# (glove/our_vab_data.npy) is not at hand:
+#   1. the KIT-ML captions (annotations.json) are lemmatized by OUR tokenizer (t2m_tokenize --words
+#      --vocab words.txt: ambiguous lemmas resolved towards T2M words),
+#      so the corpus uses exactly the words the networks will look up ("kick", not "kicks");
+#   2. Debian's fasttext trains a skipgram model on them (single thread + fixed seed: reproducible);
+#   3. the vectors of the words shared with the T2M vocabulary (words.txt), plus sos/eos/unk
+#      (from fastText's character n-grams, since they never occur in text), are written in the
+#      GloVe text format; a JSON file next to it records how they were made.
+#
+# usage: tools/train_word_vectors.sh BUILD_DIR OUT_DIR [ANNOTATIONS_JSON] [WORDS_TXT]
+#   BUILD_DIR  a build folder holding model/text/t2m_tokenize
+#   OUT_DIR    receives kit_fasttext_300d.txt (+ .json); intermediate files go to OUT_DIR/work/
+# Needs: fasttext, jq (Debian packages of the same names).
+set -euo pipefail
+
+if [[ $# -lt 2 ]]; then
+  sed -n '2,17p' "$0" >&2
+  exit 2
+fi
+build_dir=$1
+out_dir=$2
+here=$(cd "$(dirname "$0")/.." && pwd)
+annotations=${3:-$here/../shared/data/kit-ml/annotations.json}
+words=${4:-$here/../shared/data/t2m-vocab/words.txt}
+tokenize=$build_dir/model/text/t2m_tokenize
+
+dim=300
+epochs=20
+window=5
+min_count=1
+seed=0
+bucket=200000  # character n-gram buckets (fastText's 2M default makes a 2.4 GB model)
+
+for tool in fasttext jq; do
+  command -v "$tool" >/dev/null || { echo "error: '$tool' not found (apt-get install $tool)" >&2; exit 1; }
+done
+[[ -x $tokenize ]] || { echo "error: $tokenize not built (ninja -C $build_dir t2m_tokenize)" >&2; exit 1; }
+[[ -f $annotations ]] || { echo "error: $annotations: no such file" >&2; exit 1; }
+[[ -f $words ]] || { echo "error: $words: no such file" >&2; exit 1; }
+
+work=$out_dir/work
+mkdir -p "$work"
+start=$(date +%s)
+
+# 1. captions -> lemmatized words, one caption per line.
+jq -r '.[].annotations[].text | gsub("[\r\n]"; " ")' "$annotations" > "$work/kit_captions.txt"
+"$tokenize" --words --vocab "$words" --keep-going < "$work/kit_captions.txt" 2> "$work/tokenize.log" | grep -v '^$' \
+  > "$work/kit_corpus.txt" || true
+[[ -s $work/kit_corpus.txt ]] || { echo "error: empty corpus (see $work/tokenize.log)" >&2; exit 1; }
+
+# 2. skipgram.
+fasttext skipgram -input "$work/kit_corpus.txt" -output "$work/kit_skipgram" -dim $dim -epoch $epochs \
+  -ws $window -minCount $min_count -bucket $bucket -thread 1 -seed $seed -verbose 0
+
+# 3. GloVe text format over the shared vocabulary (+ sos/eos/unk), in words.txt order.
+tr -s ' ' '\n' < "$work/kit_corpus.txt" | sort -u > "$work/corpus_words.txt"
+{ printf 'sos\neos\nunk\n'; grep -vxE 'sos|eos|unk' "$words" | grep -Fxf "$work/corpus_words.txt" || true; } \
+  > "$work/selected_words.txt"
+tmp=$out_dir/.kit_fasttext_300d.txt.tmp
+fasttext print-word-vectors "$work/kit_skipgram.bin" < "$work/selected_words.txt" | sed 's/ *$//' > "$tmp"
+mv "$tmp" "$out_dir/kit_fasttext_300d.txt"
+end=$(date +%s)
+
+vocab=$(grep -c . "$words")
+shared=$(( $(grep -c . "$work/selected_words.txt") - 3 ))
+corpus_lines=$(grep -c . "$work/kit_corpus.txt")
+corpus_tokens=$(wc -w < "$work/kit_corpus.txt")
+corpus_vocab=$(grep -c . "$work/corpus_words.txt")
+failed=$(grep -c . "$work/tokenize.log" || true)
+jq -n --arg annotations "$annotations" --arg words "$words" --arg fasttext "$(dpkg-query -W -f='${Version}' fasttext 2>/dev/null || echo unknown)" \
+  --argjson dim $dim --argjson epochs $epochs --argjson window $window --argjson min_count $min_count \
+  --argjson seed $seed --argjson bucket $bucket --argjson corpus_lines "$corpus_lines" --argjson corpus_tokens "$corpus_tokens" \
+  --argjson corpus_vocab "$corpus_vocab" --argjson vocab "$vocab" --argjson shared "$shared" \
+  --argjson seconds $((end - start)) --argjson tokenize_failures "${failed:-0}" \
+  '{format: "GloVe text (word v1 ... v300)", method: "fasttext skipgram on KIT-ML captions lemmatized by t2m_tokenize --words --vocab words.txt",
+    annotations: $annotations, t2m_vocabulary: $words, fasttext_version: $fasttext,
+    params: {dim: $dim, epoch: $epochs, ws: $window, minCount: $min_count, bucket: $bucket, thread: 1, seed: $seed},
+    corpus: {captions: $corpus_lines, tokens: $corpus_tokens, distinct_words: $corpus_vocab, tokenize_failures: $tokenize_failures},
+    coverage: {t2m_words: $vocab, shared_with_corpus: $shared, rows_written: ($shared + 3),
+               note: "sos/eos/unk come from character n-grams; T2M words absent from KIT fall back to unk"},
+    seconds: $seconds}' > "$out_dir/kit_fasttext_300d.json"
+echo "wrote $out_dir/kit_fasttext_300d.txt: $((shared + 3)) rows ($shared of $vocab T2M words), $((end - start)) s"
