@@ -1,0 +1,92 @@
+// The T2M networks assembled as in the official checkpoints: the text-to-motion generator
+// (CompTrainerV6's modules and its generate() step loop), the length estimator and the evaluator,
+// with checkpoint-key prefixes (`text_enc.`, ..., `movement_encoder.`) and one weight loader.
+//
+// This header includes <torch/torch.h> (via nets.h): only model/*.cpp files and model tests include it.
+#pragma once
+
+#include <functional>
+#include <string>
+
+#include "model/nets.h"
+
+namespace t2m::nets {
+
+// Reparameterisation noise for prior step `step`, of `shape` = (B, dim_z), float32.
+using NoiseFn = std::function<torch::Tensor(std::int64_t step, torch::IntArrayRef shape)>;
+// N(0, I) drawn from `generator` (deterministic for a seed).
+NoiseFn seeded_noise(at::Generator generator);
+// Given noise eps (steps, B, dim_z): eps[step] (the fixtures' way to pin the sampling).
+NoiseFn given_noise(torch::Tensor eps);
+
+struct Generation {
+  torch::Tensor mov_in0;      // (B, latent) the code of four all-zero frames, c0
+  torch::Tensor codes;        // (B, T, latent)
+  torch::Tensor motions;      // (B, unit_length*T, dim_pose), normalised features
+  torch::Tensor mus_pri;      // (T*B, dim_z), steps stacked (official order)
+  torch::Tensor logvars_pri;  // (T*B, dim_z)
+  torch::Tensor att_weights;  // (B, max cap_len, T)
+};
+
+// CompTrainerV6's generator modules under their checkpoint names.
+class T2MGeneratorImpl : public torch::nn::Module {
+ public:
+  explicit T2MGeneratorImpl(const NetConfig& config);
+
+  // c0 = mov_enc(zeros(B, unit_length, dim_pose - 4)).squeeze(1): constant given the weights.
+  torch::Tensor initial_code(std::int64_t batch);
+
+  // The whole step loop of CompTrainerV6.generate (digest §3.4), batched. word_embs (B, L, 300),
+  // pos_ohot (B, L, 15), cap_lens (B,), m_lens (B,) in frames. Runs `steps` codes (default
+  // max(m_lens) / unit_length). tta = m_len/unit_length - i counts down per sample; for a sample
+  // shorter than `steps` it is held at 0 past its end (those codes are not meaningful: crop them).
+  // Call under eval() + NoGradGuard for inference.
+  Generation generate(const torch::Tensor& word_embs, const torch::Tensor& pos_ohot,
+                      const torch::Tensor& cap_lens, const torch::Tensor& m_lens, const NoiseFn& noise,
+                      std::int64_t steps = -1);
+
+  NetConfig config;
+  TextEncoderBiGRU text_enc{nullptr};
+  TextDecoder seq_pri{nullptr}, seq_post{nullptr};
+  TextVAEDecoder seq_dec{nullptr};
+  AttLayer att_layer{nullptr};
+  MovementConvEncoder mov_enc{nullptr};
+  MovementConvDecoder mov_dec{nullptr};
+};
+TORCH_MODULE(T2MGenerator);
+
+// The text-motion matching evaluator (text_mot_match/model/finest.tar).
+class EvaluatorNetsImpl : public torch::nn::Module {
+ public:
+  explicit EvaluatorNetsImpl(const NetConfig& config);
+
+  TextEncoderBiGRUCo text_encoder{nullptr};
+  MotionEncoderBiGRUCo motion_encoder{nullptr};
+  MovementConvEncoder movement_encoder{nullptr};
+};
+TORCH_MODULE(EvaluatorNets);
+
+enum Parts : unsigned { kGenerator = 1, kEstimator = 2, kEvaluator = 4, kAllParts = 7 };
+
+// Every network of a model, built from one config. estimator's keys are prefixed `estimator.`;
+// the generator's and evaluator's children carry their own checkpoint names.
+struct T2MNets {
+  explicit T2MNets(const NetConfig& config);
+
+  // Checkpoint-key entries of the selected parts.
+  std::vector<StateEntry> entries(unsigned parts = kAllParts);
+  // Loads the selected parts from `tensors`, which must hold exactly their keys; otherwise throws
+  // one t2m::Error naming `source` and listing every missing, extra and mismatched key.
+  void load(const TensorMap& tensors, const std::string& source, unsigned parts = kAllParts);
+  TensorMap state(unsigned parts = kAllParts);
+  // The official init of every part, from a seeded generator.
+  void init(std::uint64_t seed);
+  void eval();
+
+  NetConfig config;
+  T2MGenerator generator;
+  MotionLenEstimatorBiGRU estimator;
+  EvaluatorNets evaluator;
+};
+
+}  // namespace t2m::nets
