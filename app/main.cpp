@@ -1,4 +1,6 @@
 // t2m: the T2M Studio command line and viewer.
+#include <csignal>
+#include <cstdlib>
 #include <cstdio>
 #include <exception>
 
@@ -8,11 +10,45 @@
 #include "skeleton/error.h"
 
 int main(int argc, char** argv) {
+  // A file-size limit (ulimit -f, quotas) then fails the write with EFBIG, which AtomicFile turns
+  // into an error naming the file and a removed temporary, instead of killing the process.
+  std::signal(SIGXFSZ, SIG_IGN);
   CLI::App root{"T2M Studio: text-to-motion (Guo et al., CVPR 2022) in C++", "t2m"};
   root.require_subcommand(1);
   root.set_version_flag("--version", T2M_VERSION);
   t2m::app::add_info_command(root);
   t2m::app::add_motion_commands(root);
+#ifdef T2M_HAVE_DATASET
+  t2m::app::add_dataset_commands(root);
+#endif
+#ifdef T2M_HAVE_RENDER
+  t2m::app::add_render_command(root);
+#endif
+#ifdef T2M_HAVE_VIEW
+  t2m::app::add_view_command(root);
+#endif
+#ifdef T2M_HAVE_BUNDLE
+  t2m::app::add_bundle_commands(root);
+  t2m::app::add_sample_commands(root);
+#endif
+#ifdef T2M_HAVE_TRAIN
+  t2m::app::add_train_commands(root, argc, argv);
+#endif
+#ifdef T2M_HAVE_EVAL
+  t2m::app::add_eval_command(root);
+#endif
+  // With no arguments the viewer is the default where there is a display to show it on.
+  char view_arg[] = "view";
+  char* view_argv[] = {argv[0], view_arg, nullptr};
+#ifdef T2M_HAVE_VIEW
+  const char* display = std::getenv("DISPLAY");
+  const char* wayland = std::getenv("WAYLAND_DISPLAY");
+  if (argc == 1 && ((display && *display) || (wayland && *wayland))) {
+    argc = 2;
+    argv = view_argv;
+  }
+#endif
+  (void)view_argv;
   try {
     root.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

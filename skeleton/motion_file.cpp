@@ -92,7 +92,9 @@ MotionForm guess_motion_form(const fs::path& path) {
 }
 
 LoadedMotion load_motion(const fs::path& path, std::optional<MotionForm> form, const SkeletonDef* skeleton) {
-  if (!fs::exists(path)) fail(path.string(), "", "no such file");
+  std::error_code ec;
+  if (!fs::exists(path, ec)) fail(path.string(), "", "no such file");
+  if (fs::is_directory(path, ec)) fail(path.string(), "", "is a folder, not a motion file");
   LoadedMotion m;
   m.form = form ? *form : guess_motion_form(path);
   switch (m.form) {

@@ -1,0 +1,158 @@
+// t2m render: headless key-frame figures, PNG frame sequences and GIFs through OSMesa.
+// Motions come from files today (--motion); the generating path (--text, -n, --seed) will fill the
+// same list of LoadedMotion from the model, so everything after "sources" stays as it is.
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "app/commands.h"
+#include "render/animation.h"
+#include "render/figure.h"
+#include "render/gif.h"
+#include "render/inputs.h"
+#include "render/osmesa_context.h"
+#include "render/renderer.h"
+#include "render/text.h"
+#include "skeleton/error.h"
+
+namespace t2m::app {
+namespace {
+
+struct RenderArgs {
+  std::vector<std::string> motions;
+  std::vector<std::string> captions;
+  std::string out, frames_dir, gif, size, mode = "grid", layout = "grid", view = "three-quarter", title;
+  int keyframes = 8;
+  int onion = 0;
+  bool no_trajectory = false, no_contacts = false, no_shadow = false, fixed_camera = false, no_labels = false;
+};
+
+void run_render(const RenderArgs& a) {
+  if (a.out.empty() && a.frames_dir.empty() && a.gif.empty())
+    fail("", "--out", "nothing to write: give --out FIG.png, --frames DIR and/or --gif FILE");
+  if (a.motions.empty()) fail("", "--motion", "give at least one motion file");
+  if (a.captions.size() > a.motions.size())
+    fail("", "--caption", std::to_string(a.captions.size()) + " captions for " + std::to_string(a.motions.size()) +
+                              " motions");
+  if (a.keyframes < 1 || a.keyframes > 64) fail("", "--keyframes", "must be between 1 and 64");
+  if (a.onion < 0 || a.onion > 10) fail("", "--onion", "must be between 0 and 10");
+  const render::FigureMode mode = render::figure_mode_from_name(a.mode, "--mode");
+  const render::Arrangement arrangement = render::arrangement_from_name(a.layout, "--layout");
+  const render::ViewPreset view = render::view_preset_from_name(a.view, "--view");
+  // Output folders are checked before the rendering, not after it.
+  for (const std::string* out : {&a.out, &a.gif}) {
+    if (out->empty()) continue;
+    const std::filesystem::path parent = std::filesystem::path(*out).parent_path();
+    if (!parent.empty() && !std::filesystem::is_directory(parent))
+      fail(*out, "", "output folder does not exist: " + parent.string());
+  }
+  const bool has_size = !a.size.empty();
+  const glm::ivec2 size = has_size ? render::parse_size(a.size) : glm::ivec2(0);
+
+  // Sources. (--text will append generated motions here.)
+  std::vector<render::LoadedMotion> motions;
+  for (std::size_t i = 0; i < a.motions.size(); ++i) {
+    motions.push_back(render::load_motion_file(a.motions[i]));
+    if (i < a.captions.size()) motions.back().label = a.captions[i];
+  }
+
+  const render::Font font = render::Font::load_default();
+  render::OsmesaContext context;
+  render::SceneRenderer renderer;
+
+  render::SceneOptions scene;
+  scene.trajectory = !a.no_trajectory;
+  scene.contacts = !a.no_contacts;
+  scene.shadow = !a.no_shadow;
+  scene.onion_count = a.onion;
+  std::vector<render::MotionTrack> tracks;
+  for (const auto& m : motions) {
+    render::MotionTrack t;
+    t.motion = &m.joints;
+    t.skeleton = m.skeleton;
+    t.contacts = m.contacts;
+    t.label = m.label;
+    tracks.push_back(std::move(t));
+  }
+
+  if (!a.out.empty()) {
+    render::FigureOptions fig;
+    fig.mode = mode;
+    fig.keyframes = a.keyframes;
+    fig.view = view;
+    fig.title = a.title;
+    fig.scene = scene;
+    fig.scene.onion_count = 0;  // ghosts would clutter key frames
+    fig.frame_labels = !a.no_labels;
+    if (mode == render::FigureMode::Strip) fig.panel = {220, 300};
+    if (has_size) {
+      if (mode == render::FigureMode::Grid) {
+        fig.panel = size;
+      } else {
+        fig.panel = {220, size.y};
+        fig.width = size.x;
+      }
+    }
+    std::vector<render::FigureRow> rows;
+    for (const auto& t : tracks) rows.push_back({t, t.label});
+    const render::Image image = render::render_figure(renderer, rows, fig, font);
+    render::write_png(a.out, image);
+    std::printf("figure: %s (%dx%d, %zu motion%s x %d key frames, %s)\n", a.out.c_str(), image.width, image.height,
+                rows.size(), rows.size() == 1 ? "" : "s", a.keyframes, a.mode.c_str());
+  }
+
+  if (!a.frames_dir.empty() || !a.gif.empty()) {
+    render::AnimationOptions anim;
+    anim.size = has_size ? size : glm::ivec2(640, 480);
+    anim.arrangement = arrangement;
+    anim.view = view;
+    anim.follow = !a.fixed_camera;
+    anim.labels = !a.no_labels;
+    anim.scene = scene;
+    render::Animator animator(renderer, tracks, anim, &font);
+    if (!a.frames_dir.empty()) {
+      const int n = render::write_frame_sequence(a.frames_dir, animator);
+      std::printf("frames: %s/frame_0000.png ... (%d frames at %.4g fps)\n", a.frames_dir.c_str(), n, animator.fps());
+    }
+    if (!a.gif.empty()) {
+      const auto frames = render::render_all_frames(animator);
+      render::write_gif(a.gif, frames, animator.fps());
+      std::printf("gif: %s (%zu frames, %dx%d)\n", a.gif.c_str(), frames.size(), anim.size.x, anim.size.y);
+    }
+  }
+}
+
+}  // namespace
+
+void add_render_command(CLI::App& root) {
+  auto args = std::make_shared<RenderArgs>();
+  auto* cmd = root.add_subcommand("render", "Render motions headless (OSMesa): key-frame figures, frame sequences, GIFs");
+  cmd->add_option("--motion", args->motions,
+                  "motion file: joints .npy (F,22,3), features .npy (F,263)/(F,251) or .bvh/.bvh.gz; repeatable");
+  cmd->add_option("--out", args->out, "key-frame figure PNG");
+  cmd->add_option("--keyframes", args->keyframes, "key frames per motion")->capture_default_str();
+  cmd->add_option("--mode", args->mode, "figure mode: grid (a panel per key frame) or strip (one floor)")
+      ->capture_default_str();
+  cmd->add_option("--size", args->size,
+                  "WxH: frame/GIF size (default 640x480); for the figure the panel size (grid, default 220x280) "
+                  "or the row size (strip)");
+  cmd->add_option("--frames", args->frames_dir, "write a PNG frame sequence into this folder");
+  cmd->add_option("--gif", args->gif, "write an animated GIF");
+  cmd->add_option("--caption", args->captions, "caption of each motion, in order (default: the file name)");
+  cmd->add_option("--title", args->title, "a title line above the figure");
+  cmd->add_option("--layout", args->layout, "several motions in frames/GIF: grid (side by side) or overlay")
+      ->capture_default_str();
+  cmd->add_option("--view", args->view, "camera: three-quarter, front, side or top")->capture_default_str();
+  cmd->add_option("--onion", args->onion, "onion skin in frames/GIF: ghosts on each side (0: off)")
+      ->capture_default_str();
+  cmd->add_flag("--fixed-camera", args->fixed_camera, "frames/GIF: frame the whole motion instead of following");
+  cmd->add_flag("--no-trajectory", args->no_trajectory, "hide the root trajectory on the floor");
+  cmd->add_flag("--no-contacts", args->no_contacts, "hide the foot-contact markers");
+  cmd->add_flag("--no-shadow", args->no_shadow, "hide the shadows");
+  cmd->add_flag("--no-labels", args->no_labels, "no time labels, grid labels or clock");
+  cmd->callback([args] { run_render(*args); });
+}
+
+}  // namespace t2m::app

@@ -1,0 +1,106 @@
+// t2m view: the interactive viewer window (GLFW + Dear ImGui) around app/viewer.h. The generating
+// panels (prompt, length histogram, samples, seed, attention) join when the model bundle is wired in.
+// Without a display it points to `t2m render`.
+#include <chrono>
+#include <cstdio>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <imgui.h>
+#include <imgui_impl_glfw.h>
+#include <imgui_impl_opengl3.h>
+
+#include "app/commands.h"
+#include "app/viewer.h"
+#include "render/animation.h"
+#include "render/glfw_context.h"
+#include "render/inputs.h"
+#include "skeleton/error.h"
+
+namespace t2m::app {
+namespace {
+
+struct ViewArgs {
+  std::vector<std::string> motions;
+  std::string size = "1280x720", layout = "grid", screenshot;
+  int quit_after = 0;  // frames; 0: run until closed
+};
+
+// RAII for the ImGui context and its two backends.
+struct ImGuiSession {
+  explicit ImGuiSession(render::GlfwContext& window) {
+    IMGUI_CHECKVERSION();
+    ImGui::CreateContext();
+    ImGui::GetIO().IniFilename = nullptr;  // no imgui.ini next to wherever the user started us
+    style_viewer();
+    if (!ImGui_ImplGlfw_InitForOpenGL(static_cast<GLFWwindow*>(window.native_window()), true))
+      fail("", "viewer", "Dear ImGui's GLFW backend failed to start");
+    if (!ImGui_ImplOpenGL3_Init("#version 330 core")) fail("", "viewer", "Dear ImGui's OpenGL 3 backend failed to start");
+  }
+  ~ImGuiSession() {
+    ImGui_ImplOpenGL3_Shutdown();
+    ImGui_ImplGlfw_Shutdown();
+    ImGui::DestroyContext();
+  }
+};
+
+void run_view(const ViewArgs& a) {
+  if (a.motions.empty()) fail("", "--motion", "give at least one motion file (generation from text joins with the model)");
+  const glm::ivec2 size = render::parse_size(a.size);
+  ViewerOptions options;
+  options.overlay = render::arrangement_from_name(a.layout, "--layout") == render::Arrangement::Overlay;
+  if (!render::GlfwContext::display_available())
+    fail("", "display", "no display available (DISPLAY is not set or cannot be opened); use `t2m render` to render "
+                        "figures, frames or a GIF headless");
+  std::vector<render::LoadedMotion> motions;
+  for (const auto& m : a.motions) motions.push_back(render::load_motion_file(m));
+
+  render::WindowOptions wo;
+  wo.title = "T2M Studio — " + motions[0].label + (motions.size() > 1 ? " + " + std::to_string(motions.size() - 1) : "");
+  wo.size = size;
+  render::GlfwContext window(wo);
+  std::printf("viewer: %s\n", window.gl_description().c_str());
+  ImGuiSession imgui(window);
+  Viewer viewer(std::move(motions), window.window_size(), options);
+
+  auto last = std::chrono::steady_clock::now();
+  for (int frame = 0; !window.should_close(); ++frame) {
+    window.poll_events();
+    const auto now = std::chrono::steady_clock::now();
+    // Motion time follows the wall clock (20 fps motion whatever the display rate); a fixed step when
+    // quitting after N frames, so screenshots are reproducible.
+    viewer.advance(a.quit_after > 0 ? 1.0 / 60.0 : std::chrono::duration<double>(now - last).count());
+    last = now;
+    ImGui_ImplOpenGL3_NewFrame();
+    ImGui_ImplGlfw_NewFrame();
+    ImGui::NewFrame();
+    viewer.build_ui(window.window_size());
+    ImGui::Render();
+    viewer.draw_scene(window.framebuffer_size(), window.window_size());
+    ImGui_ImplOpenGL3_RenderDrawData(ImGui::GetDrawData());
+    const bool last_frame = a.quit_after > 0 && frame + 1 >= a.quit_after;
+    if (last_frame && !a.screenshot.empty()) {
+      const render::Image shot = window.read_pixels();
+      render::write_png(a.screenshot, shot);
+      std::printf("screenshot: %s (%dx%d)\n", a.screenshot.c_str(), shot.width, shot.height);
+    }
+    window.swap_buffers();
+    if (last_frame) window.request_close();
+  }
+}
+
+}  // namespace
+
+void add_view_command(CLI::App& root) {
+  auto args = std::make_shared<ViewArgs>();
+  auto* cmd = root.add_subcommand("view", "Interactive viewer: play motions side by side (needs a display)");
+  cmd->add_option("--motion", args->motions, "motion file (joints/features .npy or .bvh); repeatable");
+  cmd->add_option("--size", args->size, "window size WxH")->capture_default_str();
+  cmd->add_option("--layout", args->layout, "several motions: grid or overlay")->capture_default_str();
+  cmd->add_option("--screenshot", args->screenshot, "with --quit-after: save the last frame as PNG");
+  cmd->add_option("--quit-after", args->quit_after, "close after this many frames (tests, screenshots)");
+  cmd->callback([args] { run_view(*args); });
+}
+
+}  // namespace t2m::app

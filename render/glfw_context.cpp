@@ -1,0 +1,97 @@
+#include "render/glfw_context.h"
+
+#include <cstdlib>
+#include <string>
+
+#include "render/gl.h"  // before glfw3.h, which then leaves the GL declarations to glad
+#define GLFW_INCLUDE_NONE
+#include <GLFW/glfw3.h>
+
+#include "skeleton/error.h"
+
+namespace t2m::render {
+namespace {
+
+std::string last_glfw_error() {
+  const char* text = nullptr;
+  glfwGetError(&text);
+  return text ? text : "unknown GLFW error";
+}
+
+GLFWwindow* as_window(void* w) { return static_cast<GLFWwindow*>(w); }
+
+// GLFW is initialised once per process, when the first window opens, and terminated at exit.
+void init_glfw_once() {
+  static bool ready = false;
+  if (ready) return;
+  if (!glfwInit())
+    fail("", "display", "no display available (" + last_glfw_error() + "); use `t2m render` to render headless");
+  std::atexit(glfwTerminate);
+  ready = true;
+}
+
+}  // namespace
+
+bool GlfwContext::display_available() {
+  const char* display = std::getenv("DISPLAY");
+  const char* wayland = std::getenv("WAYLAND_DISPLAY");
+  if ((!display || !*display) && (!wayland || !*wayland)) return false;
+  try {
+    init_glfw_once();
+    return true;
+  } catch (const Error&) {
+    return false;
+  }
+}
+
+GlfwContext::GlfwContext(const WindowOptions& options) {
+  if (options.size.x <= 0 || options.size.y <= 0) fail("", "window", "the window size must be positive");
+  init_glfw_once();
+  glfwDefaultWindowHints();
+  glfwWindowHint(GLFW_CONTEXT_VERSION_MAJOR, 3);
+  glfwWindowHint(GLFW_CONTEXT_VERSION_MINOR, 3);
+  glfwWindowHint(GLFW_OPENGL_PROFILE, GLFW_OPENGL_CORE_PROFILE);
+  glfwWindowHint(GLFW_OPENGL_FORWARD_COMPAT, GLFW_TRUE);
+  // The renderer multisamples in its own framebuffer and blits to the window; blitting into a
+  // multisampled default framebuffer is invalid GL, so the window itself has no samples.
+  glfwWindowHint(GLFW_SAMPLES, 0);
+  glfwWindowHint(GLFW_VISIBLE, options.visible ? GLFW_TRUE : GLFW_FALSE);
+  GLFWwindow* window = glfwCreateWindow(options.size.x, options.size.y, options.title.c_str(), nullptr, nullptr);
+  if (!window) fail("", "window", "cannot open an OpenGL 3.3 core window: " + last_glfw_error());
+  window_ = window;
+  make_current();
+  glfwSwapInterval(options.vsync ? 1 : 0);
+  load_gl(reinterpret_cast<GlProcLoader>(&glfwGetProcAddress), backend_name());
+}
+
+GlfwContext::~GlfwContext() {
+  if (window_) glfwDestroyWindow(as_window(window_));
+}
+
+void GlfwContext::make_current() { glfwMakeContextCurrent(as_window(window_)); }
+
+glm::ivec2 GlfwContext::framebuffer_size() const {
+  int w = 0, h = 0;
+  glfwGetFramebufferSize(as_window(window_), &w, &h);
+  return {w, h};
+}
+
+glm::ivec2 GlfwContext::window_size() const {
+  int w = 0, h = 0;
+  glfwGetWindowSize(as_window(window_), &w, &h);
+  return {w, h};
+}
+
+Image GlfwContext::read_pixels() {
+  const glm::ivec2 size = framebuffer_size();
+  glBindFramebuffer(GL_READ_FRAMEBUFFER, 0);
+  glReadBuffer(GL_BACK);
+  return read_framebuffer(size.x, size.y);
+}
+
+void GlfwContext::swap_buffers() { glfwSwapBuffers(as_window(window_)); }
+bool GlfwContext::should_close() const { return glfwWindowShouldClose(as_window(window_)); }
+void GlfwContext::request_close() { glfwSetWindowShouldClose(as_window(window_), GLFW_TRUE); }
+void GlfwContext::poll_events() { glfwPollEvents(); }
+
+}  // namespace t2m::render

@@ -1,0 +1,15 @@
+#version 330 core
+// Flat coloured triangles on the floor (root trajectories).
+layout(location = 0) in vec3 a_position;
+layout(location = 1) in vec4 a_color;
+
+uniform mat4 u_view_proj;
+
+out vec4 v_color;
+out vec3 v_position;
+
+void main() {
+  v_color = a_color;
+  v_position = a_position;
+  gl_Position = u_view_proj * vec4(a_position, 1.0);
+}
