@@ -1,0 +1,237 @@
+// t2m length: the length distribution of a text (a histogram in seconds, or --json).
+// t2m sample: N motions for a text (or for every line of --prompts FILE), written as features .npy,
+// joints .npy (HumanML3D new_joints layout), BVH (t2m skeleton) and a .json with text, tokens,
+// length, seed, bundle and the attention weights of every step.
+#include <cstdio>
+#include <fstream>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "app/bundle_option.h"
+#include "app/commands.h"
+#include "model/bundle.h"
+#include "model/sampler.h"
+#include "skeleton/atomic_file.h"
+#include "skeleton/bvh_writer.h"
+#include "skeleton/error.h"
+#include "skeleton/npy.h"
+
+namespace t2m::app {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+constexpr int kBarWidth = 40;
+
+struct CommonOptions {
+  std::string text;
+  std::string bundle;
+  int threads = 0;
+};
+
+std::unique_ptr<sampler::Sampler> make_sampler(const CommonOptions& o) {
+  const fs::path dir = resolve_bundle_dir(o.bundle);
+  sampler::SamplerOptions so;
+  so.threads = o.threads;
+  return std::make_unique<sampler::Sampler>(bundle::load_bundle(dir), so);
+}
+
+void report_text(const sampler::TextInput& in) {
+  std::string toks;
+  for (const auto& t : in.tokens) toks += (toks.empty() ? "" : " ") + t;
+  std::fprintf(stderr, "tokens: %s\n", toks.c_str());
+  if (in.dropped_tokens > 0)
+    std::fprintf(stderr, "note: the text has more than 20 tokens; the last %d were cut\n", in.dropped_tokens);
+  if (!in.unknown_words.empty()) {
+    std::string w;
+    for (const auto& u : in.unknown_words) w += (w.empty() ? "" : ", ") + u;
+    std::fprintf(stderr, "note: not in the vocabulary (read as 'unk'): %s\n", w.c_str());
+  }
+}
+
+json text_json(const sampler::TextInput& in) {
+  return {{"text", in.text}, {"tokens", in.tokens}, {"dropped_tokens", in.dropped_tokens},
+          {"cap_len", in.cap_len}, {"unknown_words", in.unknown_words}};
+}
+
+void run_length(const CommonOptions& o, bool as_json) {
+  auto s = make_sampler(o);
+  const sampler::TextInput in = s->encode(o.text);
+  const sampler::LengthDistribution d = s->length_distribution(in);
+  const int best = d.most_likely_class();
+  double expected = 0.0;
+  for (std::size_t c = 0; c < d.probabilities.size(); ++c) expected += d.probabilities[c] * d.seconds_of(static_cast<int>(c));
+  if (as_json) {
+    json j = text_json(in);
+    j["unit_length"] = d.unit_length;
+    j["fps"] = d.fps;
+    j["probabilities"] = d.probabilities;
+    j["most_likely"] = {{"class", best}, {"frames", best * d.unit_length}, {"seconds", d.seconds_of(best)}};
+    j["expected_seconds"] = expected;
+    std::printf("%s\n", j.dump(2).c_str());
+    return;
+  }
+  report_text(in);
+  double top = 0.0;
+  for (double p : d.probabilities) top = std::max(top, p);
+  std::printf("%8s %7s %7s\n", "seconds", "frames", "p");
+  for (std::size_t c = 0; c < d.probabilities.size(); ++c) {
+    const double p = d.probabilities[c];
+    const int bar = top > 0 ? static_cast<int>(p / top * kBarWidth + 0.5) : 0;
+    std::printf("%8.2f %7d %7.4f %s%s\n", d.seconds_of(static_cast<int>(c)), static_cast<int>(c) * d.unit_length, p,
+                std::string(static_cast<std::size_t>(bar), '#').c_str(), static_cast<int>(c) == best ? "  <- most likely" : "");
+  }
+  std::printf("most likely: %.2f s (%d frames, p = %.3f); expected %.2f s\n", d.seconds_of(best),
+              best * d.unit_length, d.probabilities[best], expected);
+}
+
+struct Prompt {
+  std::string text;
+  std::optional<sampler::LengthSpec> length;
+  std::string where;  // "FILE:line" or "--text"
+};
+
+// One `text#frames` or `text#NA` per line (MoMask's prompt files); blank lines and '#'-only lines skipped.
+std::vector<Prompt> read_prompts(const fs::path& path) {
+  std::ifstream in(path);
+  if (!in) fail(path.string(), "", "cannot open the prompt file");
+  std::vector<Prompt> out;
+  std::string line;
+  for (int n = 1; std::getline(in, line); ++n) {
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.find_first_not_of(" \t") == std::string::npos) continue;
+    Prompt p;
+    p.where = path.string() + ": line " + std::to_string(n);
+    const auto hash = line.rfind('#');
+    p.text = line.substr(0, hash);
+    if (hash != std::string::npos) {
+      std::string len = line.substr(hash + 1);
+      len.erase(0, len.find_first_not_of(" \t"));
+      len.erase(len.find_last_not_of(" \t") + 1);
+      if (!len.empty() && len != "NA" && len != "na") p.length = sampler::parse_length(len, p.where);
+    }
+    if (p.text.find_first_not_of(" \t") == std::string::npos) fail(p.where, "", "the prompt has no text");
+    out.push_back(std::move(p));
+  }
+  if (out.empty()) fail(path.string(), "", "no prompts in the file");
+  return out;
+}
+
+void write_sample(const fs::path& out, const std::string& stem, const sampler::SampleResult& r, const sampler::Sample& s,
+                  std::uint64_t seed, const fs::path& bundle_dir, bool skeleton_t2m) {
+  write_features_npy(out / (stem + "_features.npy"), s.features);
+  write_joints_npy(out / (stem + "_joints.npy"), s.joints);
+  if (skeleton_t2m) write_t2m_bvh(out / (stem + ".bvh"), s.joints);
+  json j = text_json(r.text);
+  j["sample"] = s.index;
+  j["seed"] = seed;
+  j["sample_seed"] = sampler::sample_seed(seed, s.index);
+  j["length"] = {{"frames", s.frames}, {"seconds", s.frames / static_cast<double>(s.features.fps)},
+                 {"codes", s.codes}, {"sampled", s.length_sampled}, {"draws", s.length_draws}};
+  j["fps"] = s.features.fps;
+  j["bundle"] = fs::absolute(bundle_dir).string();
+  j["threads"] = r.threads;
+  json att = json::array();
+  for (int i = 0; i < s.codes; ++i) {
+    const auto first = s.attention.begin() + static_cast<std::ptrdiff_t>(i) * r.text.cap_len;
+    att.push_back(std::vector<float>(first, first + r.text.cap_len));
+  }
+  j["attention"] = att;  // per step, weight of each of the cap_len tokens (sos ... eos)
+  write_file_atomic(out / (stem + ".json"), j.dump(1) + "\n");
+}
+
+void progress(int done, int total) {
+  const int width = 30;
+  const int filled = total ? done * width / total : width;
+  std::fprintf(stderr, "\r[%s%s] %d/%d", std::string(static_cast<std::size_t>(filled), '#').c_str(),
+               std::string(static_cast<std::size_t>(width - filled), '.').c_str(), done, total);
+  if (done == total) std::fprintf(stderr, "\n");
+  std::fflush(stderr);
+}
+
+}  // namespace
+
+void add_sample_commands(CLI::App& root) {
+  {
+    auto* cmd = root.add_subcommand("length", "Show the length distribution the model predicts for a text");
+    auto o = std::make_shared<CommonOptions>();
+    auto as_json = std::make_shared<bool>(false);
+    cmd->add_option("--text", o->text, "The description")->required();
+    add_bundle_option(cmd, o->bundle);
+    cmd->add_option("--threads", o->threads, "Threads for the networks (default: all cores)")->check(CLI::NonNegativeNumber);
+    cmd->add_flag("--json", *as_json, "Print JSON instead of a table");
+    cmd->callback([o, as_json] { run_length(*o, *as_json); });
+  }
+  {
+    auto* cmd = root.add_subcommand("sample", "Generate motions for a text (or for every line of a prompt file)");
+    auto o = std::make_shared<CommonOptions>();
+    auto n = std::make_shared<int>(1);
+    auto seed = std::make_shared<std::uint64_t>(0);
+    auto out = std::make_shared<std::string>();
+    auto length = std::make_shared<std::string>();
+    auto prompts = std::make_shared<std::string>();
+    auto* text_opt = cmd->add_option("--text", o->text, "The description");
+    auto* prompts_opt = cmd->add_option("--prompts", *prompts, "File with one 'text#frames' or 'text#NA' per line");
+    text_opt->excludes(prompts_opt);
+    cmd->add_option("-n,--num-samples", *n, "Samples per text (1-64)")->check(CLI::Range(1, sampler::kMaxSamples));
+    cmd->add_option("--seed", *seed, "Random seed (sample k of a seed is the same for any -n)");
+    cmd->add_option("--out", *out, "Output folder (created if missing)")->required();
+    cmd->add_option("--length", *length, "Length in frames (64) or seconds (3.2s), 4-196 frames; default: sampled");
+    add_bundle_option(cmd, o->bundle);
+    cmd->add_option("--threads", o->threads, "Threads for the networks (default: all cores)")->check(CLI::NonNegativeNumber);
+    cmd->callback([=] {
+      std::vector<Prompt> list;
+      if (!prompts->empty()) {
+        if (!length->empty()) fail("--length", "", "give lengths in the prompt file (text#frames) with --prompts");
+        list = read_prompts(*prompts);
+      } else {
+        if (o->text.empty()) fail("--text", "", "give --text or --prompts");
+        Prompt p{o->text, std::nullopt, "--text"};
+        if (!length->empty()) p.length = sampler::parse_length(*length);
+        list.push_back(p);
+      }
+      const fs::path out_dir = *out;
+      std::error_code ec;
+      fs::create_directories(out_dir, ec);
+      if (!fs::is_directory(out_dir)) fail(out_dir.string(), "", "cannot create the output folder");
+      auto s = make_sampler(*o);
+      const bool t2m_rig = s->bundle().info.skeleton == "t2m";
+      if (!t2m_rig) std::fprintf(stderr, "note: no BVH for the %s skeleton (the SMPL rig is t2m only)\n",
+                                 s->bundle().info.skeleton.c_str());
+      const bool many = list.size() > 1;
+      for (std::size_t i = 0; i < list.size(); ++i) {
+        sampler::SampleRequest req;
+        req.text = list[i].text;
+        req.num_samples = *n;
+        req.seed = *seed;
+        req.length = list[i].length;
+        sampler::SampleResult r;
+        try {
+          r = s->sample(req);
+        } catch (const Error& e) {
+          if (!many) throw;
+          throw Error(list[i].where + ": " + e.what());
+        }
+        if (!many) report_text(r.text);
+        for (const sampler::Sample& smp : r.samples) {
+          char stem[64];
+          if (many)
+            std::snprintf(stem, sizeof stem, "prompt_%03zu_sample_%02d", i, smp.index);
+          else
+            std::snprintf(stem, sizeof stem, "sample_%02d", smp.index);
+          write_sample(out_dir, stem, r, smp, *seed, s->bundle().dir, t2m_rig);
+          if (!many)
+            std::printf("%s: %d frames (%.2f s%s)\n", (out_dir / stem).string().c_str(), smp.frames,
+                        smp.frames / static_cast<double>(smp.features.fps), smp.length_sampled ? ", sampled" : "");
+        }
+        if (many) progress(static_cast<int>(i + 1), static_cast<int>(list.size()));
+      }
+    });
+  }
+}
+
+}  // namespace t2m::app

@@ -1,0 +1,23 @@
+// The torch half of the bundle: which tensors a bundle must hold, read off the official modules of
+// model/t2m_nets.h so the names and shapes can never drift from the networks that load them.
+#include "model/bundle.h"
+#include "model/t2m_nets.h"
+
+namespace t2m::bundle {
+
+std::vector<ExpectedTensor> expected_weights(const nets::NetConfig& network, const std::vector<Component>& components) {
+  network.validate("network");
+  unsigned parts = 0;
+  for (Component c : components) {
+    if (c == Component::Generator) parts |= nets::kGenerator;
+    if (c == Component::LengthEstimator) parts |= nets::kEstimator;
+    if (c == Component::Evaluator) parts |= nets::kEvaluator;
+  }
+  torch::NoGradGuard no_grad;
+  nets::T2MNets nets(network);
+  std::vector<ExpectedTensor> out;
+  for (const nets::StateEntry& e : nets.entries(parts)) out.push_back({e.name, e.target.sizes().vec()});
+  return out;
+}
+
+}  // namespace t2m::bundle
