@@ -9,8 +9,10 @@ PACKAGES=(
   libglm-dev libglfw3-dev libimgui-dev libosmesa6-dev python3-glad
   libgtest-dev libgmock-dev libbenchmark-dev
   nlohmann-json3-dev libstb-dev libcli11-dev zlib1g-dev libgif-dev
-  wordnet-base fasttext
+  libssl-dev
+  wordnet-base fasttext jq
   assimp-testmodels
+  fonts-dejavu-core xvfb
   clang libclang-rt-14-dev
 )
 # Optional: only tools/convert_official.py needs Python torch.

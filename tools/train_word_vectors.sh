@@ -5,18 +5,21 @@
 #      --vocab words.txt: ambiguous lemmas resolved towards T2M words),
 #      so the corpus uses exactly the words the networks will look up ("kick", not "kicks");
 #   2. Debian's fasttext trains a skipgram model on them (single thread + fixed seed: reproducible);
+#      plus, when a dataset folder is given, its captions' stored tokens (texts/*.txt, already lemmatized
+#      by the same tokenizer when `t2m dataset build` wrote them), so every word the dataset uses is covered;
 #   3. the vectors of the words shared with the T2M vocabulary (words.txt), plus sos/eos/unk
 #      (from fastText's character n-grams, since they never occur in text), are written in the
 #      GloVe text format; a JSON file next to it records how they were made.
 #
-# usage: tools/train_word_vectors.sh BUILD_DIR OUT_DIR [ANNOTATIONS_JSON] [WORDS_TXT]
+# usage: tools/train_word_vectors.sh BUILD_DIR OUT_DIR [ANNOTATIONS_JSON] [WORDS_TXT] [DATASET_DIR]
 #   BUILD_DIR  a build folder holding model/text/t2m_tokenize
+#   DATASET_DIR  a HumanML3D-layout folder (texts/) whose captions join the corpus
 #   OUT_DIR    receives kit_fasttext_300d.txt (+ .json); intermediate files go to OUT_DIR/work/
 # Needs: fasttext, jq (Debian packages of the same names).
 set -euo pipefail
 
 if [[ $# -lt 2 ]]; then
-  sed -n '2,17p' "$0" >&2
+  sed -n '2,22p' "$0" >&2
   exit 2
 fi
 build_dir=$1
@@ -24,6 +27,7 @@ out_dir=$2
 here=$(cd "$(dirname "$0")/.." && pwd)
 annotations=${3:-$here/../shared/data/kit-ml/annotations.json}
 words=${4:-$here/../shared/data/t2m-vocab/words.txt}
+dataset=${5:-}
 tokenize=$build_dir/model/text/t2m_tokenize
 
 dim=300
@@ -49,6 +53,12 @@ jq -r '.[].annotations[].text | gsub("[\r\n]"; " ")' "$annotations" > "$work/kit
 "$tokenize" --words --vocab "$words" --keep-going < "$work/kit_captions.txt" 2> "$work/tokenize.log" | grep -v '^$' \
   > "$work/kit_corpus.txt" || true
 [[ -s $work/kit_corpus.txt ]] || { echo "error: empty corpus (see $work/tokenize.log)" >&2; exit 1; }
+if [[ -n $dataset ]]; then
+  [[ -d $dataset/texts ]] || { echo "error: $dataset/texts: no such folder" >&2; exit 1; }
+  # caption#word/POS word/POS ...#from#to -> the words of the stored tokens, one caption per line.
+  find "$dataset/texts" -name '*.txt' -print0 | sort -z | xargs -0 cat | cut -d'#' -f2 \
+    | sed -E 's#/[A-Z]+##g' | grep -v '^$' >> "$work/kit_corpus.txt"
+fi
 
 # 2. skipgram.
 fasttext skipgram -input "$work/kit_corpus.txt" -output "$work/kit_skipgram" -dim $dim -epoch $epochs \
@@ -69,13 +79,13 @@ corpus_lines=$(grep -c . "$work/kit_corpus.txt")
 corpus_tokens=$(wc -w < "$work/kit_corpus.txt")
 corpus_vocab=$(grep -c . "$work/corpus_words.txt")
 failed=$(grep -c . "$work/tokenize.log" || true)
-jq -n --arg annotations "$annotations" --arg words "$words" --arg fasttext "$(dpkg-query -W -f='${Version}' fasttext 2>/dev/null || echo unknown)" \
+jq -n --arg annotations "$annotations" --arg words "$words" --arg dataset "${dataset:-none}" --arg fasttext "$(dpkg-query -W -f='${Version}' fasttext 2>/dev/null || echo unknown)" \
   --argjson dim $dim --argjson epochs $epochs --argjson window $window --argjson min_count $min_count \
   --argjson seed $seed --argjson bucket $bucket --argjson corpus_lines "$corpus_lines" --argjson corpus_tokens "$corpus_tokens" \
   --argjson corpus_vocab "$corpus_vocab" --argjson vocab "$vocab" --argjson shared "$shared" \
   --argjson seconds $((end - start)) --argjson tokenize_failures "${failed:-0}" \
-  '{format: "GloVe text (word v1 ... v300)", method: "fasttext skipgram on KIT-ML captions lemmatized by t2m_tokenize --words --vocab words.txt",
-    annotations: $annotations, t2m_vocabulary: $words, fasttext_version: $fasttext,
+  '{format: "GloVe text (word v1 ... v300)", method: "fasttext skipgram on KIT-ML captions lemmatized by t2m_tokenize --words --vocab words.txt, plus the dataset captions tokens",
+    annotations: $annotations, dataset_captions: $dataset, t2m_vocabulary: $words, fasttext_version: $fasttext,
     params: {dim: $dim, epoch: $epochs, ws: $window, minCount: $min_count, bucket: $bucket, thread: 1, seed: $seed},
     corpus: {captions: $corpus_lines, tokens: $corpus_tokens, distinct_words: $corpus_vocab, tokenize_failures: $tokenize_failures},
     coverage: {t2m_words: $vocab, shared_with_corpus: $shared, rows_written: ($shared + 3),
