@@ -1,0 +1,617 @@
+#include "model/evaluation.h"
+
+#include <ATen/CPUGeneratorImpl.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <numeric>
+#include <optional>
+
+#include "model/safetensors_torch.h"
+#include "model/t2m_nets.h"
+#include "model/text/word_vectorizer.h"
+#include "model/text/word_vectors.h"
+#include "model/train_data.h"
+#include "skeleton/error.h"
+#include "skeleton/progress.h"
+
+namespace t2m::eval {
+namespace {
+
+namespace fs = std::filesystem;
+using torch::indexing::Slice;
+
+// Purposes of the seeded streams (the second word of every mix_seed after the replication).
+enum Stream : std::uint64_t {
+  kOrderStream = 1,      // the real set's item order
+  kRealBatchStream,      // captions and crops of the real set's batch b
+  kReferenceOrderStream, // the FID reference pass's order
+  kReferenceBatchStream, // its captions and crops
+  kMultimodalStream,     // which items get repeated generations
+  kMotionStream,         // the seed of each requested motion
+  kDiversityStream,      // Diversity's index draws
+  kMultimodalityStream,  // MultiModality's index draws
+};
+
+std::int64_t i64(std::size_t v) { return static_cast<std::int64_t>(v); }
+
+// The tensors of `component` from the bundle's mapped weights.
+nets::TensorMap component_tensors(const bundle::Bundle& b, bundle::Component component) {
+  const std::vector<std::string>& prefixes = bundle::component_prefixes(component);
+  nets::TensorMap out;
+  for (const safetensors::TensorView& view : b.weights->tensors()) {
+    const std::string prefix = view.name.substr(0, view.name.find('.'));
+    if (std::find(prefixes.begin(), prefixes.end(), prefix) != prefixes.end())
+      out.emplace(view.name, safetensors::to_tensor(view));
+  }
+  return out;
+}
+
+void require_component(const bundle::Bundle& b, bundle::Component c, const std::string& why) {
+  if (!b.info.has(c))
+    fail((b.dir / bundle::kJsonFile).string(), "components",
+         std::string("the bundle has no ") + bundle::component_name(c) + ": " + why);
+}
+
+void require_weights(const bundle::Bundle& b) {
+  if (!b.weights) fail(b.dir.string(), "weights", "the bundle has no weights loaded");
+}
+
+// Rows `perm` of a (B, E) float tensor appended to a float64 row-major buffer.
+void append_rows(std::vector<double>& out, const torch::Tensor& emb, const std::vector<std::int64_t>& perm) {
+  const torch::Tensor e = emb.to(torch::kFloat64).contiguous();
+  const auto cols = e.size(1);
+  const double* p = e.data_ptr<double>();
+  for (std::int64_t r : perm) out.insert(out.end(), p + r * cols, p + (r + 1) * cols);
+}
+
+// get_co_embeddings' align_idx: rows by m_len, descending (stable, so ties keep batch order).
+std::vector<std::int64_t> by_length_descending(const std::vector<std::int64_t>& m_lens) {
+  std::vector<std::int64_t> perm(m_lens.size());
+  std::iota(perm.begin(), perm.end(), 0);
+  std::stable_sort(perm.begin(), perm.end(), [&](std::int64_t a, std::int64_t b) { return m_lens[a] > m_lens[b]; });
+  return perm;
+}
+
+struct EmbeddingBuffer {
+  std::vector<double> data;
+  std::int64_t cols = 0;
+  metrics::Embeddings take() {
+    const std::int64_t rows = cols > 0 ? i64(data.size()) / cols : 0;
+    return metrics::Embeddings(rows, cols, std::move(data));
+  }
+};
+
+}  // namespace
+
+// ---- settings ---------------------------------------------------------------------------------
+
+void EvalSettings::validate() const {
+  auto at_least = [](int v, int lo, const char* name) {
+    if (v < lo) fail("", name, std::to_string(v) + " must be at least " + std::to_string(lo));
+  };
+  at_least(replications, 1, "--replications");
+  at_least(batch_size, metrics::kTopK, "--batch-size");
+  at_least(diversity_times, 1, "--diversity-times");
+  at_least(mm_samples, 1, "--mm-samples");
+  at_least(mm_times, 1, "--mm-times");
+  at_least(threads, 1, "--threads");
+  if (mm_repeats <= mm_times)
+    fail("", "--mm-repeats", std::to_string(mm_repeats) + " must exceed --mm-times " + std::to_string(mm_times) +
+                                 " (pairs are drawn without replacement)");
+}
+
+// ---- motion sources ---------------------------------------------------------------------------
+
+std::vector<Motion> RealMotionSource::make(const std::vector<MotionRequest>& requests) {
+  std::vector<Motion> out(requests.size());
+  for (std::size_t i = 0; i < requests.size(); ++i) {
+    const MotionRequest& r = requests[i];
+    out[i].frames = r.real_frames;
+    out[i].features.assign(r.real_motion, r.real_motion + static_cast<std::size_t>(r.real_frames) * r.dim);
+  }
+  return out;
+}
+
+struct GeneratorSource::Impl {
+  GeneratorOptions options;
+  bundle::BundleInfo info;
+  nets::T2MGenerator generator{nullptr};
+  nets::MotionLenEstimatorBiGRU estimator{nullptr};
+  int max_codes = 0;
+
+  // The requests' text as (B, L, D) tensors, rows in `rows` order.
+  struct Text {
+    torch::Tensor word_emb, pos_ohot, cap_lens;
+  };
+  static Text gather_text(const std::vector<MotionRequest>& requests, const std::vector<std::size_t>& rows) {
+    const MotionRequest& first = requests[rows.front()];
+    const std::int64_t n = i64(rows.size()), len = first.text_length, wd = first.word_dim;
+    const auto pos = i64(text::kPosCategories);
+    Text t;
+    t.word_emb = torch::empty({n, len, wd}, torch::kFloat32);
+    t.pos_ohot = torch::empty({n, len, pos}, torch::kFloat32);
+    t.cap_lens = torch::empty({n}, torch::kInt64);
+    float* w = t.word_emb.data_ptr<float>();
+    float* p = t.pos_ohot.data_ptr<float>();
+    std::int64_t* c = t.cap_lens.data_ptr<std::int64_t>();
+    for (std::int64_t k = 0; k < n; ++k) {
+      const MotionRequest& r = requests[rows[k]];
+      if (r.text_length != len || r.word_dim != wd) fail("", "motion request", "texts of different shapes");
+      std::copy(r.word_emb, r.word_emb + len * wd, w + k * len * wd);
+      std::copy(r.pos_ohot, r.pos_ohot + len * pos, p + k * len * pos);
+      c[k] = r.cap_len;
+    }
+    return t;
+  }
+
+  // Snippet codes per request: the crop's length, or a class drawn from the length estimator.
+  std::vector<int> lengths(const std::vector<MotionRequest>& requests, std::vector<at::Generator>& gens) {
+    const std::size_t n = requests.size();
+    std::vector<int> codes(n);
+    const int unit = info.unit_length;
+    if (options.real_length) {
+      for (std::size_t i = 0; i < n; ++i) codes[i] = std::clamp(requests[i].real_frames / unit, 1, max_codes);
+      return codes;
+    }
+    // One estimator row per distinct text (an item's repeats share it).
+    std::vector<std::size_t> unique_rows;
+    std::vector<std::int64_t> row_of(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      std::int64_t found = -1;
+      if (!unique_rows.empty() && requests[unique_rows.back()].word_emb == requests[i].word_emb)
+        found = i64(unique_rows.size()) - 1;  // requests of one item are adjacent
+      if (found < 0) {
+        unique_rows.push_back(i);
+        found = i64(unique_rows.size()) - 1;
+      }
+      row_of[i] = found;
+    }
+    std::vector<torch::Tensor> parts;
+    const std::size_t chunk = static_cast<std::size_t>(std::max(1, options.batch)) * 4;
+    for (std::size_t a = 0; a < unique_rows.size(); a += chunk) {
+      const std::vector<std::size_t> rows(unique_rows.begin() + static_cast<std::ptrdiff_t>(a),
+                                          unique_rows.begin() + static_cast<std::ptrdiff_t>(std::min(a + chunk, unique_rows.size())));
+      const Text t = gather_text(requests, rows);
+      parts.push_back(torch::softmax(estimator(t.word_emb, t.pos_ohot, t.cap_lens), -1).to(torch::kFloat64));
+    }
+    const torch::Tensor probs = torch::cat(parts, 0);
+    for (std::size_t i = 0; i < n; ++i) {
+      const torch::Tensor p = probs[row_of[i]];
+      int cls = 0;
+      for (int draw = 0; draw <= 2; ++draw) {  // the official two redraws below the minimum
+        cls = static_cast<int>(torch::multinomial(p, 1, true, gens[i]).item<std::int64_t>());
+        if (cls >= info.min_sample_codes) break;
+      }
+      codes[i] = std::clamp(cls, 1, max_codes);  // class 0 would be an empty motion
+    }
+    return codes;
+  }
+
+  std::vector<Motion> make(const std::vector<MotionRequest>& requests) {
+    std::vector<Motion> out(requests.size());
+    if (requests.empty()) return out;
+    torch::set_num_threads(options.threads);
+    torch::NoGradGuard no_grad;
+    std::vector<at::Generator> gens;
+    gens.reserve(requests.size());
+    for (const MotionRequest& r : requests) gens.push_back(at::make_generator<at::CPUGeneratorImpl>(r.seed));
+    const std::vector<int> codes = lengths(requests, gens);
+
+    std::vector<std::size_t> order(requests.size());
+    std::iota(order.begin(), order.end(), 0);
+    // Batches of one caption length (the attention has no padding mask, so padded word features would
+    // change a shorter caption's motion), sorted by motion length within.
+    std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+      if (requests[a].cap_len != requests[b].cap_len) return requests[a].cap_len < requests[b].cap_len;
+      return codes[a] < codes[b];
+    });
+    const std::size_t batch = static_cast<std::size_t>(std::max(1, options.batch));
+    const int unit = info.unit_length;
+    const auto dim_z = info.network.dim_z;
+    for (std::size_t a = 0, next = 0; a < order.size(); a = next) {
+      next = a;
+      while (next < order.size() && next - a < batch && requests[order[next]].cap_len == requests[order[a]].cap_len)
+        ++next;
+      const std::vector<std::size_t> rows(order.begin() + static_cast<std::ptrdiff_t>(a),
+                                          order.begin() + static_cast<std::ptrdiff_t>(next));
+      const Text t = gather_text(requests, rows);
+      std::vector<std::int64_t> m_lens;
+      for (std::size_t r : rows) m_lens.push_back(static_cast<std::int64_t>(codes[r]) * unit);
+      const auto n = i64(rows.size());
+      auto noise = [&](std::int64_t, torch::IntArrayRef) {
+        torch::Tensor eps = torch::empty({n, dim_z}, torch::kFloat32);
+        for (std::int64_t k = 0; k < n; ++k) eps[k].copy_(torch::randn({dim_z}, gens[rows[k]], torch::kFloat32));
+        return eps;
+      };
+      const nets::Generation g = generator->generate(t.word_emb, t.pos_ohot, t.cap_lens,
+                                                     torch::tensor(m_lens, torch::kInt64), noise, codes[rows.back()]);
+      // Each group of equal length decoded on its own codes: the decoder's convolutions would see the
+      // surplus codes of a shorter motion otherwise.
+      for (std::size_t g0 = 0; g0 < rows.size();) {
+        std::size_t g1 = g0;
+        while (g1 < rows.size() && codes[rows[g1]] == codes[rows[g0]]) ++g1;
+        const int c = codes[rows[g0]];
+        const torch::Tensor motion =
+            generator->mov_dec(g.codes.index({Slice(i64(g0), i64(g1)), Slice(0, c)})).contiguous();
+        const std::size_t per = static_cast<std::size_t>(motion.size(1) * motion.size(2));
+        const float* src = motion.data_ptr<float>();
+        for (std::size_t k = g0; k < g1; ++k) {
+          Motion& m = out[rows[k]];
+          m.frames = c * unit;
+          m.features.assign(src + (k - g0) * per, src + (k - g0 + 1) * per);
+        }
+        g0 = g1;
+      }
+    }
+    return out;
+  }
+};
+
+GeneratorSource::GeneratorSource(const bundle::Bundle& b, const GeneratorOptions& options)
+    : impl_(std::make_unique<Impl>()) {
+  Impl& m = *impl_;
+  m.options = options;
+  m.info = b.info;
+  if (options.threads < 1) fail("", "--threads", "must be at least 1");
+  if (options.batch < 1) fail("", "generation batch", "must be at least 1");
+  require_weights(b);
+  require_component(b, bundle::Component::Generator, "nothing to generate motions with");
+  if (!options.real_length)
+    require_component(b, bundle::Component::LengthEstimator,
+                      "lengths cannot be sampled; evaluate with the real lengths (--real-length)");
+  m.max_codes = train::kMaxMotionLength / b.info.unit_length;
+  torch::set_num_threads(options.threads);
+  torch::NoGradGuard no_grad;
+  const nets::NetConfig& config = b.info.network;
+  const std::string source = (b.dir / bundle::kWeightsFile).string();
+  m.generator = nets::T2MGenerator(config);
+  nets::load_state(nets::state_entries(*m.generator), component_tensors(b, bundle::Component::Generator), source);
+  m.generator->eval();
+  if (!options.real_length) {
+    m.estimator = nets::MotionLenEstimatorBiGRU(config.dim_word, config.dim_pos_ohot, config.dim_len_hidden,
+                                                config.num_classes);
+    nets::load_state(nets::state_entries(*m.estimator, "estimator."),
+                     component_tensors(b, bundle::Component::LengthEstimator), source);
+    m.estimator->eval();
+  }
+}
+
+GeneratorSource::~GeneratorSource() = default;
+
+std::vector<Motion> GeneratorSource::make(const std::vector<MotionRequest>& requests) { return impl_->make(requests); }
+
+// ---- the evaluator --------------------------------------------------------------------------
+
+struct Evaluator::Impl {
+  EvalSettings settings;
+  bundle::Bundle bundle;
+  fs::path data_dir;
+  train::DataSplit split;
+  text::WordVectors vectors;
+  std::unique_ptr<text::WordVectorizer> vectorizer;
+  nets::EvaluatorNets nets{nullptr};
+  int dim = 0;
+  int unit = 4;
+  int items = 0;
+  int full_batches = 0;
+
+  // One replication's item order and its MultiModality items (slots, ascending).
+  struct Plan {
+    std::vector<std::vector<int>> batches;  // item indices; all full but perhaps the last
+    std::vector<int> mm_slots;
+    int motions = 0;  // requests per source
+  };
+
+  std::uint64_t stream(int rep, Stream s, std::uint64_t index = 0) const {
+    return train::mix_seed(settings.seed, static_cast<std::uint64_t>(rep), s, index);
+  }
+
+  Plan plan(int rep) const {
+    Plan p;
+    for (const auto& b : train::epoch_batches(items, settings.batch_size, stream(rep, kOrderStream), false))
+      p.batches.emplace_back(b.begin(), b.end());
+    std::vector<int> slots(static_cast<std::size_t>(items));
+    std::iota(slots.begin(), slots.end(), 0);
+    train::Rng rng(stream(rep, kMultimodalStream));
+    std::shuffle(slots.begin(), slots.end(), rng);
+    p.mm_slots.assign(slots.begin(), slots.begin() + settings.mm_samples);
+    std::sort(p.mm_slots.begin(), p.mm_slots.end());
+    const int evaluated = full_batches * settings.batch_size;
+    p.motions = evaluated;
+    for (int s : p.mm_slots) p.motions += (s >= evaluated ? 1 : 0) + settings.mm_repeats - 1;
+    return p;
+  }
+
+  train::Batch real_batch(int rep, const Plan& p, int b, Stream batch_stream) const {
+    train::Rng rng(stream(rep, batch_stream, static_cast<std::uint64_t>(b)));
+    return train::text_batch(split, p.batches[static_cast<std::size_t>(b)], train::CropKind::Evaluator,
+                             train::kMaxMotionLength, *vectorizer, rng);
+  }
+
+  // Evaluator embeddings in the batch's row order. motion: B x 196 x dim, normalised, zero-padded.
+  torch::Tensor motion_embeddings(const float* motion, const std::vector<std::int64_t>& m_lens) {
+    const auto n = i64(m_lens.size());
+    const torch::Tensor m =
+        torch::from_blob(const_cast<float*>(motion), {n, train::kMaxMotionLength, dim}, torch::kFloat32);
+    const torch::Tensor movements = nets->movement_encoder(m.narrow(2, 0, dim - 4));
+    const torch::Tensor codes_len = torch::div(torch::tensor(m_lens, torch::kInt64), unit, "floor");
+    return nets->motion_encoder(movements, codes_len);
+  }
+
+  torch::Tensor text_embeddings(const train::Batch& b) {
+    const auto n = i64(static_cast<std::size_t>(b.size));
+    const torch::Tensor w = torch::from_blob(const_cast<float*>(b.word_emb.data()), {n, b.text_length, b.word_dim},
+                                             torch::kFloat32);
+    const torch::Tensor p = torch::from_blob(const_cast<float*>(b.pos_ohot.data()),
+                                             {n, b.text_length, i64(text::kPosCategories)}, torch::kFloat32);
+    const torch::Tensor c = torch::tensor(b.cap_lens, torch::kInt64);
+    return nets->text_encoder(w, p, c);
+  }
+
+  // Motions of a source padded into one B x 196 x dim buffer.
+  std::vector<float> padded(const std::vector<const Motion*>& motions) const {
+    const std::size_t frame = static_cast<std::size_t>(dim);
+    std::vector<float> out(motions.size() * train::kMaxMotionLength * frame, 0.0f);
+    for (std::size_t k = 0; k < motions.size(); ++k)
+      std::copy(motions[k]->features.begin(), motions[k]->features.end(),
+                out.begin() + static_cast<std::ptrdiff_t>(k * train::kMaxMotionLength * frame));
+    return out;
+  }
+
+  void check_motions(const std::vector<Motion>& motions, std::size_t expected, const std::string& name) const {
+    if (motions.size() != expected)
+      fail("", name, "the motion source made " + std::to_string(motions.size()) + " motions for " +
+                         std::to_string(expected) + " requests");
+    for (const Motion& m : motions) {
+      if (m.frames < unit || m.frames > train::kMaxMotionLength ||
+          m.features.size() != static_cast<std::size_t>(m.frames) * dim)
+        fail("", name, "a made motion of " + std::to_string(m.frames) + " frames and " +
+                           std::to_string(m.features.size()) + " values is not " + std::to_string(unit) + ".." +
+                           std::to_string(train::kMaxMotionLength) + " frames x " + std::to_string(dim));
+      for (float v : m.features)
+        if (!std::isfinite(v)) fail("", name, "a made motion holds NaN or infinity");
+    }
+  }
+};
+
+Evaluator::Evaluator(const bundle::Bundle& b, const fs::path& data_dir, const EvalSettings& settings)
+    : impl_(std::make_unique<Impl>()) {
+  Impl& m = *impl_;
+  settings.validate();
+  m.settings = settings;
+  m.bundle = b;
+  m.data_dir = data_dir;
+  require_weights(b);
+  require_component(b, bundle::Component::Evaluator, "the metrics need the text-motion matching evaluator");
+  const nets::NetConfig& config = b.info.network;
+  m.dim = b.info.feature_dim;
+  m.unit = b.info.unit_length;
+  if (m.unit != train::kUnitLength)
+    fail((b.dir / bundle::kJsonFile).string(), "unit_length", "the evaluation protocol needs 4 frames per code");
+  if (b.vocabulary.dim != config.dim_word)
+    fail((b.dir / bundle::kVectorsFile).string(), "shape",
+         std::to_string(b.vocabulary.dim) + "-d word vectors for networks of dim_word " +
+             std::to_string(config.dim_word));
+
+  // The test split, normalised with the model's meta statistics (as the official evaluation does).
+  train::Stats stats{b.mean, b.std};
+  train::DataOptions options;
+  options.dim_pose = m.dim;
+  options.min_length = b.info.skeleton == "kit" ? train::kKitMinLength : train::kT2MMinLength;
+  options.seed = settings.seed;
+  m.split = train::load_split(data_dir, kTestSplit, stats, options, true);
+  m.items = static_cast<int>(m.split.items.size());
+  const std::string list = (data_dir / (std::string(kTestSplit) + ".txt")).string();
+  if (m.items < settings.batch_size)
+    fail(list, "", std::to_string(m.items) + " test items (after the length filter) are fewer than one batch of " +
+                       std::to_string(settings.batch_size) + ": R-precision needs whole batches");
+  m.full_batches = m.items / settings.batch_size;
+  const int evaluated = m.full_batches * settings.batch_size;
+  if (evaluated <= settings.diversity_times)
+    fail(list, "", std::to_string(evaluated) + " test items in whole batches: Diversity needs more than " +
+                       std::to_string(settings.diversity_times) + " (lower --diversity-times)");
+  if (m.items < settings.mm_samples)
+    fail(list, "", std::to_string(m.items) + " test items: MultiModality needs " +
+                       std::to_string(settings.mm_samples) + " (lower --mm-samples)");
+
+  m.vectors.dim = static_cast<std::size_t>(b.vocabulary.dim);
+  for (std::size_t i = 0; i < b.vocabulary.words.size(); ++i)
+    m.vectors.add(b.vocabulary.words[i], b.vocabulary.vectors.data() + i * m.vectors.dim, m.vectors.dim);
+  m.vectorizer = std::make_unique<text::WordVectorizer>(m.vectors);
+
+  torch::set_num_threads(settings.threads);
+  torch::NoGradGuard no_grad;
+  m.nets = nets::EvaluatorNets(config);
+  nets::load_state(nets::state_entries(*m.nets), component_tensors(b, bundle::Component::Evaluator),
+                   (b.dir / bundle::kWeightsFile).string());
+  m.nets->eval();
+}
+
+Evaluator::~Evaluator() = default;
+
+int Evaluator::items() const { return impl_->items; }
+int Evaluator::evaluated_items() const { return impl_->full_batches * impl_->settings.batch_size; }
+int Evaluator::motions_per_replication() const {
+  const EvalSettings& s = impl_->settings;
+  return evaluated_items() + s.mm_samples * s.mm_repeats;
+}
+
+EvalResult Evaluator::run(const std::vector<NamedSource>& sources, const std::string& dataset) {
+  Impl& m = *impl_;
+  const EvalSettings& s = m.settings;
+  for (const NamedSource& src : sources)
+    if (!src.source) fail("", src.name, "no motion source");
+  torch::set_num_threads(s.threads);
+  torch::NoGradGuard no_grad;
+
+  std::vector<Impl::Plan> plans;
+  long long total = 0;
+  for (int r = 0; r < s.replications; ++r) {
+    plans.push_back(m.plan(r));
+    total += static_cast<long long>(plans.back().motions) * static_cast<long long>(sources.size());
+  }
+  const bool count_motions = !sources.empty();
+  std::optional<ProgressBar> bar;
+  if (s.progress && s.progress_out) {
+    long long units = total;
+    if (!count_motions)
+      for (const Impl::Plan& p : plans) units += static_cast<long long>(p.batches.size()) + 1;  // + the FID pass
+    bar.emplace(static_cast<int>(units), count_motions ? "motions" : "batches", s.progress_out);
+  }
+  long long done = 0;
+
+  EvalResult result;
+  result.items = m.items;
+  result.evaluated = evaluated_items();
+  result.threads = s.threads;
+  result.runs.assign(sources.size() + 1, {});
+  const int bs = s.batch_size;
+
+  for (int rep = 0; rep < s.replications; ++rep) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const Impl::Plan& p = plans[static_cast<std::size_t>(rep)];
+    const std::string status = "replication " + std::to_string(rep + 1) + "/" + std::to_string(s.replications);
+    const int n_batches = static_cast<int>(p.batches.size());
+    EmbeddingBuffer real_text, real_motion;
+    std::vector<EmbeddingBuffer> gen_text(sources.size()), gen_motion(sources.size());
+    std::vector<std::vector<metrics::Embeddings>> mm(sources.size(),
+                                                     std::vector<metrics::Embeddings>(p.mm_slots.size()));
+
+    for (int w0 = 0; w0 < n_batches; w0 += kWindowBatches) {
+      const int w1 = std::min(n_batches, w0 + kWindowBatches);
+      std::vector<train::Batch> batches;
+      std::vector<torch::Tensor> text_emb;
+      for (int b = w0; b < w1; ++b) {
+        batches.push_back(m.real_batch(rep, p, b, kRealBatchStream));
+        if (b >= m.full_batches) {
+          text_emb.emplace_back();
+          continue;
+        }
+        const train::Batch& batch = batches.back();
+        text_emb.push_back(m.text_embeddings(batch));
+        const torch::Tensor motion_emb = m.motion_embeddings(batch.motion.data(), batch.m_lens);
+        const std::vector<std::int64_t> perm = by_length_descending(batch.m_lens);
+        append_rows(real_text.data, text_emb.back(), perm);
+        append_rows(real_motion.data, motion_emb, perm);
+        real_text.cols = real_motion.cols = text_emb.back().size(1);
+      }
+      if (!count_motions && bar) bar->update(static_cast<int>(done += w1 - w0), status);
+      if (sources.empty()) continue;
+
+      // The window's requests: every item of a full batch, and the MultiModality items' repeats.
+      std::vector<MotionRequest> requests;
+      std::vector<std::int64_t> regular(static_cast<std::size_t>((w1 - w0) * bs), -1);  // slot -> request
+      std::vector<std::pair<int, std::size_t>> mm_first;  // (mm index, first request)
+      for (int b = w0; b < w1; ++b) {
+        const train::Batch& batch = batches[static_cast<std::size_t>(b - w0)];
+        const bool full = b < m.full_batches;
+        for (int row = 0; row < batch.size; ++row) {
+          const int slot = b * bs + row;
+          const auto it = std::lower_bound(p.mm_slots.begin(), p.mm_slots.end(), slot);
+          const bool is_mm = it != p.mm_slots.end() && *it == slot;
+          if (!full && !is_mm) continue;
+          MotionRequest q;
+          q.slot = slot;
+          q.cap_len = static_cast<int>(batch.cap_lens[static_cast<std::size_t>(row)]);
+          q.text_length = batch.text_length;
+          q.word_dim = batch.word_dim;
+          q.word_emb = batch.word_emb.data() + static_cast<std::size_t>(row) * batch.text_length * batch.word_dim;
+          q.pos_ohot = batch.pos_ohot.data() + static_cast<std::size_t>(row) * batch.text_length * text::kPosCategories;
+          q.real_frames = static_cast<int>(batch.m_lens[static_cast<std::size_t>(row)]);
+          q.real_motion = batch.motion.data() + static_cast<std::size_t>(row) * batch.frames * batch.dim;
+          q.dim = m.dim;
+          const std::uint64_t item_seed = m.stream(rep, kMotionStream, static_cast<std::uint64_t>(slot));
+          if (full) regular[static_cast<std::size_t>(slot - w0 * bs)] = i64(requests.size());
+          if (is_mm) mm_first.emplace_back(static_cast<int>(it - p.mm_slots.begin()), requests.size());
+          for (int k = 0; k < (is_mm ? s.mm_repeats : 1); ++k) {
+            q.repeat = k;
+            q.seed = train::mix_seed(item_seed, static_cast<std::uint64_t>(k));
+            requests.push_back(q);
+          }
+        }
+      }
+
+      for (std::size_t si = 0; si < sources.size(); ++si) {
+        const std::vector<Motion> motions = sources[si].source->make(requests);
+        m.check_motions(motions, requests.size(), sources[si].name);
+        for (int b = w0; b < std::min(w1, m.full_batches); ++b) {
+          const train::Batch& batch = batches[static_cast<std::size_t>(b - w0)];
+          std::vector<const Motion*> set;
+          std::vector<std::int64_t> m_lens;
+          for (int row = 0; row < batch.size; ++row) {
+            const Motion& mo = motions[static_cast<std::size_t>(regular[static_cast<std::size_t>(b * bs + row - w0 * bs)])];
+            set.push_back(&mo);
+            m_lens.push_back(mo.frames);
+          }
+          const std::vector<float> buf = m.padded(set);
+          const torch::Tensor motion_emb = m.motion_embeddings(buf.data(), m_lens);
+          const std::vector<std::int64_t> perm = by_length_descending(m_lens);
+          append_rows(gen_text[si].data, text_emb[static_cast<std::size_t>(b - w0)], perm);
+          append_rows(gen_motion[si].data, motion_emb, perm);
+          gen_text[si].cols = gen_motion[si].cols = motion_emb.size(1);
+        }
+        for (const auto& [index, first] : mm_first) {
+          std::vector<const Motion*> set;
+          std::vector<std::int64_t> m_lens;
+          for (int k = 0; k < s.mm_repeats; ++k) {
+            set.push_back(&motions[first + static_cast<std::size_t>(k)]);
+            m_lens.push_back(set.back()->frames);
+          }
+          const std::vector<float> buf = m.padded(set);
+          const torch::Tensor emb = m.motion_embeddings(buf.data(), m_lens);
+          EmbeddingBuffer e;
+          append_rows(e.data, emb, by_length_descending(m_lens));  // get_motion_embeddings' order
+          e.cols = emb.size(1);
+          mm[si][static_cast<std::size_t>(index)] = e.take();
+        }
+        done += i64(requests.size());
+        if (bar) bar->update(static_cast<int>(done), status);
+      }
+    }
+
+    // The FID reference: a separate pass over the test set (its own order, captions and crops).
+    EmbeddingBuffer reference;
+    Impl::Plan ref_plan;
+    for (const auto& b : train::epoch_batches(m.items, bs, m.stream(rep, kReferenceOrderStream), true))
+      ref_plan.batches.emplace_back(b.begin(), b.end());
+    for (int b = 0; b < static_cast<int>(ref_plan.batches.size()); ++b) {
+      const train::Batch batch = m.real_batch(rep, ref_plan, b, kReferenceBatchStream);
+      const torch::Tensor emb = m.motion_embeddings(batch.motion.data(), batch.m_lens);
+      append_rows(reference.data, emb, by_length_descending(batch.m_lens));
+      reference.cols = emb.size(1);
+    }
+    if (!count_motions && bar) bar->update(static_cast<int>(++done), status);
+    const metrics::Embeddings ref = reference.take();
+
+    const std::uint64_t div_seed = m.stream(rep, kDiversityStream);
+    auto set_metrics = [&](EmbeddingBuffer& text, EmbeddingBuffer& motion) {
+      const metrics::Embeddings t = text.take(), mo = motion.take();
+      const metrics::MatchingResult match = metrics::matching_metrics(t, mo, bs);
+      metrics::ReplicationMetrics r;
+      r.r_precision = match.r_precision;
+      r.matching_score = match.matching_score;
+      r.fid = metrics::fid(ref, mo).fid;
+      r.diversity = metrics::diversity(mo, s.diversity_times, div_seed);
+      return r;
+    };
+    result.runs[0].push_back(set_metrics(real_text, real_motion));
+    for (std::size_t si = 0; si < sources.size(); ++si) {
+      metrics::ReplicationMetrics r = set_metrics(gen_text[si], gen_motion[si]);
+      r.multimodality = metrics::multimodality(mm[si], s.mm_times, m.stream(rep, kMultimodalityStream));
+      result.runs[si + 1].push_back(r);
+    }
+    result.replication_seconds.push_back(
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+  }
+  if (bar) bar->finish();
+
+  result.table.dataset = dataset;
+  result.table.rows.push_back(metrics::summarize(kRealRowName, result.runs[0]));
+  for (std::size_t si = 0; si < sources.size(); ++si)
+    result.table.rows.push_back(metrics::summarize(sources[si].name, result.runs[si + 1]));
+  return result;
+}
+
+}  // namespace t2m::eval
