@@ -29,6 +29,12 @@ if(T2M_TSAN)
   add_compile_options(-fsanitize=thread -fno-omit-frame-pointer)
   add_link_options(-fsanitize=thread)
 endif()
+if(T2M_FUZZ)
+  # Every library is instrumented for libFuzzer's coverage; only fuzz/ links the fuzzer's main.
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
+                      -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 # Where the golden data lives (never copied into the repo); tests skip when it is absent.
 set(T2M_SHARED_DIR "${CMAKE_SOURCE_DIR}/../shared" CACHE PATH "The shared/ folder with golden data")

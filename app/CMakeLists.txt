@@ -11,7 +11,54 @@ target_compile_definitions(t2m PRIVATE T2M_VERSION="${PROJECT_VERSION}"
 target_link_libraries(t2m PRIVATE skeleton CLI11::CLI11)
 if(TARGET model)
   target_link_libraries(t2m PRIVATE model)
+  # t2m bundle check / length / sample; the default bundle is the one shipped in the source tree.
+  target_sources(t2m PRIVATE cmd_bundle.cpp cmd_sample.cpp)
+  target_compile_definitions(t2m PRIVATE T2M_HAVE_BUNDLE=1
+                                         T2M_DEFAULT_BUNDLE="${PROJECT_SOURCE_DIR}/assets/default")
 endif()
 if(TARGET render)
   target_link_libraries(t2m PRIVATE render)
+  target_sources(t2m PRIVATE cmd_render.cpp)
+  target_compile_definitions(t2m PRIVATE T2M_HAVE_RENDER=1)
+  # t2m view: Dear ImGui (Debian libimgui-dev) with its GLFW and OpenGL 3 backends compiled from the
+  # shipped sources against the project's glad loader (the copies inside libimgui.a load GL through
+  # libGL, which would not work in an OSMesa context).
+  find_package(PkgConfig REQUIRED)
+  find_package(glfw3 3.3 REQUIRED)
+  pkg_check_modules(IMGUI IMPORTED_TARGET imgui)
+  set(T2M_IMGUI_BACKENDS /usr/share/doc/libimgui-dev/examples/backends CACHE PATH "Dear ImGui backend sources")
+  find_path(T2M_IMGUI_BACKEND_INCLUDE imgui_impl_glfw.h PATH_SUFFIXES imgui/backends)
+  if(IMGUI_FOUND AND T2M_IMGUI_BACKEND_INCLUDE AND EXISTS ${T2M_IMGUI_BACKENDS}/imgui_impl_opengl3.cpp)
+    add_library(t2m_imgui_backends STATIC ${T2M_IMGUI_BACKENDS}/imgui_impl_glfw.cpp
+                                          ${T2M_IMGUI_BACKENDS}/imgui_impl_opengl3.cpp)
+    target_compile_definitions(t2m_imgui_backends PRIVATE IMGUI_IMPL_OPENGL_LOADER_CUSTOM GLFW_INCLUDE_NONE)
+    target_compile_options(t2m_imgui_backends PRIVATE -include glad/gl.h -w)  # third-party code: no warnings
+    target_include_directories(t2m_imgui_backends PUBLIC ${T2M_IMGUI_BACKEND_INCLUDE})
+    target_link_libraries(t2m_imgui_backends PUBLIC PkgConfig::IMGUI t2m_glad glfw)
+    add_library(t2m_viewer STATIC viewer.cpp)  # the window contents, also drawn into OSMesa by tests
+    target_include_directories(t2m_viewer PUBLIC ${PROJECT_SOURCE_DIR})
+    target_link_libraries(t2m_viewer PUBLIC render t2m_imgui_backends)
+    target_sources(t2m PRIVATE cmd_view.cpp)
+    target_link_libraries(t2m PRIVATE t2m_viewer)
+    target_compile_definitions(t2m PRIVATE T2M_HAVE_VIEW=1)
+  else()
+    message(STATUS "libimgui-dev not found: t2m view is left out")
+  endif()
+endif()
+if(TARGET t2m_dataset)
+  target_sources(t2m PRIVATE cmd_dataset.cpp)
+  target_link_libraries(t2m PRIVATE t2m_dataset)
+  target_compile_definitions(t2m PRIVATE T2M_HAVE_DATASET=1)
+endif()
+if(TARGET t2m_trainer)
+  # t2m train <stage>|all (model/trainer.h).
+  target_sources(t2m PRIVATE cmd_train.cpp)
+  target_link_libraries(t2m PRIVATE t2m_trainer)
+  target_compile_definitions(t2m PRIVATE T2M_HAVE_TRAIN=1)
+endif()
+if(TARGET t2m_evaluation)
+  # t2m eval (model/evaluation.h).
+  target_sources(t2m PRIVATE cmd_eval.cpp)
+  target_link_libraries(t2m PRIVATE t2m_evaluation)
+  target_compile_definitions(t2m PRIVATE T2M_HAVE_EVAL=1)
 endif()

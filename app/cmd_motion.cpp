@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "app/commands.h"
+#include "skeleton/atomic_file.h"
 #include "skeleton/error.h"
 #include "skeleton/features.h"
 #include "skeleton/motion_file.h"
@@ -63,6 +64,7 @@ int convert_folder(const ConvertOptions& o) {
   std::error_code ec;
   fs::create_directories(out, ec);
   if (!fs::is_directory(out)) fail(out.string(), "", "cannot create the output folder: " + ec.message());
+  remove_stale_temp_files(out);  // temporary files of an earlier run that was killed
 
   const int threads = std::max(1, o.threads > 0 ? o.threads : static_cast<int>(std::thread::hardware_concurrency()));
   std::atomic<std::size_t> next{0};

@@ -3,11 +3,37 @@
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/text/CMakeLists.txt)
   add_subdirectory(text)
 endif()
+# The dataset builder (t2m dataset build|info), torch-free as well.
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/dataset/CMakeLists.txt)
+  add_subdirectory(dataset)
+endif()
+
+# The official training data handling (train_data.h), torch-free: loaders, crops, batches.
+if(TARGET t2m_dataset)
+  find_package(Threads REQUIRED)
+  add_library(t2m_train_data STATIC train_data.cpp)
+  target_include_directories(t2m_train_data PUBLIC ${PROJECT_SOURCE_DIR})
+  target_link_libraries(t2m_train_data PUBLIC skeleton t2m_text t2m_dataset Threads::Threads)
+endif()
+
+# The safetensors format without torch: bundles, CLI inspection and the evaluator read it cheaply.
+add_library(safetensors STATIC safetensors.cpp)
+target_include_directories(safetensors PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(safetensors PUBLIC skeleton PRIVATE nlohmann_json::nlohmann_json)
 
 find_package(Torch REQUIRED)
 
 # Sources of the torch library; each unit adds its own line.
 set(T2M_MODEL_SOURCES
+  safetensors_torch.cpp
+  net_config.cpp
+  nets.cpp
+  t2m_nets.cpp
+  metrics.cpp
+  eval_table.cpp
+  bundle.cpp
+  bundle_weights.cpp
+  sampler.cpp
 )
 
 if(T2M_MODEL_SOURCES)
@@ -16,4 +42,27 @@ if(T2M_MODEL_SOURCES)
   # Torch headers stay out of public headers; only model/*.cpp include them.
   target_link_libraries(model PUBLIC skeleton nlohmann_json::nlohmann_json PRIVATE ${TORCH_LIBRARIES})
   target_precompile_headers(model PRIVATE <torch/torch.h>)
+  target_link_libraries(model PUBLIC safetensors)
+  # SHA-256 of bundle files (model/bundle.cpp).
+  find_package(OpenSSL REQUIRED)
+  target_link_libraries(model PRIVATE OpenSSL::Crypto)
+  # The sampler's text front end (torch-free).
+  target_link_libraries(model PUBLIC t2m_text)
+endif()
+
+# `t2m train`: the four training stages (trainer.h) on the torch-free data handling. Its own library,
+# so that the networks build without it.
+if(TARGET model AND TARGET t2m_train_data AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/trainer.cpp)
+  add_library(t2m_trainer STATIC trainer.cpp train_config.cpp)
+  target_include_directories(t2m_trainer PUBLIC ${PROJECT_SOURCE_DIR})
+  target_link_libraries(t2m_trainer PUBLIC model t2m_train_data PRIVATE ${TORCH_LIBRARIES} nlohmann_json::nlohmann_json)
+  target_precompile_headers(t2m_trainer REUSE_FROM model)
+endif()
+
+# `t2m eval`: the official evaluation protocol (evaluation.h) on the torch-free test-set handling.
+if(TARGET model AND TARGET t2m_train_data AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/evaluation.cpp)
+  add_library(t2m_evaluation STATIC evaluation.cpp)
+  target_include_directories(t2m_evaluation PUBLIC ${PROJECT_SOURCE_DIR})
+  target_link_libraries(t2m_evaluation PUBLIC model t2m_train_data PRIVATE ${TORCH_LIBRARIES})
+  target_precompile_headers(t2m_evaluation REUSE_FROM model)
 endif()

@@ -160,7 +160,7 @@ TrainConfig config_from_json(const std::string& text, const std::string& source,
   json doc;
   try {
     doc = json::parse(text);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {
     fail(source, "", std::string("not valid JSON: ") + e.what());
   }
   if (!doc.is_object()) fail(source, "", "expected a JSON object");

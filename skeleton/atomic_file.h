@@ -40,4 +40,12 @@ class AtomicFile {
 // Whole-buffer convenience: AtomicFile f(path); f.write(bytes); f.commit();
 void write_file_atomic(const std::filesystem::path& target, std::string_view bytes);
 
+// A writer killed by SIGKILL (or a power cut) cannot remove its temporary file: it stays as
+// "<dir>/.<name>.tmp.<pid>.<n>", hidden and never mistaken for an output. This removes those
+// of processes that no longer run (a live pid's file may be being written and is kept) and
+// returns how many it removed. Commands that write into a folder call it once before starting.
+std::size_t remove_stale_temp_files(const std::filesystem::path& dir);
+// The pid in a temporary file name made by AtomicFile, or -1 for any other name.
+long temp_file_pid(const std::string& filename);
+
 }  // namespace t2m

@@ -20,6 +20,8 @@ constexpr std::size_t kReadChunk = 1u << 20;
 // Real rigs nest a few dozen levels; the limit keeps a hostile file from exhausting the stack.
 constexpr int kMaxDepth = 256;
 constexpr double kFpsSnap = 1e-4;
+constexpr double kMinFrameTime = 1e-6;  // 1 MHz
+constexpr double kMaxFrameTime = 10.0;  // 0.1 fps
 
 bool iequals(std::string_view a, std::string_view b) {
   if (a.size() != b.size()) return false;
@@ -90,7 +92,10 @@ class Parser {
     }
     t = next();
     m.frame_time = parse_number(t, "frame time");
-    if (!(m.frame_time > 0.0)) bad(t.line, "frame time must be positive, got " + shown(t));
+    // Outside this range no capture exists, and resampling would make absurd frame counts (a
+    // frame time of 1e300 s at 20 fps overflows int; hours per frame make gigabytes of output).
+    if (!(m.frame_time >= kMinFrameTime && m.frame_time <= kMaxFrameTime))
+      bad(t.line, "frame time must be positive (between 1e-06 and 10 seconds), got " + shown(t));
     m.num_frames = static_cast<int>(frames);
     parse_frames(m);
     return m;
@@ -417,7 +422,10 @@ BvhLocalPose bvh_local_pose(const BvhMotion& m) {
 int resampled_frame_count(int frames, double src_fps, double dst_fps) {
   if (frames <= 0) return 0;
   // The epsilon keeps exact multiples (120 -> 20) from losing their last frame to round-off.
-  return static_cast<int>(std::floor((frames - 1) * dst_fps / src_fps + 1e-9)) + 1;
+  const double n = std::floor((frames - 1) * dst_fps / src_fps + 1e-9) + 1.0;
+  // Saturates instead of overflowing the cast for absurd rate ratios.
+  return n < static_cast<double>(std::numeric_limits<int>::max()) ? static_cast<int>(n)
+                                                                   : std::numeric_limits<int>::max();
 }
 
 JointMotion bvh_positions(const BvhMotion& m, const BvhPositionOptions& opt) {

@@ -23,3 +23,5 @@ endif()
 if(T2M_BUILD_APP)
   include(app_tests.cmake OPTIONAL)
 endif()
+# Fuzz regressions, atomic writes and faults (after the layers: it uses whichever are built).
+include(reliability_tests.cmake OPTIONAL)

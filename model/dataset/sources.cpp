@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cctype>
 #include <map>
+#include <system_error>
 #include <tuple>
 
 #include "model/dataset/labels.h"
@@ -109,7 +110,8 @@ TakeList scan_label_table(const fs::path& csv) {
   std::map<std::tuple<std::string, double, double>, std::size_t> index;
   TakeList list;
   for (const auto& row : rows) {
-    if (!fs::is_regular_file(row.file)) {
+    std::error_code ec;  // a name the OS refuses (too long, ...) is "not found", not an exception
+    if (!fs::is_regular_file(row.file, ec)) {
       list.skipped.push_back(
           {row.file, error_message(csv.string(), "line " + std::to_string(row.line) + ": file", "not found: " + row.file.string())});
       continue;

@@ -1,0 +1,14 @@
+# Benchmarks of model/ (libtorch): one program per unit, timed on this 2-core machine.
+t2m_add_bench(metrics_bench SOURCES metrics_bench.cpp LIBS model)
+t2m_add_bench(dataset_bench SOURCES dataset_bench.cpp LIBS t2m_dataset)
+t2m_add_bench(text_bench SOURCES text_bench.cpp LIBS t2m_text)
+# Torch's imported targets are directory-scoped: find it here for the torch-including programs.
+find_package(Torch REQUIRED)
+t2m_add_bench(model_bench SOURCES model_bench.cpp LIBS model ${TORCH_LIBRARIES})
+if(TARGET t2m_trainer)
+  t2m_add_bench(train_bench SOURCES train_bench.cpp LIBS t2m_trainer)
+endif()
+# One replication of `t2m eval` at the released sizes (torch-free program on the evaluation library).
+if(TARGET t2m_evaluation)
+  t2m_add_bench(eval_bench SOURCES eval_bench.cpp LIBS t2m_evaluation model)
+endif()

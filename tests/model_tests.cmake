@@ -1,0 +1,36 @@
+# Tests of model/ (safetensors is torch-free; the network tests link libtorch).
+t2m_add_test(safetensors_test SOURCES safetensors_test.cpp LIBS safetensors)
+t2m_add_test(metrics_test SOURCES metrics_test.cpp LIBS model safetensors)
+t2m_add_test(eval_table_test SOURCES eval_table_test.cpp LIBS model)
+# The dataset builder (torch-free).
+t2m_add_test(dataset_captions_test SOURCES dataset_captions_test.cpp LIBS t2m_dataset)
+t2m_add_test(dataset_build_test SOURCES dataset_build_test.cpp LIBS t2m_dataset)
+# The text front end (torch-free).
+t2m_add_test(tokenizer_test SOURCES tokenizer_test.cpp LIBS t2m_text)
+t2m_add_test(word_vectors_test SOURCES word_vectors_test.cpp LIBS t2m_text)
+t2m_add_test(word_vectorizer_test SOURCES word_vectorizer_test.cpp LIBS t2m_text)
+# Torch's imported targets are directory-scoped: find it here for the torch-including programs.
+find_package(Torch REQUIRED)
+t2m_add_test(nets_test SOURCES nets_test.cpp LIBS model ${TORCH_LIBRARIES})
+# Training: the torch-free data handling, and the stages (libtorch).
+if(TARGET t2m_train_data)
+  t2m_add_test(train_data_test SOURCES train_data_test.cpp LIBS t2m_train_data)
+endif()
+if(TARGET t2m_trainer)
+  t2m_add_test(trainer_test SOURCES trainer_test.cpp LIBS t2m_trainer model ${TORCH_LIBRARIES})
+endif()
+# Model bundles and sampling (model/bundle.h, model/sampler.h are torch-free headers).
+t2m_add_test(bundle_test SOURCES bundle_test.cpp LIBS model)
+t2m_add_test(sampler_test SOURCES sampler_test.cpp LIBS model)
+# tools/convert_official.py on checkpoints written in the official layout (needs /usr/bin/python3 with
+# numpy and torch; skipped, exit 77, without them). With the t2m executable it also runs `t2m bundle check`.
+if(EXISTS /usr/bin/python3)
+  add_test(NAME convert_official_test
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/convert_official_test.py
+                   $<$<TARGET_EXISTS:t2m>:$<TARGET_FILE:t2m>>)
+  set_tests_properties(convert_official_test PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+endif()
+# The evaluation protocol (libtorch) on a tiny synthetic dataset and a random small bundle.
+if(TARGET t2m_evaluation)
+  t2m_add_test(evaluation_test SOURCES evaluation_test.cpp LIBS t2m_evaluation model ${TORCH_LIBRARIES})
+endif()
