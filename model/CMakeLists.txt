@@ -42,6 +42,8 @@ if(T2M_MODEL_SOURCES)
   # Torch headers stay out of public headers; only model/*.cpp include them.
   target_link_libraries(model PUBLIC skeleton nlohmann_json::nlohmann_json PRIVATE ${TORCH_LIBRARIES})
   target_precompile_headers(model PRIVATE <torch/torch.h>)
+  # The torch-free units of the library skip the torch header: it would triple their compile time.
+  set_source_files_properties(bundle.cpp eval_table.cpp net_config.cpp PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
   target_link_libraries(model PUBLIC safetensors)
   # SHA-256 of bundle files (model/bundle.cpp).
   find_package(OpenSSL REQUIRED)
@@ -57,6 +59,7 @@ if(TARGET model AND TARGET t2m_train_data AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}
   target_include_directories(t2m_trainer PUBLIC ${PROJECT_SOURCE_DIR})
   target_link_libraries(t2m_trainer PUBLIC model t2m_train_data PRIVATE ${TORCH_LIBRARIES} nlohmann_json::nlohmann_json)
   target_precompile_headers(t2m_trainer REUSE_FROM model)
+  set_source_files_properties(train_config.cpp PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
 endif()
 
 # `t2m eval`: the official evaluation protocol (evaluation.h) on the torch-free test-set handling.
