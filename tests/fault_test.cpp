@@ -50,7 +50,7 @@ std::string read_file(const fs::path& p) {
   return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
 }
 
-bool contains(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
+[[maybe_unused]] bool contains(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
 
 // One kind of output: `write(path, k)` writes version k; `verify(path)` returns the version a
 // file holds after checking that it is complete and consistent (throws or fails otherwise).
@@ -173,7 +173,20 @@ TEST_P(KilledWriter, LeavesOnlyCompleteFilesOrNone) {
       ASSERT_EQ(::read(ready[0], &byte, 1), 1) << "the writer failed before its first write";
     }
     ::close(ready[0]);
-    std::this_thread::sleep_for(std::chrono::milliseconds(delay));
+    if (trial % 2 == 1) {
+      // Every other trial kills the moment the child's temporary file exists, so a kill inside a
+      // write is certain even where formatting dominates (sanitizer builds) and the window is short.
+      const std::string prefix = std::string(".") + kind.file + ".tmp." + std::to_string(pid) + ".";
+      const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+      bool seen = false;
+      while (!seen && std::chrono::steady_clock::now() < give_up) {
+        std::error_code ec;
+        for (const auto& e : fs::directory_iterator(dir, ec))
+          if (e.path().filename().string().rfind(prefix, 0) == 0) seen = true;
+      }
+    } else {
+      std::this_thread::sleep_for(std::chrono::milliseconds(delay));
+    }
     ASSERT_EQ(::kill(pid, SIGKILL), 0);
     int status = 0;
     ASSERT_EQ(::waitpid(pid, &status, 0), pid);
