@@ -21,7 +21,10 @@ if [ -f "$bundle/bundle.json" ]; then
   "$t2m" bundle check "$bundle"
   "$t2m" length --bundle "$bundle" --text "$text"
   "$t2m" sample --bundle "$bundle" --text "$text" -n 4 --seed 7 --out "$out/sample"
-  "$t2m" render --motion "$out"/sample/*_joints.npy --caption "$text" --keyframes 8 --out "$out/sample.png"
+  motions=("$out"/sample/*_joints.npy)
+  captions=()
+  for m in "${motions[@]}"; do captions+=("$text ($(basename "$m" _joints.npy), seed 7)"); done
+  "$t2m" render --motion "${motions[@]}" --caption "${captions[@]}" --keyframes 8 --out "$out/sample.png"
   echo "main job: 4 samples of \"$text\" in $out/sample, figure $out/sample.png"
   exit 0
 fi
