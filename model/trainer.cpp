@@ -1021,15 +1021,6 @@ namespace {
 
 TensorMap model_tensors(const Checkpoint& c) { return with_prefix(c.tensors, "model."); }
 
-std::string utc_now() {
-  const std::time_t t = std::time(nullptr);
-  std::tm tm{};
-  gmtime_r(&t, &tm);
-  char buf[32];
-  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
-  return buf;
-}
-
 }  // namespace
 
 fs::path write_trained_bundle(const TrainOptions& options) {
@@ -1077,7 +1068,7 @@ fs::path write_trained_bundle(const TrainOptions& options) {
   info.provenance.data = fs::absolute(options.data).lexically_normal().string();
   info.provenance.commands = options.command;
   info.provenance.code_version = "t2m-studio";
-  info.provenance.created = utc_now();
+  // provenance.created is left empty: write_bundle stamps the time of writing.
   info.provenance.training_time_s = seconds;
   info.provenance.extra_json = json{{"train_config", json::parse(config_to_json(cfg))}}.dump();
   safetensors::Writer writer;
