@@ -14,14 +14,15 @@ PACKAGES=(
   assimp-testmodels
   fonts-dejavu-core xvfb
   clang libclang-rt-14-dev
+  # Not used by the product: tools/convert_official.py needs numpy, and its test writes official-layout
+  # checkpoints with Python torch (the test skips without them).
+  python3-numpy python3-torch
 )
-# Optional: only tools/convert_official.py needs Python torch.
-OPTIONAL_PACKAGES=(python3-torch python3-numpy)
 
 if [ "$(id -u)" -ne 0 ]; then SUDO=sudo; else SUDO=; fi
 
 missing=()
-for p in "${PACKAGES[@]}" ${T2M_WITH_PYTHON:+"${OPTIONAL_PACKAGES[@]}"}; do
+for p in "${PACKAGES[@]}"; do
   if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
     missing+=("$p")
   fi
