@@ -9,6 +9,8 @@
 #include <vector>
 
 #include <gtest/gtest.h>
+
+#include "expect_error.h"
 #include <unistd.h>
 #include <zlib.h>
 
@@ -80,16 +82,9 @@ std::string with_motion(const std::string& frames_header, const std::string& row
   return kHierarchy + "MOTION\n" + frames_header + "Frame Time: 0.05\n" + rows;  // rows start on line 19
 }
 
-void expect_error(const std::function<void()>& fn, const fs::path& path, const std::vector<std::string>& parts) {
-  try {
-    fn();
-    ADD_FAILURE() << "no error for " << path;
-  } catch (const t2m::Error& e) {
-    const std::string msg = e.what();
-    EXPECT_NE(msg.find(path.string()), std::string::npos) << "message does not name the file: " << msg;
-    for (const std::string& part : parts)
-      EXPECT_NE(msg.find(part), std::string::npos) << "message lacks '" << part << "': " << msg;
-  }
+void expect_error(const std::function<void()>& fn, const fs::path& path, std::vector<std::string> parts) {
+  parts.insert(parts.begin(), path.string());
+  t2m::test::expect_error_with(fn, parts);
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -13,6 +13,8 @@
 #include <vector>
 
 #include <gtest/gtest.h>
+
+#include "expect_error.h"
 #include <unistd.h>
 
 #include "shared_data.h"
@@ -86,14 +88,7 @@ t2m::JointMotion posed(const std::vector<std::vector<glm::quat>>& frames, float 
 std::vector<glm::quat> rest() { return std::vector<glm::quat>(22, glm::quat(1, 0, 0, 0)); }
 
 void expect_error(const std::function<void()>& fn, const fs::path& path, const std::string& problem) {
-  try {
-    fn();
-    ADD_FAILURE() << "no error for " << path << " (expected '" << problem << "')";
-  } catch (const t2m::Error& e) {
-    const std::string msg = e.what();
-    EXPECT_NE(msg.find(path.string()), std::string::npos) << "message does not name the file: " << msg;
-    EXPECT_NE(msg.find(problem), std::string::npos) << "message lacks '" << problem << "': " << msg;
-  }
+  t2m::test::expect_error_with(fn, {path.string(), problem});
 }
 
 // ---------------------------------------------------------------------------------------------

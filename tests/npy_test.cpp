@@ -11,6 +11,8 @@
 #include <vector>
 
 #include <gtest/gtest.h>
+
+#include "expect_error.h"
 #include <unistd.h>
 
 #include "shared_data.h"
@@ -69,14 +71,7 @@ std::string dict(const std::string& descr, const std::string& shape, const char*
 }
 
 void expect_error(const std::function<void()>& fn, const fs::path& path, const std::string& problem) {
-  try {
-    fn();
-    ADD_FAILURE() << "no error for " << path << " (expected '" << problem << "')";
-  } catch (const t2m::Error& e) {
-    const std::string msg = e.what();
-    EXPECT_NE(msg.find(path.string()), std::string::npos) << "message does not name the file: " << msg;
-    EXPECT_NE(msg.find(problem), std::string::npos) << "message does not say '" << problem << "': " << msg;
-  }
+  t2m::test::expect_error_with(fn, {path.string(), problem});
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -8,6 +8,8 @@
 #include <gif_lib.h>
 #include <glm/geometric.hpp>
 #include <gtest/gtest.h>
+
+#include "expect_error.h"
 #include <unistd.h>
 
 #include "render/gif.h"
@@ -37,14 +39,7 @@ class RenderInputs : public ::testing::Test {
 };
 
 void expect_error(const std::function<void()>& fn, const std::string& names, const std::string& problem) {
-  try {
-    fn();
-    ADD_FAILURE() << "no error (expected '" << problem << "')";
-  } catch (const Error& e) {
-    const std::string msg = e.what();
-    EXPECT_NE(msg.find(names), std::string::npos) << "message does not name '" << names << "': " << msg;
-    EXPECT_NE(msg.find(problem), std::string::npos) << "message does not say '" << problem << "': " << msg;
-  }
+  t2m::test::expect_error_with(fn, {names, problem});
 }
 
 }  // namespace
