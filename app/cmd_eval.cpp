@@ -7,10 +7,12 @@
 #include <memory>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "app/bundle_option.h"
 #include "app/commands.h"
 #include "model/bundle.h"
+#include "model/bundle_metrics.h"
 #include "model/eval_table.h"
 #include "model/evaluation.h"
 #include "skeleton/error.h"
@@ -27,6 +29,7 @@ struct EvalOptions {
   std::string json;
   bool real_length = false;
   bool markdown = false;
+  bool record = false;
   int generation_batch = eval::kDefaultGenerationBatch;
   eval::EvalSettings settings;
 };
@@ -70,6 +73,14 @@ void run_eval(const EvalOptions& o) {
     metrics::write_eval_table_json(r.table, o.json);
     std::fprintf(stderr, "t2m eval: wrote %s\n", o.json.c_str());
   }
+  if (o.record) {
+    const std::string note = "t2m eval on " + r.table.dataset + ", the bundle's own evaluator, seed " +
+                             std::to_string(o.settings.seed) + ", " + std::to_string(o.settings.threads) + " threads" +
+                             (o.real_length ? ", real lengths" : ", sampled lengths");
+    const std::vector<bundle::Metric> recorded = bundle::metrics_from_table(r.table, eval::kTestSplit, note);
+    bundle::record_metrics(b.dir, recorded);
+    std::fprintf(stderr, "t2m eval: recorded %zu metrics in %s\n", recorded.size(), (b.dir / bundle::kJsonFile).c_str());
+  }
 }
 
 }  // namespace
@@ -90,6 +101,7 @@ void add_eval_command(CLI::App& root) {
       ->capture_default_str();
   cmd->add_option("--seed", o->settings.seed, "Seed of every random draw")->capture_default_str();
   cmd->add_flag("--markdown", o->markdown, "Print the table as GitHub Markdown (for a README)");
+  cmd->add_flag("--record", o->record, "Write the table into the bundle's bundle.json metrics (replacing them)");
   // The protocol's sizes, for test sets too small for them (the defaults are the official ones).
   cmd->add_option("--diversity-times", o->settings.diversity_times, "Pairs for Diversity")->capture_default_str();
   cmd->add_option("--mm-samples", o->settings.mm_samples, "Texts for MultiModality")->capture_default_str();

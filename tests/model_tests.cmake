@@ -21,6 +21,7 @@ if(TARGET t2m_trainer)
 endif()
 # Model bundles and sampling (model/bundle.h, model/sampler.h are torch-free headers).
 t2m_add_test(bundle_test SOURCES bundle_test.cpp LIBS model)
+t2m_add_test(bundle_metrics_test SOURCES bundle_metrics_test.cpp LIBS model)
 t2m_add_test(sampler_test SOURCES sampler_test.cpp LIBS model)
 # tools/convert_official.py on checkpoints written in the official layout (needs /usr/bin/python3 with
 # numpy and torch; skipped, exit 77, without them). With the t2m executable it also runs `t2m bundle check`.
