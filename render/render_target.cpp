@@ -103,6 +103,17 @@ Image RenderTarget::read() {
 void RenderTarget::blit_to_default() {
   const glm::ivec2 rs = render_size();
   glDisable(GL_SCISSOR_TEST);
+  if (scale_ == 1 && direct_blit_) {
+    // One pass: resolve straight into the window. GL allows it only when the default framebuffer has
+    // the same format (OSMesa's RGBA8 has); otherwise fall back to the two-step path for good.
+    glBindFramebuffer(GL_READ_FRAMEBUFFER, draw_fbo_);
+    glBindFramebuffer(GL_DRAW_FRAMEBUFFER, 0);
+    glBlitFramebuffer(0, 0, rs.x, rs.y, 0, 0, size_.x, size_.y, GL_COLOR_BUFFER_BIT, GL_NEAREST);
+    const bool ok = glGetError() == GL_NO_ERROR;
+    glBindFramebuffer(GL_FRAMEBUFFER, 0);
+    if (ok) return;
+    direct_blit_ = false;
+  }
   glBindFramebuffer(GL_READ_FRAMEBUFFER, draw_fbo_);
   glBindFramebuffer(GL_DRAW_FRAMEBUFFER, resolve_fbo_);
   glBlitFramebuffer(0, 0, rs.x, rs.y, 0, 0, rs.x, rs.y, GL_COLOR_BUFFER_BIT, GL_NEAREST);

@@ -47,6 +47,7 @@ class RenderTarget {
   int scale_ = 1;
   unsigned draw_fbo_ = 0, color_rb_ = 0, depth_rb_ = 0;
   unsigned resolve_fbo_ = 0, resolve_rb_ = 0;
+  bool direct_blit_ = true;  // false once the driver refused a one-pass resolve into the window
 };
 
 }  // namespace t2m::render

@@ -14,37 +14,73 @@
 namespace t2m::render {
 namespace {
 
-constexpr int kSlices = 14;   // around a capsule (llvmpipe pays per vertex: keep it lean)
-constexpr int kStacks = 4;    // per hemisphere
+// llvmpipe pays per triangle (and four times over with 4x MSAA), so each body part gets the mesh it
+// needs: spheres with few slices when small on screen, bones as open cylinders when their ends sit
+// inside the joint spheres, full capsules only when the caps would show.
+constexpr int kCapsuleSlices = 14;     // around a capsule with visible caps
+constexpr int kCapsuleStacks = 4;      // per hemisphere
+constexpr int kCylinderSlices = 10;    // the silhouette is straight: slices only shape the shading
+constexpr int kCoarseSphereSlices = 10, kCoarseSphereStacks = 5;
+constexpr int kFineSphereSlices = 20, kFineSphereStacks = 10;
+constexpr float kFineSpherePixels = 9.0f;  // projected radius from which a sphere gets the fine mesh
 
 struct CapsuleVertex {
   glm::vec3 dir;
   float end;
 };
 
-// A unit capsule as rings from the a-pole to the b-pole; the two equator rings (end 0 and end 1)
-// make the cylinder, so any bone length uses the same mesh.
-void build_capsule(std::vector<CapsuleVertex>& vertices, std::vector<unsigned>& indices) {
+struct Ring {
+  float latitude;  // -pi/2 (the a-pole) .. pi/2 (the b-pole)
+  float end;       // 0: around end a, 1: around end b
+};
+
+struct MeshRange {
+  std::size_t first_index = 0;
+  GLsizei count = 0;
+};
+
+// Appends rings of unit directions in the capsule frame (y along the axis), joined by triangles wound
+// counter-clockwise seen from outside (the bodies are drawn with back faces culled); rings at a pole
+// are joined by one triangle per slice instead of two.
+MeshRange add_rings(std::vector<CapsuleVertex>& vertices, std::vector<unsigned>& indices,
+                    const std::vector<Ring>& rings, int slices) {
   const float pi = static_cast<float>(M_PI);
-  int rings = 0;
-  for (int half = 0; half < 2; ++half) {
-    for (int s = 0; s <= kStacks; ++s) {
-      // half 0: latitude -90..0 (end a); half 1: 0..90 (end b)
-      const float lat = half == 0 ? -pi / 2 + pi / 2 * s / kStacks : pi / 2 * s / kStacks;
-      for (int k = 0; k <= kSlices; ++k) {
-        const float lon = 2.0f * pi * k / kSlices;
-        vertices.push_back({{std::cos(lat) * std::cos(lon), std::sin(lat), std::cos(lat) * std::sin(lon)},
-                            static_cast<float>(half)});
-      }
-      ++rings;
+  MeshRange range{indices.size(), 0};
+  const unsigned base = static_cast<unsigned>(vertices.size());
+  for (const Ring& ring : rings)
+    for (int k = 0; k <= slices; ++k) {
+      const float lon = 2.0f * pi * k / slices;
+      vertices.push_back({{std::cos(ring.latitude) * std::cos(lon), std::sin(ring.latitude),
+                           std::cos(ring.latitude) * std::sin(lon)},
+                          ring.end});
     }
-  }
-  const int row = kSlices + 1;
-  for (int r = 0; r + 1 < rings; ++r)
-    for (int k = 0; k < kSlices; ++k) {
-      const unsigned a = r * row + k, b = a + 1, c = a + row, d = c + 1;
-      indices.insert(indices.end(), {a, c, b, b, c, d});
+  const unsigned row = static_cast<unsigned>(slices + 1);
+  auto is_pole = [&](std::size_t r) { return std::abs(std::abs(rings[r].latitude) - pi / 2) < 1e-4f; };
+  for (std::size_t r = 0; r + 1 < rings.size(); ++r)
+    for (int k = 0; k < slices; ++k) {
+      const unsigned a = base + static_cast<unsigned>(r) * row + k, b = a + 1, c = a + row, d = c + 1;
+      if (!is_pole(r)) indices.insert(indices.end(), {a, c, b});
+      if (!is_pole(r + 1)) indices.insert(indices.end(), {b, c, d});
     }
+  range.count = static_cast<GLsizei>(indices.size() - range.first_index);
+  return range;
+}
+
+// A unit capsule: the a-hemisphere, then the b-hemisphere; the two equator rings (end 0 and end 1)
+// make the cylinder, so any bone length uses the same mesh.
+std::vector<Ring> capsule_rings() {
+  const float pi = static_cast<float>(M_PI);
+  std::vector<Ring> rings;
+  for (int s = 0; s <= kCapsuleStacks; ++s) rings.push_back({-pi / 2 + pi / 2 * s / kCapsuleStacks, 0.0f});
+  for (int s = 0; s <= kCapsuleStacks; ++s) rings.push_back({pi / 2 * s / kCapsuleStacks, 1.0f});
+  return rings;
+}
+
+std::vector<Ring> sphere_rings(int stacks) {
+  const float pi = static_cast<float>(M_PI);
+  std::vector<Ring> rings;
+  for (int s = 0; s <= stacks; ++s) rings.push_back({-pi / 2 + pi * s / stacks, 0.0f});
+  return rings;
 }
 
 void float_attrib(GLuint index, int size, std::size_t stride, std::size_t offset, bool instanced) {
@@ -68,7 +104,10 @@ struct SceneRenderer::Impl {
   ShaderProgram disc{"disc.vert", "disc.frag"};
   ShaderProgram ribbon{"ribbon.vert", "ribbon.frag"};
   GLuint capsule_vao = 0, capsule_vbo = 0, capsule_ibo = 0, capsule_instances = 0;
-  GLsizei capsule_index_count = 0;
+  MeshRange capsule_mesh, cylinder_mesh, coarse_sphere_mesh, fine_sphere_mesh;
+  // Per-frame scratch: the instances regrouped by mesh (kept to reuse their storage).
+  std::vector<Capsule> grouped;
+  std::vector<Capsule> groups[4];
   GLuint quad_vbo = 0;
   GLuint floor_vao = 0;
   GLuint disc_vao = 0, disc_instances = 0;
@@ -77,8 +116,10 @@ struct SceneRenderer::Impl {
   Impl() {
     std::vector<CapsuleVertex> vertices;
     std::vector<unsigned> indices;
-    build_capsule(vertices, indices);
-    capsule_index_count = static_cast<GLsizei>(indices.size());
+    capsule_mesh = add_rings(vertices, indices, capsule_rings(), kCapsuleSlices);
+    cylinder_mesh = add_rings(vertices, indices, {{0.0f, 0.0f}, {0.0f, 1.0f}}, kCylinderSlices);
+    coarse_sphere_mesh = add_rings(vertices, indices, sphere_rings(kCoarseSphereStacks), kCoarseSphereSlices);
+    fine_sphere_mesh = add_rings(vertices, indices, sphere_rings(kFineSphereStacks), kFineSphereSlices);
 
     glGenVertexArrays(1, &capsule_vao);
     glBindVertexArray(capsule_vao);
@@ -93,10 +134,7 @@ struct SceneRenderer::Impl {
     glBufferData(GL_ELEMENT_ARRAY_BUFFER, static_cast<GLsizeiptr>(indices.size() * sizeof(unsigned)),
                  indices.data(), GL_STATIC_DRAW);
     glGenBuffers(1, &capsule_instances);
-    glBindBuffer(GL_ARRAY_BUFFER, capsule_instances);
-    float_attrib(2, 4, sizeof(Capsule), offsetof(Capsule, a), true);  // a + radius
-    float_attrib(3, 4, sizeof(Capsule), offsetof(Capsule, b), true);  // b + pad
-    float_attrib(4, 4, sizeof(Capsule), offsetof(Capsule, color), true);
+    point_instances(0);
 
     const float quad[] = {-1, -1, 1, -1, 1, 1, -1, -1, 1, 1, -1, 1};
     glGenBuffers(1, &quad_vbo);
@@ -135,12 +173,45 @@ struct SceneRenderer::Impl {
     glDeleteBuffers(6, buffers);
   }
 
-  void draw_capsules(const std::vector<Capsule>& capsules) {
+  void point_instances(std::size_t first) {
+    const std::size_t base = first * sizeof(Capsule);
+    glBindBuffer(GL_ARRAY_BUFFER, capsule_instances);
+    float_attrib(2, 4, sizeof(Capsule), base + offsetof(Capsule, a), true);  // a + radius
+    float_attrib(3, 4, sizeof(Capsule), base + offsetof(Capsule, b), true);  // b + open_ends
+    float_attrib(4, 4, sizeof(Capsule), base + offsetof(Capsule, color), true);
+  }
+
+  // Sorts the instances by mesh (spheres small and large on screen, open bones, capped bones), uploads
+  // them once and draws each group instanced. `pixels_per_metre` is the scale at unit view depth.
+  void draw_capsules(const std::vector<Capsule>& capsules, glm::vec3 eye, glm::vec3 forward, float pixels_per_metre) {
     if (capsules.empty()) return;
+    for (auto& g : groups) g.clear();
+    for (const Capsule& c : capsules) {
+      int group;
+      if (c.a == c.b) {
+        const float depth = glm::dot(c.a - eye, forward);
+        const bool small = depth > 1e-3f && c.radius * pixels_per_metre / depth < kFineSpherePixels;
+        group = small ? 0 : 1;
+      } else {
+        group = c.open_ends > 0.5f ? 2 : 3;
+      }
+      groups[group].push_back(c);
+    }
+    grouped.clear();
+    for (const auto& g : groups) grouped.insert(grouped.end(), g.begin(), g.end());
     glBindVertexArray(capsule_vao);
-    upload(capsule_instances, capsules);
-    glDrawElementsInstanced(GL_TRIANGLES, capsule_index_count, GL_UNSIGNED_INT, nullptr,
-                            static_cast<GLsizei>(capsules.size()));
+    upload(capsule_instances, grouped);
+    const MeshRange* meshes[4] = {&coarse_sphere_mesh, &fine_sphere_mesh, &cylinder_mesh, &capsule_mesh};
+    std::size_t first = 0;
+    for (int g = 0; g < 4; ++g) {
+      const std::size_t n = groups[g].size();
+      if (n == 0) continue;
+      point_instances(first);
+      glDrawElementsInstanced(GL_TRIANGLES, meshes[g]->count, GL_UNSIGNED_INT,
+                              reinterpret_cast<const void*>(meshes[g]->first_index * sizeof(unsigned)),
+                              static_cast<GLsizei>(n));
+      first += n;
+    }
   }
 };
 
@@ -222,13 +293,20 @@ void SceneRenderer::draw(const SceneDraw& scene, const Camera& camera, glm::ivec
   r.body.set("u_light_dir", glm::normalize(-0.45f * cam_r + 0.8f * cam_u - 0.55f * cam_f + glm::vec3(0, 0.3f, 0)));
   r.body.set("u_fill_dir", glm::normalize(0.8f * cam_r + 0.1f * cam_u - 0.5f * cam_f));
   r.body.set("u_floor_y", scene.floor.center.y);
-  r.draw_capsules(scene.capsules);
+  // Every body mesh is closed (open cylinders end inside spheres): back faces never show.
+  glEnable(GL_CULL_FACE);
+  glCullFace(GL_BACK);
+  glFrontFace(GL_CCW);
+  const float pixels_per_metre =
+      static_cast<float>(vp[3]) / (2.0f * std::tan(camera.fov_y * 0.5f));
+  r.draw_capsules(scene.capsules, eye, cam_f, pixels_per_metre);
   if (!scene.ghosts.empty()) {
     glEnable(GL_BLEND);
     glBlendFuncSeparate(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA, GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
-    r.draw_capsules(scene.ghosts);
+    r.draw_capsules(scene.ghosts, eye, cam_f, pixels_per_metre);
     glDisable(GL_BLEND);
   }
+  glDisable(GL_CULL_FACE);
   glBindVertexArray(0);
   check_gl("drawing the scene");
 }

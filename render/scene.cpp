@@ -13,6 +13,9 @@ namespace {
 
 constexpr float kFloorLift = 0.002f;   // keeps floor decals above the floor plane in depth
 constexpr int kSpineChain = 2;         // chain order of paramUtil: right leg, left leg, spine, right arm, left arm
+// A bone may drop its caps when it is this much thinner than the joint spheres at its ends: the caps
+// then lie inside the spheres' coarsest tessellation (inscribed radius ~0.85 of the sphere's).
+constexpr float kHiddenCapRatio = 0.8f;
 
 glm::vec4 styled(glm::vec4 c, const PoseStyle& style) {
   glm::vec3 rgb = glm::mix(glm::vec3(c), glm::vec3(1.0f), style.lighten);
@@ -53,11 +56,13 @@ glm::vec4 joint_color(const SkeletonDef& skeleton, int joint) {
 void add_pose(SceneDraw& scene, const SkeletonDef& skeleton, const glm::vec3* joints, const PoseStyle& style) {
   std::vector<Capsule>& out = style.alpha < 0.999f ? scene.ghosts : scene.capsules;
   const int head = head_joint(skeleton);
+  const float open_ends =
+      style.bone_radius <= kHiddenCapRatio * std::min(style.joint_radius, style.head_radius) ? 1.0f : 0.0f;
   for (int j = 0; j < skeleton.num_joints; ++j) {
     const glm::vec3 p = joints[j] + style.offset;
     const glm::vec4 color = styled(joint_color(skeleton, j), style);
     const int parent = skeleton.parents[j];
-    if (parent >= 0) out.push_back({joints[parent] + style.offset, style.bone_radius, p, 0.0f, color});
+    if (parent >= 0) out.push_back({joints[parent] + style.offset, style.bone_radius, p, open_ends, color});
     const float r = j == head ? style.head_radius : style.joint_radius;
     const glm::vec4 joint_tone = j == head ? color : glm::vec4(glm::mix(glm::vec3(color), glm::vec3(1.0f), 0.12f), color.a);
     out.push_back({p, r, p, 0.0f, joint_tone});

@@ -23,7 +23,9 @@ struct Capsule {
   glm::vec3 a{0.0f};
   float radius = 0.0f;
   glm::vec3 b{0.0f};
-  float pad = 0.0f;
+  // 1: both ends lie inside larger joint spheres, so the renderer may draw an open cylinder (a fraction
+  // of a capsule's triangles); 0: draw the rounded caps.
+  float open_ends = 0.0f;
   glm::vec4 color{1.0f};
 };
 

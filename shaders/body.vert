@@ -12,7 +12,7 @@ uniform mat4 u_view_proj;
 
 out vec3 v_normal;
 out vec3 v_position;
-out vec4 v_color;
+out vec4 v_color;  // rgb in linear space (converted here: it is constant over an instance)
 
 void main() {
   vec3 a = i_a_radius.xyz;
@@ -28,6 +28,6 @@ void main() {
   vec3 p = mix(a, b, a_end) + radius * n;
   v_normal = n;
   v_position = p;
-  v_color = i_color;
+  v_color = vec4(pow(i_color.rgb, vec3(2.2)), i_color.a);
   gl_Position = u_view_proj * vec4(p, 1.0);
 }

@@ -171,6 +171,36 @@ TEST(RenderScene, PoseHasABoneAndASpherePerJointColouredByChain) {
   EXPECT_EQ(scene.ghosts.size(), 43u);
 }
 
+// Bones thinner than the joint spheres hide their ends inside them, so the renderer may draw them as
+// open cylinders; a bone as thick as the joints (or thicker) keeps its rounded caps.
+TEST(RenderScene, BonesOpenTheirEndsOnlyWhenTheJointSpheresCoverThem) {
+  const JointMotion m = standing(1);
+  const auto& s = t2m_skeleton();
+  struct Case {
+    float bone, joint, head;
+    float open;
+  };
+  for (const Case& c : {Case{0.026f, 0.034f, 0.075f, 1.0f},    // the default style
+                        Case{0.027f, 0.034f, 0.075f, 1.0f},    // 0.794 of the joint: still covered
+                        Case{0.028f, 0.034f, 0.075f, 0.0f},    // 0.82: the caps would show
+                        Case{0.05f, 0.034f, 0.075f, 0.0f},     // thicker than the joints
+                        Case{0.026f, 0.034f, 0.02f, 0.0f}}) {  // a small head would show the neck's end: all capped
+    PoseStyle style;
+    style.bone_radius = c.bone;
+    style.joint_radius = c.joint;
+    style.head_radius = c.head;
+    SceneDraw scene;
+    add_pose(scene, s, m.frame(0), style);
+    for (const Capsule& cap : scene.capsules) {
+      if (cap.a == cap.b) {
+        EXPECT_EQ(cap.open_ends, 0.0f) << "a sphere has no ends";
+      } else {
+        EXPECT_EQ(cap.open_ends, c.open) << "bone radius " << c.bone << ", joints " << c.joint << ", head " << c.head;
+      }
+    }
+  }
+}
+
 TEST(RenderScene, PoseAtInterpolatesAndClamps) {
   JointMotion m = standing(3);
   for (int j = 0; j < 22; ++j) m.at(2, j).x += 1.0f;

@@ -192,6 +192,40 @@ TEST(RenderGl, TPoseBodyPixelsAreWhereJointsProject) {
   }
 }
 
+// Thick bones keep their caps (the full capsule mesh) and large spheres get the fine mesh: both
+// paths must still put the body where the joints project.
+TEST(RenderGl, ThickBonesAndCloseUpsAreWhereJointsProject) {
+  const JointMotion m = t_pose();
+  MotionTrack t = track_of(m);
+  SceneOptions o = plain();
+  o.pose.bone_radius = 0.05f;  // thicker than the joint spheres: capped bones
+  SceneDraw with, without;
+  add_track_frame(with, t, 0.0f, o);
+  ASSERT_EQ(with.capsules[0].open_ends, 0.0f);
+  for (glm::ivec2 size : {glm::ivec2{160, 120}, glm::ivec2{640, 480}}) {  // small and large on screen
+    Camera cam;
+    cam.set_preset(ViewPreset::ThreeQuarter);
+    cam.frame_points(track_points(t, 0, 0), static_cast<float>(size.x) / size.y);
+    const Image a = render_scene(with, cam, size), b = render_scene(without, cam, size);
+    const auto mask = difference_mask(a, b);
+    for (int j = 0; j < m.num_joints; ++j) {
+      glm::vec2 px;
+      ASSERT_TRUE(project_to_pixel(cam, m.at(0, j), size.x, size.y, px));
+      EXPECT_TRUE(mask_near(mask, size.x, size.y, px, 2)) << size.x << "x" << size.y << ": joint " << j;
+    }
+    // Mid-bone too: the thick cylinder covers the point halfway along the left forearm.
+    glm::vec2 mid;
+    ASSERT_TRUE(project_to_pixel(cam, 0.5f * (m.at(0, 18) + m.at(0, 20)), size.x, size.y, mid));
+    EXPECT_TRUE(mask_near(mask, size.x, size.y, mid, 1));
+  }
+  keep(render_scene(with, [&] {
+         Camera cam;
+         cam.set_preset(ViewPreset::ThreeQuarter);
+         cam.frame_points(track_points(t, 0, 0), 640.0f / 480.0f);
+         return cam;
+       }(), {640, 480}), "tpose_thick_bones.png");
+}
+
 TEST(RenderGl, LeftAndRightChainsHaveTheirColours) {
   const JointMotion m = t_pose();
   Camera cam;
