@@ -1,4 +1,5 @@
-// t2m motion convert|info: moving motions between HumanML3D features, joint positions and BVH.
+// t2m motion convert|info|describe: moving motions between HumanML3D features, joint positions and BVH,
+// and measuring what they do (skeleton/motion_descriptors.h).
 #include <algorithm>
 #include <cmath>
 #include <atomic>
@@ -13,6 +14,7 @@
 #include "skeleton/atomic_file.h"
 #include "skeleton/error.h"
 #include "skeleton/features.h"
+#include "skeleton/motion_descriptors.h"
 #include "skeleton/motion_file.h"
 #include "skeleton/progress.h"
 
@@ -134,6 +136,70 @@ void print_info(const std::string& path) {
   }
 }
 
+// A JSON string literal (file names may hold quotes, backslashes or control characters).
+std::string json_string(const std::string& s) {
+  std::string out = "\"";
+  for (const unsigned char c : s) {
+    if (c == '"' || c == '\\') {
+      out += '\\';
+      out += static_cast<char>(c);
+    } else if (c < 0x20) {
+      char buf[8];
+      std::snprintf(buf, sizeof buf, "\\u%04x", c);
+      out += buf;
+    } else {
+      out += static_cast<char>(c);
+    }
+  }
+  return out + "\"";
+}
+
+std::string wrist_json(const WristDescriptors& w) {
+  char buf[320];
+  std::snprintf(buf, sizeof buf,
+                "{\"above_head_fraction\": %.4f, \"above_shoulder_fraction\": %.4f, \"height_range_m\": %.4f, "
+                "\"raised_fraction\": %.4f, \"lateral_swings\": %d, \"raised\": %s, \"waving\": %s}",
+                w.above_head_fraction, w.above_shoulder_fraction, w.height_range_m, w.raised_fraction, w.lateral_swings,
+                w.raised ? "true" : "false", w.waving ? "true" : "false");
+  return buf;
+}
+
+// One motion: descriptors and label, as a block of text or as one line of JSON (JSON Lines, so
+// that a script can read many files' results line by line).
+void describe_one(const std::string& path, bool as_json) {
+  const LoadedMotion m = load_motion(path, std::nullopt, nullptr);
+  MotionDescriptorsJob job;
+  job.joints = &m.joints;
+  job.source = path;
+  const MotionDescriptors d = job.run();
+  const char* label = action_label_name(classify_action(d));
+  if (as_json) {
+    std::printf("{\"file\": %s, \"label\": \"%s\", \"frames\": %d, \"fps\": %g, \"duration_s\": %.4f, "
+                "\"mean_speed_mps\": %.4f, \"max_speed_mps\": %.4f, \"path_length_m\": %.4f, \"forward_m\": %.4f, "
+                "\"left_m\": %.4f, \"turn_deg\": %.2f, \"left_wrist\": %s, \"right_wrist\": %s, "
+                "\"airborne_fraction\": %.4f, \"cadence_spm\": %.2f}\n",
+                json_string(path).c_str(), label, d.frames, static_cast<double>(d.fps), d.duration_s, d.mean_speed_mps,
+                d.max_speed_mps, d.path_length_m, d.forward_m, d.left_m, d.turn_deg, wrist_json(d.left_wrist).c_str(),
+                wrist_json(d.right_wrist).c_str(), d.airborne_fraction, d.cadence_spm);
+    return;
+  }
+  std::printf("file:      %s\n", path.c_str());
+  std::printf("label:     %s\n", label);
+  std::printf("frames:    %d at %g fps = %.2f s\n", d.frames, static_cast<double>(d.fps), d.duration_s);
+  std::printf("speed:     mean %.2f m/s, max %.2f m/s; path %.2f m\n", d.mean_speed_mps, d.max_speed_mps,
+              d.path_length_m);
+  std::printf("travel:    %.2f m forward, %.2f m left (initial facing); turned %+.1f deg (+ = left)\n", d.forward_m,
+              d.left_m, d.turn_deg);
+  for (const auto& [name, w] : {std::pair<const char*, const WristDescriptors&>{"left", d.left_wrist},
+                                std::pair<const char*, const WristDescriptors&>{"right", d.right_wrist}})
+    std::printf("%-5s hand: above head %.0f %%, above shoulder %.0f %%, lifted %.0f %%, height range %.2f m, %d swings%s%s\n",
+                name, 100.0 * w.above_head_fraction, 100.0 * w.above_shoulder_fraction, 100.0 * w.raised_fraction,
+                w.height_range_m,
+                w.lateral_swings, w.raised ? ", raised" : "", w.waving ? ", waving" : "");
+  std::printf("feet:      both off the ground %.0f %% of frames, %.0f steps/min\n", 100.0 * d.airborne_fraction,
+              d.cadence_spm);
+}
+
 }  // namespace
 
 void add_motion_commands(CLI::App& root) {
@@ -169,6 +235,31 @@ void add_motion_commands(CLI::App& root) {
   auto* info = motion->add_subcommand("info", "Shape, frames, seconds and foot-contact ratio of a motion file");
   info->add_option("FILE", info_path, "features or joints .npy, or .bvh / .bvh.gz")->required();
   info->callback([] { print_info(info_path); });
+
+  static std::vector<std::string> describe_paths;
+  static bool describe_json = false;
+  auto* describe = motion->add_subcommand(
+      "describe",
+      "Measure what motions do: pelvis speed, path, net travel in the initial facing, turn (+ = left),\n"
+      "hands above head/shoulder and their side-to-side swings, feet off the ground, cadence; and the\n"
+      "coarse action label (stand, walk, run, turn-left|right, walk-back|left|right, wave-|raise-\n"
+      "left|right|both). Needs the 22-joint t2m skeleton. A file that cannot be read is reported and\n"
+      "skipped (exit status 1).");
+  describe->add_option("FILE", describe_paths, "features or joints .npy, or .bvh / .bvh.gz")->required();
+  describe->add_flag("--json", describe_json, "One JSON object per file and line");
+  describe->callback([] {
+    int failed = 0;
+    for (const std::string& path : describe_paths) {
+      try {
+        describe_one(path, describe_json);
+      } catch (const Error& e) {
+        std::fprintf(stderr, "t2m: error: %s\n", e.what());
+        ++failed;
+      }
+      std::fflush(stdout);
+    }
+    if (failed > 0) throw CLI::RuntimeError(1);
+  });
 }
 
 }  // namespace t2m::app

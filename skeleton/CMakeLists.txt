@@ -10,6 +10,7 @@ add_library(skeleton STATIC
   bvh_writer.cpp
   progress.cpp
   motion_file.cpp
+  motion_descriptors.cpp
 )
 target_include_directories(skeleton PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(skeleton PUBLIC glm::glm ZLIB::ZLIB)
