@@ -5,6 +5,8 @@ t2m_add_bench(text_bench SOURCES text_bench.cpp LIBS t2m_text)
 # Torch's imported targets are directory-scoped: find it here for the torch-including programs.
 find_package(Torch REQUIRED)
 t2m_add_bench(model_bench SOURCES model_bench.cpp LIBS model ${TORCH_LIBRARIES})
+# The bundled model (assets/default) is looked up in the source tree.
+target_compile_definitions(model_bench PRIVATE T2M_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 if(TARGET t2m_trainer)
   t2m_add_bench(train_bench SOURCES train_bench.cpp LIBS t2m_trainer)
 endif()

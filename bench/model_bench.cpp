@@ -1,23 +1,182 @@
-// One whole text-to-motion generation (CompTrainerV6.generate: text encoder, 49 prior/attention/
-// generator steps, snippet decoder) at the released t2m sizes with randomly initialised weights,
-// 196 frames, a 12-token caption, batch 1 and 4, on 1 and 2 torch threads. Medians via repetitions.
+// Text-to-motion generation as users get it (model/sampler.h: tokens -> text encoder -> 49
+// prior/attention/generator steps -> snippet decoder -> de-normalised features -> joints), 196 frames:
+//   BM_Sample/.../batch:1   the time per sentence as the MLD paper defines AITS (batch 1, model
+//                            loaded, text encoding included; a 196-frame target instead of a sampled
+//                            length, so the estimator is skipped)
+//   BM_Sample/.../batch:4   4 samples of 196 frames in one call
+// for the official t2m sizes with random (official-init) weights, in fp32 and bf16, and for the
+// bundled model (assets/default, or $T2M_BUNDLE; skipped with a message when absent).
+//   BM_GenerateLoop          T2MGenerator::generate alone (the fast step loop)
+//   BM_GenerateModules       the module-by-module loop it replaced (the official calls): before/after
+//   BM_LoadSampler           load_bundle + Sampler construction (weights mapped, copied once)
+//   BM_LoadBundle            load_bundle alone (checksums, finite scan, expected names and shapes)
+//   BM_LoadSamplerBefore     the loading it replaced (all parts built twice, tensors copied twice)
+//   BM_Bf16Deviation         one fixed-noise generation in fp32 and bf16: max |feature| and joint
+//                            (metres) differences as counters
+// Counters: threads (the Sampler's intra-op threads), motions/s. Wall time ("Time") and the CPU time
+// of the whole process ("CPU", all threads) are both reported.
 #include <ATen/CPUGeneratorImpl.h>
-#include <ATen/Parallel.h>
 #include <benchmark/benchmark.h>
+#include <unistd.h>
 
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <thread>
+
+#include <glm/geometric.hpp>
+
+#include "model/bundle.h"
+#include "model/safetensors_torch.h"
+#include "model/sampler.h"
 #include "model/t2m_nets.h"
 
 namespace {
 
-constexpr std::int64_t kFrames = 196;
-constexpr std::int64_t kTokens = 12;
-constexpr std::uint64_t kSeed = 2022;
+namespace fs = std::filesystem;
+using namespace t2m;
 
-t2m::nets::T2MGenerator& shared_generator() {
-  static t2m::nets::T2MGenerator generator = [] {
-    t2m::nets::T2MGenerator g(t2m::nets::NetConfig::t2m());
+constexpr int kFrames = 196;
+constexpr std::uint64_t kSeed = 2022;
+constexpr const char* kCaption = "a person walks forward and turns left";
+const std::vector<std::string> kTokens = {"a/DET", "person/NOUN", "walk/VERB", "forward/ADV",
+                                          "and/CCONJ", "turn/VERB", "left/ADV"};
+
+// The official t2m sizes, generator and length estimator, official init from a seed, written as a
+// bundle in a temporary folder (removed at exit).
+struct RandomBundle {
+  fs::path dir;
+  RandomBundle() {
+    dir = fs::temp_directory_path() / ("t2m_model_bench_" + std::to_string(::getpid()));
+    fs::remove_all(dir);
+    const nets::NetConfig config = nets::NetConfig::t2m();
+    const unsigned parts = nets::kGenerator | nets::kEstimator;
+    nets::T2MNets nets(config, parts);
+    nets.init(kSeed);
+    safetensors::Writer writer;
+    for (const auto& [name, t] : nets.state(parts)) safetensors::add_tensor(writer, name, t);
+    bundle::BundleContents c;
+    c.info = bundle::BundleInfo::t2m();
+    c.info.network = config;
+    c.info.components = {bundle::Component::Generator, bundle::Component::LengthEstimator};
+    c.info.provenance.source = "random official-init weights (bench/model_bench)";
+    c.info.provenance.data = "none (benchmark)";
+    c.info.provenance.commands = {"bench/model_bench"};
+    c.info.provenance.code_version = "bench";
+    c.mean.assign(263, 0.0f);
+    c.std.assign(263, 1.0f);
+    c.vocabulary.words = {"sos", "eos", "unk", "a", "person", "walk", "forward", "and", "turn", "left"};
+    c.vocabulary.dim = static_cast<int>(config.dim_word);
+    for (std::size_t w = 0; w < c.vocabulary.words.size(); ++w)
+      for (int d = 0; d < c.vocabulary.dim; ++d) c.vocabulary.vectors.push_back(0.3f * std::sin(0.7f * (w + 1) + 0.13f * d));
+    c.info.vocabulary_size = static_cast<int>(c.vocabulary.words.size());
+    c.weights = &writer;
+    bundle::write_bundle(dir, c);
+  }
+  ~RandomBundle() {
+    std::error_code ec;
+    fs::remove_all(dir, ec);
+  }
+};
+
+const RandomBundle& random_bundle() {
+  static RandomBundle b;
+  return b;
+}
+
+fs::path bundled_model() {
+  if (const char* env = std::getenv("T2M_BUNDLE")) return env;
+  return fs::path(T2M_SOURCE_DIR) / "assets" / "default";
+}
+
+int all_threads() { return static_cast<int>(std::max(1u, std::thread::hardware_concurrency())); }
+
+// One loaded Sampler per (bundle, threads, precision), kept for the whole run (the model is loaded).
+sampler::Sampler& sampler_for(const fs::path& dir, int threads, sampler::Precision precision) {
+  static std::map<std::string, std::unique_ptr<sampler::Sampler>> cache;
+  const std::string key = dir.string() + "/" + std::to_string(threads) + "/" + sampler::precision_name(precision);
+  auto& s = cache[key];
+  if (!s) {
+    sampler::SamplerOptions o;
+    o.threads = threads;
+    o.precision = precision;
+    s = std::make_unique<sampler::Sampler>(bundle::load_bundle(dir), o);
+  }
+  return *s;
+}
+
+sampler::SampleRequest request(int n) {
+  sampler::SampleRequest r;
+  r.text = kCaption;
+  if (!fs::exists("/usr/share/wordnet")) r.tokens = kTokens;  // no WordNet: pre-tokenised (no lemmatiser)
+  r.num_samples = n;
+  r.seed = kSeed;
+  r.length = sampler::LengthSpec{kFrames, false};
+  return r;
+}
+
+void run_sampler(benchmark::State& state, const fs::path& dir) {
+  const int batch = static_cast<int>(state.range(0));
+  const int threads = state.range(1) > 0 ? static_cast<int>(state.range(1)) : all_threads();
+  const auto precision = state.range(2) ? sampler::Precision::kBf16 : sampler::Precision::kFp32;
+  sampler::Sampler& s = sampler_for(dir, threads, precision);
+  const sampler::SampleRequest r = request(batch);
+  for (auto _ : state) {
+    const sampler::SampleResult result = s.sample(r);
+    benchmark::DoNotOptimize(result.samples.back().joints.positions.data());
+  }
+  state.counters["threads"] = s.threads();
+  state.counters["motions/s"] = benchmark::Counter(static_cast<double>(batch), benchmark::Counter::kIsRate);
+  state.SetLabel(sampler::precision_name(precision));
+}
+
+// Arguments: {batch, threads (0 = all), bf16}.
+void BM_Sample_RandomT2M(benchmark::State& state) { run_sampler(state, random_bundle().dir); }
+BENCHMARK(BM_Sample_RandomT2M)
+    ->ArgNames({"batch", "threads", "bf16"})
+    ->Args({1, 0, 0})
+    ->Args({4, 0, 0})
+    ->Args({1, 1, 0})
+    ->Args({4, 1, 0})
+    ->Args({1, 0, 1})
+    ->Args({4, 0, 1})
+    ->Unit(benchmark::kMillisecond)
+    ->Repetitions(3)
+    ->ReportAggregatesOnly(true)
+    ->MeasureProcessCPUTime()
+    ->UseRealTime();
+
+void BM_Sample_Bundled(benchmark::State& state) {
+  const fs::path dir = bundled_model();
+  if (!fs::exists(dir / bundle::kJsonFile)) {
+    state.SkipWithError(("no bundled model at " + dir.string() + " (being trained; or set T2M_BUNDLE)").c_str());
+    for (auto _ : state) {
+    }
+    return;
+  }
+  run_sampler(state, dir);
+}
+BENCHMARK(BM_Sample_Bundled)
+    ->ArgNames({"batch", "threads", "bf16"})
+    ->Args({1, 0, 0})
+    ->Args({4, 0, 0})
+    ->Args({1, 0, 1})
+    ->Args({4, 0, 1})
+    ->Unit(benchmark::kMillisecond)
+    ->Repetitions(3)
+    ->ReportAggregatesOnly(true)
+    ->MeasureProcessCPUTime()
+    ->UseRealTime();
+
+// The generator alone at the official sizes (random official init), 12 tokens, fast loop vs modules.
+nets::T2MGenerator& shared_generator() {
+  static nets::T2MGenerator generator = [] {
+    nets::T2MGenerator g(nets::NetConfig::t2m());
     at::Generator gen = at::make_generator<at::CPUGeneratorImpl>(kSeed);
-    t2m::nets::init_official(*g, gen);
+    nets::init_official(*g, gen);
     g->eval();
     return g;
   }();
@@ -25,32 +184,114 @@ t2m::nets::T2MGenerator& shared_generator() {
 }
 
 // Arguments: {batch, threads}.
-void BM_Generate196Frames(benchmark::State& state) {
-  const std::int64_t batch = state.range(0);
-  at::set_num_threads(static_cast<int>(state.range(1)));
+template <bool kModules>
+void generate_loop(benchmark::State& state) {
+  const std::int64_t batch = state.range(0), tokens = 12;
+  const int threads = state.range(1) > 0 ? static_cast<int>(state.range(1)) : all_threads();
+  nets::set_num_threads(threads);
   torch::NoGradGuard no_grad;
   auto& generator = shared_generator();
   const auto& c = generator->config;
   at::Generator gen = at::make_generator<at::CPUGeneratorImpl>(kSeed);
-  const auto words = torch::randn({batch, kTokens, c.dim_word}, gen);
-  const auto pos = torch::zeros({batch, kTokens, c.dim_pos_ohot}).index_fill_(2, torch::tensor({3}), 1.0);
-  const auto cap_lens = torch::full({batch}, kTokens, torch::kInt64);
-  const auto m_lens = torch::full({batch}, kFrames, torch::kInt64);
+  const auto words = torch::randn({batch, tokens, c.dim_word}, gen);
+  const auto pos = torch::zeros({batch, tokens, c.dim_pos_ohot}).index_fill_(2, torch::tensor({3}), 1.0);
+  const auto cap_lens = torch::full({batch}, tokens, torch::kInt64);
+  const auto m_lens = torch::full({batch}, static_cast<std::int64_t>(kFrames), torch::kInt64);
   for (auto _ : state) {
-    const auto g = generator->generate(words, pos, cap_lens, m_lens, t2m::nets::seeded_noise(gen));
+    const auto g = kModules ? generator->generate_modules(words, pos, cap_lens, m_lens, nets::seeded_noise(gen))
+                            : generator->generate(words, pos, cap_lens, m_lens, nets::seeded_noise(gen));
     benchmark::DoNotOptimize(g.motions.data_ptr());
   }
-  state.SetItemsProcessed(state.iterations() * batch);  // motions per second
+  state.counters["threads"] = threads;
+  state.counters["motions/s"] = benchmark::Counter(static_cast<double>(batch), benchmark::Counter::kIsRate);
 }
-BENCHMARK(BM_Generate196Frames)
+void BM_GenerateLoop(benchmark::State& state) { generate_loop<false>(state); }
+void BM_GenerateModules(benchmark::State& state) { generate_loop<true>(state); }
+BENCHMARK(BM_GenerateModules)
     ->ArgNames({"batch", "threads"})
-    ->Args({1, 1})
-    ->Args({1, 2})
-    ->Args({4, 1})
-    ->Args({4, 2})
+    ->Args({1, 0})
+    ->Args({4, 0})
     ->Unit(benchmark::kMillisecond)
-    ->Repetitions(5)
+    ->Repetitions(3)
     ->ReportAggregatesOnly(true)
+    ->MeasureProcessCPUTime()
     ->UseRealTime();
+BENCHMARK(BM_GenerateLoop)
+    ->ArgNames({"batch", "threads"})
+    ->Args({1, 0})
+    ->Args({4, 0})
+    ->Unit(benchmark::kMillisecond)
+    ->Repetitions(3)
+    ->ReportAggregatesOnly(true)
+    ->MeasureProcessCPUTime()
+    ->UseRealTime();
+
+// load_bundle (checksums and finite scan on, as `t2m sample` loads) + Sampler construction.
+void BM_LoadSampler(benchmark::State& state) {
+  const fs::path dir = random_bundle().dir;
+  for (auto _ : state) {
+    sampler::SamplerOptions o;
+    o.threads = all_threads();
+    sampler::Sampler s(bundle::load_bundle(dir), o);
+    benchmark::DoNotOptimize(&s);
+  }
+}
+BENCHMARK(BM_LoadSampler)->Unit(benchmark::kMillisecond)->Iterations(3)->MeasureProcessCPUTime()->UseRealTime();
+
+// load_bundle alone (SHA-256 of every file, finite scan of every weight, the expected names/shapes).
+void BM_LoadBundle(benchmark::State& state) {
+  const fs::path dir = random_bundle().dir;
+  for (auto _ : state) benchmark::DoNotOptimize(bundle::load_bundle(dir).weights.get());
+}
+BENCHMARK(BM_LoadBundle)->Unit(benchmark::kMillisecond)->Iterations(3)->MeasureProcessCPUTime()->UseRealTime();
+
+// The loading this code replaced, for the before/after: the name/shape check and the Sampler each
+// built all three parts (the evaluator too), and every tensor was copied twice (file -> tensor ->
+// parameter).
+void BM_LoadSamplerBefore(benchmark::State& state) {
+  const fs::path dir = random_bundle().dir;
+  for (auto _ : state) {
+    torch::NoGradGuard no_grad;
+    const bundle::Bundle b = bundle::load_bundle(dir);
+    const nets::T2MNets check_evaluator(b.info.network, nets::kEvaluator);  // expected_weights' evaluator
+    nets::T2MNets old(b.info.network);
+    const unsigned parts = nets::kGenerator | nets::kEstimator;
+    nets::TensorMap tensors;
+    for (const auto& view : b.weights->tensors()) tensors.emplace(view.name, safetensors::to_tensor(view));
+    old.load(tensors, dir.string(), parts);
+    old.eval();
+    benchmark::DoNotOptimize(&old);
+  }
+}
+BENCHMARK(BM_LoadSamplerBefore)->Unit(benchmark::kMillisecond)->Iterations(3)->MeasureProcessCPUTime()->UseRealTime();
+
+// bf16 against fp32 on the same request and noise: the deviation the option costs.
+void BM_Bf16Deviation(benchmark::State& state) {
+  const fs::path dir = random_bundle().dir;
+  const int threads = all_threads();
+  sampler::Sampler& fp32 = sampler_for(dir, threads, sampler::Precision::kFp32);
+  sampler::Sampler& bf16 = sampler_for(dir, threads, sampler::Precision::kBf16);
+  const sampler::SampleRequest r = request(4);
+  double feature = 0, joint = 0, scale = 0;
+  for (auto _ : state) {
+    const auto a = fp32.sample(r), b = bf16.sample(r);
+    for (std::size_t k = 0; k < a.samples.size(); ++k) {
+      const auto& fa = a.samples[k].features.values;
+      const auto& fb = b.samples[k].features.values;
+      for (std::size_t i = 0; i < fa.size(); ++i) {
+        feature = std::max(feature, static_cast<double>(std::abs(fa[i] - fb[i])));
+        scale = std::max(scale, static_cast<double>(std::abs(fa[i])));
+      }
+      const auto& ja = a.samples[k].joints.positions;
+      const auto& jb = b.samples[k].joints.positions;
+      for (std::size_t i = 0; i < ja.size(); ++i)
+        joint = std::max(joint, static_cast<double>(glm::length(ja[i] - jb[i])));
+    }
+  }
+  state.counters["max_feature_diff"] = feature;
+  state.counters["max_feature_abs"] = scale;
+  state.counters["max_joint_diff_m"] = joint;
+}
+BENCHMARK(BM_Bf16Deviation)->Unit(benchmark::kMillisecond)->Iterations(1)->UseRealTime();
 
 }  // namespace

@@ -49,6 +49,9 @@ if(T2M_MODEL_SOURCES)
   # SHA-256 of bundle files (model/bundle.cpp).
   find_package(OpenSSL REQUIRED)
   target_link_libraries(model PRIVATE OpenSSL::Crypto)
+  # The generator step loop calls BLAS gemv itself (model/t2m_nets.cpp): the BLAS torch links, and dlsym.
+  find_package(BLAS REQUIRED)
+  target_link_libraries(model PRIVATE BLAS::BLAS ${CMAKE_DL_LIBS})
   # The sampler's text front end (torch-free).
   target_link_libraries(model PUBLIC t2m_text)
 endif()

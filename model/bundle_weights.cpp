@@ -14,7 +14,7 @@ std::vector<ExpectedTensor> expected_weights(const nets::NetConfig& network, con
     if (c == Component::Evaluator) parts |= nets::kEvaluator;
   }
   torch::NoGradGuard no_grad;
-  nets::T2MNets nets(network);
+  nets::T2MNets nets(network, parts);  // only the listed components: building a network costs its random init
   std::vector<ExpectedTensor> out;
   for (const nets::StateEntry& e : nets.entries(parts)) out.push_back({e.name, e.target.sizes().vec()});
   return out;

@@ -30,6 +30,14 @@ std::uint64_t sample_seed(std::uint64_t seed, int k) {
   return mix(mix(seed) ^ (static_cast<std::uint64_t>(k) * 0xD1B54A32D192ED03ull + 1));
 }
 
+const char* precision_name(Precision precision) { return precision == Precision::kBf16 ? "bf16" : "fp32"; }
+
+Precision parse_precision(const std::string& text, const std::string& source) {
+  if (text == "fp32") return Precision::kFp32;
+  if (text == "bf16") return Precision::kBf16;
+  fail(source, "", "\"" + text + "\" is not a precision: give fp32 or bf16");
+}
+
 int LengthDistribution::most_likely_class() const {
   return static_cast<int>(std::max_element(probabilities.begin(), probabilities.end()) - probabilities.begin());
 }
@@ -74,6 +82,19 @@ int resolve_length_frames(const LengthSpec& spec, double fps, int unit_length, c
   return std::clamp(units * unit_length, kMinFrames, kMaxFrames);
 }
 
+namespace {
+
+// A tensor over a float32 view's bytes in the mapped file, without copying; other dtypes are
+// copied (float16 decoded to float32). Valid while the file is mapped. The bytes need no alignment: the copy into the
+// parameters reads them with unaligned loads.
+torch::Tensor mapped_tensor(const safetensors::TensorView& view) {
+  if (view.dtype != safetensors::Dtype::F32) return safetensors::to_tensor(view);  // F16: decoded to float32
+  // from_blob wants a mutable pointer; the tensor is only ever read (copied from).
+  return torch::from_blob(const_cast<std::byte*>(view.data), view.shape, torch::kFloat32);
+}
+
+}  // namespace
+
 struct Sampler::Impl {
   bundle::Bundle bundle;
   SamplerOptions options;
@@ -86,7 +107,7 @@ struct Sampler::Impl {
   std::unique_ptr<nets::T2MNets> nets;
   torch::Tensor mean, std;  // (dim,)
 
-  void use_threads() const { torch::set_num_threads(threads); }
+  void use_threads() const { nets::set_num_threads(threads); }
 };
 
 Sampler::Sampler(bundle::Bundle b, const SamplerOptions& options) : impl_(std::make_unique<Impl>()) {
@@ -104,10 +125,12 @@ Sampler::Sampler(bundle::Bundle b, const SamplerOptions& options) : impl_(std::m
 
   m.use_threads();
   torch::NoGradGuard no_grad;
-  m.nets = std::make_unique<nets::T2MNets>(m.bundle.info.network);
   unsigned parts = nets::kGenerator;
   if (m.bundle.info.has(bundle::Component::LengthEstimator)) parts |= nets::kEstimator;
-  // Only the parts sampling needs: the evaluator's tensors stay in the mapped file.
+  // Only the parts sampling needs are built; the evaluator's tensors stay in the mapped file.
+  m.nets = std::make_unique<nets::T2MNets>(m.bundle.info.network, parts);
+  // float32 tensors as views of the mapped file: load_state copies them once, into the parameters
+  // (float16 storage is decoded to float32 first).
   nets::TensorMap tensors;
   for (const auto& view : m.bundle.weights->tensors()) {
     const std::string prefix = view.name.substr(0, view.name.find('.'));
@@ -117,10 +140,12 @@ Sampler::Sampler(bundle::Bundle b, const SamplerOptions& options) : impl_(std::m
     };
     const bool wanted =
         in(bundle::Component::Generator) || ((parts & nets::kEstimator) && in(bundle::Component::LengthEstimator));
-    if (wanted) tensors.emplace(view.name, safetensors::to_tensor(view));
+    if (wanted) tensors.emplace(view.name, mapped_tensor(view));
   }
   m.nets->load(tensors, (m.bundle.dir / bundle::kWeightsFile).string(), parts);
   m.nets->eval();
+  m.nets->generator->set_step_precision(options.precision == Precision::kBf16 ? nets::StepPrecision::kBf16
+                                                                                : nets::StepPrecision::kFp32);
   m.mean = torch::from_blob(m.bundle.mean.data(), {static_cast<std::int64_t>(m.bundle.mean.size())}, torch::kFloat32)
                .clone();
   m.std = torch::from_blob(m.bundle.std.data(), {static_cast<std::int64_t>(m.bundle.std.size())}, torch::kFloat32)
@@ -131,6 +156,7 @@ Sampler::~Sampler() = default;
 
 const bundle::Bundle& Sampler::bundle() const { return impl_->bundle; }
 int Sampler::threads() const { return impl_->threads; }
+Precision Sampler::precision() const { return impl_->options.precision; }
 
 TextInput Sampler::encode(const std::string& text) const {
   const bool blank = std::all_of(text.begin(), text.end(), [](unsigned char c) { return std::isspace(c); });
@@ -254,17 +280,20 @@ SampleResult Sampler::sample(const SampleRequest& request) {
   }
   for (Sample& s : result.samples) s.frames = s.codes * unit;
 
-  const TextTensors t = text_tensors(*m.vectorizer, result.text, n);
+  // One text row for all samples: the text is encoded once (generate() shares it).
+  const TextTensors t = text_tensors(*m.vectorizer, result.text, 1);
   std::vector<std::int64_t> m_lens;
   int steps = 0;
+  bool equal_lengths = true;
   for (const Sample& s : result.samples) {
     m_lens.push_back(s.frames);
     steps = std::max(steps, s.codes);
+    equal_lengths = equal_lengths && s.codes == result.samples.front().codes;
   }
   const std::int64_t dim_z = info.network.dim_z;
   const NoiseFn& user_noise = request.noise;
+  torch::Tensor eps = torch::empty({n, dim_z}, torch::kFloat32);  // reused by every step
   auto noise = [&](std::int64_t step, const auto&) {
-    torch::Tensor eps = torch::empty({n, dim_z}, torch::kFloat32);
     for (int k = 0; k < n; ++k) {
       if (user_noise) {
         user_noise(k, static_cast<int>(step), eps[k].data_ptr<float>(), static_cast<int>(dim_z));
@@ -274,16 +303,20 @@ SampleResult Sampler::sample(const SampleRequest& request) {
     }
     return eps;
   };
+  // Equal lengths: the batch is decoded in one call. Otherwise each sample on its own codes, as the
+  // decoder's convolutions would see the codes a longer neighbour ran past this sample's end.
   nets::Generation g = m.nets->generator->generate(t.word_embs, t.pos_ohot, t.cap_lens,
-                                                   torch::tensor(m_lens, torch::kInt64), noise, steps);
+                                                   torch::tensor(m_lens, torch::kInt64), noise, steps, equal_lengths);
 
   const int dim = info.feature_dim;
   for (int k = 0; k < n; ++k) {
     Sample& s = result.samples[k];
-    // Decode each sample on its own codes: the decoder's convolutions would otherwise see the codes
-    // a longer neighbour ran past this sample's end.
-    const torch::Tensor codes = g.codes.index({torch::indexing::Slice(k, k + 1), torch::indexing::Slice(0, s.codes)});
-    const torch::Tensor motion = (m.nets->generator->mov_dec(codes).squeeze(0) * m.std + m.mean).contiguous();
+    const torch::Tensor decoded =
+        equal_lengths ? g.motions[k]
+                      : m.nets->generator->mov_dec(g.codes.index({torch::indexing::Slice(k, k + 1),
+                                                                  torch::indexing::Slice(0, s.codes)}))
+                            .squeeze(0);
+    const torch::Tensor motion = (decoded * m.std + m.mean).contiguous();
     s.features = FeatureMotion(s.frames, dim, static_cast<float>(info.fps));
     std::copy(motion.data_ptr<float>(), motion.data_ptr<float>() + motion.numel(), s.features.values.begin());
     RecoverFromRicJob job;

@@ -27,8 +27,18 @@ inline constexpr int kMaxFrames = 196;  // 49 codes, max_motion_length
 inline constexpr int kMaxRedraws = 2;   // a sampled length below the minimum is redrawn at most twice
 inline constexpr int kMaxSamples = 64;  // per call
 
+// The arithmetic of the generator's per-step linear layers (model/t2m_nets.h StepPrecision).
+//   fp32: the official float32 arithmetic (the default).
+//   bf16: bfloat16 weights and layer inputs, float32 accumulation and everything else float32 (oneDNN).
+//         Deviates from fp32 by rounding (bench/model_bench, tests/sampler_test show how much).
+enum class Precision { kFp32, kBf16 };
+const char* precision_name(Precision precision);  // "fp32", "bf16"
+// "fp32" / "bf16"; throws t2m::Error naming `source` otherwise.
+Precision parse_precision(const std::string& text, const std::string& source = "--precision");
+
 struct SamplerOptions {
   int threads = 0;  // intra-op threads for the networks; 0 = all hardware threads
+  Precision precision = Precision::kFp32;
   std::string wordnet_dir = "/usr/share/wordnet";  // for the caption tokenizer (Debian wordnet-base)
 };
 
@@ -114,6 +124,7 @@ class Sampler {
 
   const bundle::Bundle& bundle() const;
   int threads() const;
+  Precision precision() const;
 
  private:
   struct Impl;

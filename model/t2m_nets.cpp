@@ -1,10 +1,65 @@
 #include "model/t2m_nets.h"
 
 #include <ATen/CPUGeneratorImpl.h>
+#include <ATen/Parallel.h>
+#include <dlfcn.h>
+
+#include <cmath>
 
 #include "skeleton/error.h"
 
+// BLAS (the library torch itself links, OpenBLAS here): the CBLAS single-precision gemv.
+extern "C" {
+enum { kCblasRowMajor = 101, kCblasNoTrans = 111 };
+void cblas_sgemv(int order, int trans, int m, int n, float alpha, const float* a, int lda, const float* x, int incx,
+                 float beta, float* y, int incy);
+}
+
 namespace t2m::nets {
+
+const char* precision_name(StepPrecision precision) {
+  return precision == StepPrecision::kBf16 ? "bf16" : "fp32";
+}
+
+namespace {
+
+// OpenBLAS's own thread pool (absent from other BLAS builds: then nothing to set).
+using BlasThreadsSetter = void (*)(int);
+using BlasThreadsGetter = int (*)();
+BlasThreadsSetter blas_set_threads() {
+  static const auto f = reinterpret_cast<BlasThreadsSetter>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads"));
+  return f;
+}
+BlasThreadsGetter blas_get_threads() {
+  static const auto f = reinterpret_cast<BlasThreadsGetter>(dlsym(RTLD_DEFAULT, "openblas_get_num_threads"));
+  return f;
+}
+
+// While the step loop parallelises over weight blocks itself, each gemv must stay on its thread.
+class SingleThreadedBlas {
+ public:
+  SingleThreadedBlas() {
+    if (blas_set_threads() && blas_get_threads()) {
+      saved_ = blas_get_threads()();
+      if (saved_ != 1) blas_set_threads()(1);
+    }
+  }
+  ~SingleThreadedBlas() {
+    if (saved_ > 1) blas_set_threads()(saved_);
+  }
+  SingleThreadedBlas(const SingleThreadedBlas&) = delete;
+  SingleThreadedBlas& operator=(const SingleThreadedBlas&) = delete;
+
+ private:
+  int saved_ = 0;
+};
+
+}  // namespace
+
+void set_num_threads(int threads) {
+  torch::set_num_threads(threads);
+  if (blas_set_threads()) blas_set_threads()(threads);
+}
 
 NoiseFn seeded_noise(at::Generator generator) {
   return [generator](std::int64_t, torch::IntArrayRef shape) {
@@ -46,9 +101,9 @@ torch::Tensor T2MGeneratorImpl::initial_code(std::int64_t batch) {
   return mov_enc(zeros).squeeze(1).detach();
 }
 
-Generation T2MGeneratorImpl::generate(const torch::Tensor& word_embs, const torch::Tensor& pos_ohot,
-                                      const torch::Tensor& cap_lens, const torch::Tensor& m_lens,
-                                      const NoiseFn& noise, std::int64_t steps) {
+Generation T2MGeneratorImpl::generate_modules(const torch::Tensor& word_embs, const torch::Tensor& pos_ohot,
+                                              const torch::Tensor& cap_lens, const torch::Tensor& m_lens,
+                                              const NoiseFn& noise, std::int64_t steps) {
   const auto batch = word_embs.size(0);
   if (!m_lens.defined() || m_lens.dim() != 1 || m_lens.size(0) != batch)
     fail("", "generate", "m_lens must hold one length per sample");
@@ -60,6 +115,7 @@ Generation T2MGeneratorImpl::generate(const torch::Tensor& word_embs, const torc
   Generation out;
   out.mov_in0 = initial_code(batch);
   auto [word_hids, sentence] = text_enc(word_embs.to(torch::kFloat32), pos_ohot.to(torch::kFloat32), cap_lens);
+  if (word_hids.size(0) != batch) fail("", "generate", "the text tensors must have one row per sample");
   std::vector<torch::Tensor> hidden_pri = seq_pri->get_init_hidden(sentence);
   std::vector<torch::Tensor> hidden_dec = seq_dec->get_init_hidden(sentence);
 
@@ -88,6 +144,254 @@ Generation T2MGeneratorImpl::generate(const torch::Tensor& word_embs, const torc
   return out;
 }
 
+// ---- the inference step loop -----------------------------------------------------------------
+
+// One linear layer of the step loop: the module's float32 weight (N, K) and bias, and for bf16 a
+// bfloat16 copy of the weight.
+struct StepLinear {
+  torch::Tensor weight, bias, weight16;
+};
+
+// The per-step layers of the prior (seq_pri) and the generator (seq_dec), and the attention query.
+struct StepWeights {
+  StepLinear att_q, pri_emb, pri_mu, pri_logvar, dec_emb, dec_out0, dec_out3;
+  std::vector<StepLinear> pri_ih, pri_hh, dec_ih, dec_hh;  // per GRU layer
+};
+
+namespace {
+
+namespace nn = torch::nn;
+
+StepLinear step_linear(const torch::Tensor& weight, const torch::Tensor& bias, bool bf16) {
+  if (weight.scalar_type() != torch::kFloat32 || !weight.is_contiguous() || !bias.defined())
+    fail("", "generate", "the step loop needs contiguous float32 weights with biases");
+  StepLinear l{weight, bias, {}};
+  if (bf16) {
+    l.weight16 = weight.to(torch::kBFloat16).contiguous();
+    l.bias = bias.clone();  // the snapshot holds the bias of the same moment
+  }
+  return l;
+}
+
+StepLinear step_linear(const nn::Linear& l, bool bf16) { return step_linear(l->weight, l->bias, bf16); }
+
+StepWeights step_weights(T2MGeneratorImpl& g, bool bf16) {
+  StepWeights w;
+  w.att_q = step_linear(g.att_layer->W_q, bf16);
+  w.pri_emb = step_linear(g.seq_pri->emb[0]->as<nn::Linear>()->weight, g.seq_pri->emb[0]->as<nn::Linear>()->bias, bf16);
+  w.pri_mu = step_linear(g.seq_pri->mu_net, bf16);
+  w.pri_logvar = step_linear(g.seq_pri->logvar_net, bf16);
+  w.dec_emb = step_linear(g.seq_dec->emb[0]->as<nn::Linear>()->weight, g.seq_dec->emb[0]->as<nn::Linear>()->bias, bf16);
+  w.dec_out0 = step_linear(g.seq_dec->output[0]->as<nn::Linear>()->weight, g.seq_dec->output[0]->as<nn::Linear>()->bias, bf16);
+  w.dec_out3 = step_linear(g.seq_dec->output[3]->as<nn::Linear>()->weight, g.seq_dec->output[3]->as<nn::Linear>()->bias, bf16);
+  for (std::int64_t i = 0; i < g.config.n_layers; ++i) {
+    const auto* p = g.seq_pri->gru[i]->as<nn::GRUCell>();
+    w.pri_ih.push_back(step_linear(p->weight_ih, p->bias_ih, bf16));
+    w.pri_hh.push_back(step_linear(p->weight_hh, p->bias_hh, bf16));
+    const auto* d = g.seq_dec->gru[i]->as<nn::GRUCell>();
+    w.dec_ih.push_back(step_linear(d->weight_ih, d->bias_ih, bf16));
+    w.dec_hh.push_back(step_linear(d->weight_hh, d->bias_hh, bf16));
+  }
+  return w;
+}
+
+// y (B, N) = x (B, K) W^T + b.
+struct LinearCall {
+  const StepLinear* layer;
+  const torch::Tensor* x;  // (B, K) float32, each row contiguous (any row stride)
+  torch::Tensor* y;        // (B, N) float32, contiguous, preallocated
+};
+
+// Runs a group of independent linear layers. fp32: the weights are cut into blocks of rows; every
+// block is read from memory once and, while it sits in the cache, multiplied with each sample's
+// input by a BLAS gemv. All blocks of the group are shared out over the threads in one parallel
+// region. A row's result does not depend on the batch, the block cut or the thread count.
+class StepLinears {
+ public:
+  explicit StepLinears(bool bf16) : bf16_(bf16) {}
+
+  void run(std::initializer_list<LinearCall> calls) { run(calls.begin(), calls.size()); }
+  void run(const LinearCall* calls, std::size_t count) {
+    if (bf16_) {
+      for (const LinearCall* c = calls; c != calls + count; ++c)
+        c->y->copy_(torch::linear(c->x->to(torch::kBFloat16), c->layer->weight16)).add_(c->layer->bias);
+      return;
+    }
+    blocks_.clear();
+    for (const LinearCall* call = calls; call != calls + count; ++call) {
+      const LinearCall& c = *call;
+      const auto rows = c.layer->weight.size(0);
+      for (std::int64_t r = 0; r < rows; r += kRowBlock) blocks_.push_back({&c, r, std::min(kRowBlock, rows - r)});
+    }
+    at::parallel_for(0, static_cast<std::int64_t>(blocks_.size()), 1, [&](std::int64_t begin, std::int64_t end) {
+      for (std::int64_t k = begin; k < end; ++k) {
+        const Block& b = blocks_[k];
+        const LinearCall& c = *b.call;
+        const auto batch = c.x->size(0), in = c.layer->weight.size(1), out = c.layer->weight.size(0);
+        const float* w = c.layer->weight.data_ptr<float>() + b.row0 * in;
+        const float* bias = c.layer->bias.data_ptr<float>() + b.row0;
+        const float* x = c.x->data_ptr<float>();
+        float* y = c.y->data_ptr<float>() + b.row0;
+        for (std::int64_t i = 0; i < batch; ++i) {
+          float* yi = y + i * out;
+          std::copy(bias, bias + b.rows, yi);
+          cblas_sgemv(kCblasRowMajor, kCblasNoTrans, static_cast<int>(b.rows), static_cast<int>(in), 1.0f, w,
+                      static_cast<int>(in), x + i * c.x->stride(0), 1, 1.0f, yi, 1);
+        }
+      }
+    });
+  }
+
+ private:
+  // 128 rows of a 1024-wide layer are 512 KB: they stay in a core's L2 while each sample reads them.
+  static constexpr std::int64_t kRowBlock = 128;
+  struct Block {
+    const LinearCall* call;
+    std::int64_t row0, rows;
+  };
+  bool bf16_;
+  std::vector<Block> blocks_;
+};
+
+// at::gru_cell's arithmetic (ATen's GRUCell, op for op) on gates computed outside:
+// gi = W_ih x + b_ih, gh = W_hh h + b_hh (gh is overwritten).
+torch::Tensor gru_update(const torch::Tensor& h, const torch::Tensor& gi, torch::Tensor& gh) {
+  const auto ic = gi.unsafe_chunk(3, 1);
+  const auto hc = gh.unsafe_chunk(3, 1);
+  const auto reset_gate = hc[0].add_(ic[0]).sigmoid_();
+  const auto input_gate = hc[1].add_(ic[1]).sigmoid_();
+  const auto new_gate = ic[2].add(hc[2].mul_(reset_gate)).tanh_();
+  return (h - new_gate).mul_(input_gate).add_(new_gate);
+}
+
+// LayerNorm then LeakyReLU, as the emb / output Sequentials apply them.
+torch::Tensor norm_leaky(const torch::Tensor& x, const nn::LayerNormImpl& ln) {
+  return torch::leaky_relu(
+      torch::layer_norm(x, ln.options.normalized_shape(), ln.weight, ln.bias, ln.options.eps()), kLeakySlope);
+}
+
+torch::Tensor rows_for(const torch::Tensor& t, std::int64_t batch) {
+  return t.size(0) == batch ? t.contiguous() : t.expand({batch, -1}).contiguous();
+}
+
+}  // namespace
+
+void T2MGeneratorImpl::set_step_precision(StepPrecision precision) {
+  torch::NoGradGuard no_grad;
+  precision_ = precision;
+  bf16_ = precision == StepPrecision::kBf16 ? std::make_shared<const StepWeights>(step_weights(*this, true)) : nullptr;
+}
+
+Generation T2MGeneratorImpl::generate(const torch::Tensor& word_embs, const torch::Tensor& pos_ohot,
+                                      const torch::Tensor& cap_lens, const torch::Tensor& m_lens,
+                                      const NoiseFn& noise, std::int64_t steps, bool decode) {
+  if (torch::GradMode::is_enabled()) return generate_modules(word_embs, pos_ohot, cap_lens, m_lens, noise, steps);
+  if (!m_lens.defined() || m_lens.dim() != 1 || m_lens.size(0) < 1)
+    fail("", "generate", "m_lens must hold one length per sample");
+  const auto batch = m_lens.size(0);
+  if (!word_embs.defined() || word_embs.dim() != 3 || (word_embs.size(0) != batch && word_embs.size(0) != 1))
+    fail("", "generate", "the text tensors must have one row per sample, or one row for all");
+  const torch::Tensor codes_left = torch::div(m_lens.to(torch::kCPU, torch::kInt64), config.unit_length, "floor");
+  if (steps < 0) steps = codes_left.max().item<std::int64_t>();
+  if (steps < 1) fail("", "generate", "no step to run (m_lens below one unit)");
+
+  const bool bf16 = precision_ == StepPrecision::kBf16;
+  const StepWeights fp32_weights = bf16 ? StepWeights{} : step_weights(*this, false);
+  const StepWeights& w = bf16 ? *bf16_ : fp32_weights;
+  const SingleThreadedBlas one_thread_blas;
+  StepLinears linears(bf16);
+
+  // What does not change over the steps: c0, the words' encoding and their attention keys and
+  // values, the initial states (computed for one text row, shared by the samples).
+  Generation out;
+  out.mov_in0 = rows_for(initial_code(1), batch);
+  auto [word_hids, sentence] = text_enc(word_embs.to(torch::kFloat32), pos_ohot.to(torch::kFloat32), cap_lens);
+  auto [key_set, values] = att_layer->project_keys(word_hids);
+  if (key_set.size(0) != batch) {
+    key_set = key_set.expand({batch, -1, -1});
+    values = values.expand({batch, -1, -1});
+  }
+  std::vector<torch::Tensor> h_pri = seq_pri->get_init_hidden(sentence), h_dec = seq_dec->get_init_hidden(sentence);
+  for (auto& h : h_pri) h = rows_for(h, batch);
+  for (auto& h : h_dec) h = rows_for(h, batch);
+  const torch::Tensor& pe_pri = seq_pri->positional_encoder->pe;
+  const torch::Tensor& pe_dec = seq_dec->positional_encoder->pe;
+  if (codes_left.max().item<std::int64_t>() >= std::min(pe_pri.size(0), pe_dec.size(0)))
+    fail("", "PositionalEncoding", "position outside the table of " + std::to_string(pe_pri.size(0)) + " rows");
+  const double att_scale = std::sqrt(static_cast<double>(att_layer->value_dim));
+  const auto& ln_pri = *seq_pri->emb[1]->as<nn::LayerNorm>();
+  const auto& ln_dec = *seq_dec->emb[1]->as<nn::LayerNorm>();
+  const auto& ln_out = *seq_dec->output[1]->as<nn::LayerNorm>();
+
+  // Buffers reused by every step. `in` = [mov_in | att_vec | z]: the prior reads its first two parts,
+  // the generator all three (the official torch.cat inputs, without the copies).
+  const auto lat = config.dim_movement_latent, att = att_layer->value_dim, dz = config.dim_z;
+  const auto f32 = torch::TensorOptions().dtype(torch::kFloat32);
+  torch::Tensor in = torch::empty({batch, lat + att + dz}, f32);
+  const torch::Tensor in_pri = in.narrow(1, 0, lat + att);
+  torch::Tensor in_mov = in.narrow(1, 0, lat), in_att = in.narrow(1, lat, att), in_z = in.narrow(1, lat + att, dz);
+  in_mov.copy_(out.mov_in0);
+  auto buffer = [&](const StepLinear& l) { return torch::empty({batch, l.weight.size(0)}, f32); };
+  torch::Tensor query = buffer(w.att_q), pri_e = buffer(w.pri_emb), mu = buffer(w.pri_mu), logvar = buffer(w.pri_logvar);
+  torch::Tensor dec_e = buffer(w.dec_emb), dec_o0 = buffer(w.dec_out0), code = buffer(w.dec_out3);
+  torch::Tensor pri_gi = buffer(w.pri_ih[0]), dec_gi = buffer(w.dec_ih[0]);
+  std::vector<torch::Tensor> pri_gh, dec_gh;
+  for (std::int64_t l = 0; l < config.n_layers; ++l) {
+    pri_gh.push_back(buffer(w.pri_hh[l]));
+    dec_gh.push_back(buffer(w.dec_hh[l]));
+  }
+  out.codes = torch::empty({batch, steps, lat}, f32);
+  out.att_weights = torch::empty({batch, key_set.size(1), steps}, f32);
+  out.mus_pri = torch::empty({steps * batch, dz}, f32);
+  out.logvars_pri = torch::empty({steps * batch, dz}, f32);
+
+  // The attention query and the recurrent halves of every GRU read only the previous states: one group.
+  std::vector<LinearCall> recurrent{{&w.att_q, &h_dec.back(), &query}};
+  for (std::int64_t l = 0; l < config.n_layers; ++l) {
+    recurrent.push_back({&w.pri_hh[l], &h_pri[l], &pri_gh[l]});
+    recurrent.push_back({&w.dec_hh[l], &h_dec[l], &dec_gh[l]});
+  }
+
+  for (std::int64_t i = 0; i < steps; ++i) {
+    linears.run(recurrent.data(), recurrent.size());
+    const torch::Tensor logits = torch::matmul(key_set, query.unsqueeze(-1)) / att_scale;
+    const torch::Tensor weights = torch::softmax(logits, 1);  // over words; no padding mask (official)
+    in_att.copy_((values * weights).sum(1));
+    out.att_weights.select(2, i).copy_(weights.squeeze(-1));
+    const torch::Tensor tta = torch::clamp_min(codes_left - i, 0);
+
+    // Prior: every layer reads the same x (official).
+    linears.run({{&w.pri_emb, &in_pri, &pri_e}});
+    const torch::Tensor x = norm_leaky(pri_e, ln_pri) + pe_pri.index_select(0, tta);
+    for (std::int64_t l = 0; l < config.n_layers; ++l) {
+      linears.run({{&w.pri_ih[l], &x, &pri_gi}});
+      h_pri[l] = gru_update(h_pri[l], pri_gi, pri_gh[l]);
+    }
+    linears.run({{&w.pri_mu, &h_pri.back(), &mu}, {&w.pri_logvar, &h_pri.back(), &logvar}});
+    const torch::Tensor eps = noise(i, {batch, dz});
+    if (eps.sizes() != mu.sizes()) fail("", "TextDecoder", "eps shape differs from mu");
+    in_z.copy_(eps.mul(logvar.mul(0.5).exp()).add(mu));
+    out.mus_pri.narrow(0, i * batch, batch).copy_(mu);
+    out.logvars_pri.narrow(0, i * batch, batch).copy_(logvar);
+
+    // Generator.
+    linears.run({{&w.dec_emb, &in, &dec_e}});
+    torch::Tensor h = norm_leaky(dec_e, ln_dec) + pe_dec.index_select(0, tta);
+    for (std::int64_t l = 0; l < config.n_layers; ++l) {
+      linears.run({{&w.dec_ih[l], &h, &dec_gi}});
+      h_dec[l] = gru_update(h_dec[l], dec_gi, dec_gh[l]);
+      h = h_dec[l];
+    }
+    linears.run({{&w.dec_out0, &h, &dec_o0}});
+    const torch::Tensor o = norm_leaky(dec_o0, ln_out);
+    linears.run({{&w.dec_out3, &o, &code}});
+    out.codes.select(1, i).copy_(code);
+    in_mov.copy_(code);
+  }
+  if (decode) out.motions = mov_dec(out.codes);
+  return out;
+}
+
 EvaluatorNetsImpl::EvaluatorNetsImpl(const NetConfig& c) {
   c.validate("NetConfig");
   text_encoder = register_module(
@@ -98,13 +402,14 @@ EvaluatorNetsImpl::EvaluatorNetsImpl(const NetConfig& c) {
       "movement_encoder", MovementConvEncoder(c.pose_enc_input(), c.dim_movement_enc_hidden, c.dim_movement_latent));
 }
 
-T2MNets::T2MNets(const NetConfig& c)
-    : config(c),
-      generator(c),
-      estimator(c.dim_word, c.dim_pos_ohot, c.dim_len_hidden, c.num_classes),
-      evaluator(c) {}
+T2MNets::T2MNets(const NetConfig& c, unsigned parts) : config(c), built(parts & kAllParts) {
+  if (built & kGenerator) generator = T2MGenerator(c);
+  if (built & kEstimator) estimator = MotionLenEstimatorBiGRU(c.dim_word, c.dim_pos_ohot, c.dim_len_hidden, c.num_classes);
+  if (built & kEvaluator) evaluator = EvaluatorNets(c);
+}
 
 std::vector<StateEntry> T2MNets::entries(unsigned parts) {
+  if ((parts & kAllParts & ~built) != 0) fail("", "T2MNets", "asked for a part that was not built");
   std::vector<StateEntry> out;
   auto append = [&](std::vector<StateEntry> more) {
     out.insert(out.end(), std::make_move_iterator(more.begin()), std::make_move_iterator(more.end()));
@@ -127,15 +432,15 @@ TensorMap T2MNets::state(unsigned parts) {
 
 void T2MNets::init(std::uint64_t seed) {
   at::Generator gen = at::make_generator<at::CPUGeneratorImpl>(seed);
-  init_official(*generator, gen);
-  init_official(*estimator, gen);
-  init_official(*evaluator, gen);
+  if (built & kGenerator) init_official(*generator, gen);
+  if (built & kEstimator) init_official(*estimator, gen);
+  if (built & kEvaluator) init_official(*evaluator, gen);
 }
 
 void T2MNets::eval() {
-  generator->eval();
-  estimator->eval();
-  evaluator->eval();
+  if (built & kGenerator) generator->eval();
+  if (built & kEstimator) estimator->eval();
+  if (built & kEvaluator) evaluator->eval();
 }
 
 }  // namespace t2m::nets

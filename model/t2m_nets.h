@@ -6,6 +6,7 @@
 #pragma once
 
 #include <functional>
+#include <memory>
 #include <string>
 
 #include "model/nets.h"
@@ -18,6 +19,21 @@ using NoiseFn = std::function<torch::Tensor(std::int64_t step, torch::IntArrayRe
 NoiseFn seeded_noise(at::Generator generator);
 // Given noise eps (steps, B, dim_z): eps[step] (the fixtures' way to pin the sampling).
 NoiseFn given_noise(torch::Tensor eps);
+
+// The arithmetic of generate()'s per-step linear layers (inference, NoGradGuard).
+//   kFp32: the modules' own float32 weights (always current), one matrix-vector product per sample
+//          and weight block through BLAS gemv (no packing of the weights at every call, as GEMM does).
+//   kBf16: a bfloat16 copy of the per-step weights taken by set_step_precision (take it again after
+//          changing the weights); the layers' inputs are rounded to bfloat16, products accumulate in
+//          float32 (oneDNN), everything between the layers stays float32.
+enum class StepPrecision { kFp32, kBf16 };
+const char* precision_name(StepPrecision precision);  // "fp32", "bf16"
+
+// Sets the intra-op threads of torch and of the BLAS library torch calls (OpenBLAS keeps its own
+// pool, which torch::set_num_threads does not reach in this build).
+void set_num_threads(int threads);
+
+struct StepWeights;  // the bf16 snapshot
 
 struct Generation {
   torch::Tensor mov_in0;      // (B, latent) the code of four all-zero frames, c0
@@ -40,10 +56,22 @@ class T2MGeneratorImpl : public torch::nn::Module {
   // pos_ohot (B, L, 15), cap_lens (B,), m_lens (B,) in frames. Runs `steps` codes (default
   // max(m_lens) / unit_length). tta = m_len/unit_length - i counts down per sample; for a sample
   // shorter than `steps` it is held at 0 past its end (those codes are not meaningful: crop them).
-  // Call under eval() + NoGradGuard for inference.
+  // Call under eval() + NoGradGuard for inference: the step loop then runs on preallocated buffers,
+  // with the text's keys/values, initial states and c0 computed once, and the per-step linears in
+  // step_precision(). With gradients enabled it is generate_modules(). The text tensors may have
+  // batch 1 for B = m_lens.size(0) samples of one text (encoded once). decode = false leaves
+  // `motions` undefined (for callers that decode each sample's own codes).
   Generation generate(const torch::Tensor& word_embs, const torch::Tensor& pos_ohot,
                       const torch::Tensor& cap_lens, const torch::Tensor& m_lens, const NoiseFn& noise,
-                      std::int64_t steps = -1);
+                      std::int64_t steps = -1, bool decode = true);
+  // The same loop module by module (the official code's calls, autograd-capable): the reference
+  // the fast loop is tested against.
+  Generation generate_modules(const torch::Tensor& word_embs, const torch::Tensor& pos_ohot,
+                              const torch::Tensor& cap_lens, const torch::Tensor& m_lens,
+                              const NoiseFn& noise, std::int64_t steps = -1);
+
+  void set_step_precision(StepPrecision precision);
+  StepPrecision step_precision() const { return precision_; }
 
   NetConfig config;
   TextEncoderBiGRU text_enc{nullptr};
@@ -52,6 +80,10 @@ class T2MGeneratorImpl : public torch::nn::Module {
   AttLayer att_layer{nullptr};
   MovementConvEncoder mov_enc{nullptr};
   MovementConvDecoder mov_dec{nullptr};
+
+ private:
+  StepPrecision precision_ = StepPrecision::kFp32;
+  std::shared_ptr<const StepWeights> bf16_;
 };
 TORCH_MODULE(T2MGenerator);
 
@@ -71,7 +103,8 @@ enum Parts : unsigned { kGenerator = 1, kEstimator = 2, kEvaluator = 4, kAllPart
 // Every network of a model, built from one config. estimator's keys are prefixed `estimator.`;
 // the generator's and evaluator's children carry their own checkpoint names.
 struct T2MNets {
-  explicit T2MNets(const NetConfig& config);
+  // Builds the selected parts only (the others stay empty holders, skipped by every method below).
+  explicit T2MNets(const NetConfig& config, unsigned parts = kAllParts);
 
   // Checkpoint-key entries of the selected parts.
   std::vector<StateEntry> entries(unsigned parts = kAllParts);
@@ -84,9 +117,10 @@ struct T2MNets {
   void eval();
 
   NetConfig config;
-  T2MGenerator generator;
-  MotionLenEstimatorBiGRU estimator;
-  EvaluatorNets evaluator;
+  unsigned built = kAllParts;
+  T2MGenerator generator{nullptr};
+  MotionLenEstimatorBiGRU estimator{nullptr};
+  EvaluatorNets evaluator{nullptr};
 };
 
 }  // namespace t2m::nets

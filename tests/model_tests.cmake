@@ -19,6 +19,10 @@ endif()
 if(TARGET t2m_trainer)
   t2m_add_test(trainer_test SOURCES trainer_test.cpp LIBS t2m_trainer model ${TORCH_LIBRARIES})
 endif()
+# End to end: a model trained for a few steps -> Sampler -> features -> joints -> BVH -> parsed back.
+if(TARGET t2m_trainer)
+  t2m_add_test(sample_pipeline_test SOURCES sample_pipeline_test.cpp LIBS t2m_trainer model)
+endif()
 # Model bundles and sampling (model/bundle.h, model/sampler.h are torch-free headers).
 t2m_add_test(bundle_test SOURCES bundle_test.cpp LIBS model)
 t2m_add_test(bundle_metrics_test SOURCES bundle_metrics_test.cpp LIBS model)

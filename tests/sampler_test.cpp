@@ -245,5 +245,56 @@ TEST_F(SamplerTest, NoiseSeamReplacesTheGenerator) {
   EXPECT_LT(diff, 1e-5);
 }
 
+// ---- reduced precision -----------------------------------------------------------------------------
+
+TEST(SamplerPrecision, Parse) {
+  EXPECT_EQ(sampler::parse_precision("fp32"), sampler::Precision::kFp32);
+  EXPECT_EQ(sampler::parse_precision("bf16"), sampler::Precision::kBf16);
+  for (const char* bad : {"", "FP32", "fp16", "int8", "bf16 "}) EXPECT_THROW(sampler::parse_precision(bad), Error) << bad;
+  EXPECT_STREQ(sampler::precision_name(sampler::Precision::kBf16), "bf16");
+  EXPECT_EQ(sampler::SamplerOptions{}.precision, sampler::Precision::kFp32);  // fp32 stays the default
+}
+
+// bf16 weights and layer inputs against fp32 over a whole generation (fixture weights, 196 frames,
+// the same fixed noise): the deviation the option costs, in features and in joint positions.
+TEST_F(SamplerTest, Bf16DeviatesFromFp32ByRoundingOnly) {
+  sampler::SamplerOptions o;
+  o.threads = 1;
+  o.precision = sampler::Precision::kBf16;
+  Sampler bf16(bundle::load_bundle(dir_), o);
+  EXPECT_EQ(bf16.precision(), sampler::Precision::kBf16);
+  EXPECT_EQ(s_->precision(), sampler::Precision::kFp32);
+  auto r = request(2, 5, LengthSpec{196, false});
+  r.noise = [](int sample, int step, float* out, int dim) {
+    for (int d = 0; d < dim; ++d) out[d] = static_cast<float>(std::sin(0.37 * d + 1.3 * step + 2.1 * sample));
+  };
+  const auto a = s_->sample(r);
+  const auto b = bf16.sample(r);
+  const auto b2 = bf16.sample(r);
+  double feature = 0, scale = 0, joint = 0;
+  for (int k = 0; k < 2; ++k) {
+    const auto& fa = a.samples[k].features.values;
+    const auto& fb = b.samples[k].features.values;
+    ASSERT_EQ(fa.size(), fb.size());
+    EXPECT_EQ(fb, b2.samples[k].features.values);  // deterministic
+    for (std::size_t i = 0; i < fa.size(); ++i) {
+      ASSERT_TRUE(std::isfinite(fb[i]));
+      feature = std::max(feature, double(std::abs(fa[i] - fb[i])));
+      scale = std::max(scale, double(std::abs(fa[i])));
+    }
+    const auto& ja = a.samples[k].joints.positions;
+    const auto& jb = b.samples[k].joints.positions;
+    for (std::size_t i = 0; i < ja.size(); ++i) {
+      const auto d = ja[i] - jb[i];
+      joint = std::max(joint, std::sqrt(double(d.x) * d.x + double(d.y) * d.y + double(d.z) * d.z));
+    }
+  }
+  std::printf("bf16 vs fp32, 196 frames: max |feature difference| %.3g (max |feature| %.3g), max joint difference %.3g m\n",
+              feature, scale, joint);
+  EXPECT_GT(feature, 0.0);  // it really ran in bf16
+  EXPECT_LT(feature, 0.05 * scale);
+  EXPECT_LT(joint, 0.10);
+}
+
 }  // namespace
 }  // namespace t2m
