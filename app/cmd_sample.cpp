@@ -14,6 +14,7 @@
 #include "app/commands.h"
 #include "model/bundle.h"
 #include "model/sampler.h"
+#include "model/text/prompt_file.h"
 #include "skeleton/atomic_file.h"
 #include "skeleton/bvh_writer.h"
 #include "skeleton/error.h"
@@ -31,12 +32,14 @@ struct CommonOptions {
   std::string text;
   std::string bundle;
   int threads = 0;
+  std::string precision = "fp32";
 };
 
 std::unique_ptr<sampler::Sampler> make_sampler(const CommonOptions& o) {
   const fs::path dir = resolve_bundle_dir(o.bundle);
   sampler::SamplerOptions so;
   so.threads = o.threads;
+  so.precision = sampler::parse_precision(o.precision, "--precision");
   return std::make_unique<sampler::Sampler>(bundle::load_bundle(dir), so);
 }
 
@@ -92,32 +95,17 @@ void run_length(const CommonOptions& o, bool as_json) {
 struct Prompt {
   std::string text;
   std::optional<sampler::LengthSpec> length;
-  std::string where;  // "FILE:line" or "--text"
+  std::string where;  // "FILE: line N" or "--text"
 };
 
-// One `text#frames` or `text#NA` per line (MoMask's prompt files); blank lines and '#'-only lines skipped.
+// The prompt file through the torch-free reader the fuzzer and prompt_file_test exercise.
 std::vector<Prompt> read_prompts(const fs::path& path) {
-  std::ifstream in(path);
-  if (!in) fail(path.string(), "", "cannot open the prompt file");
   std::vector<Prompt> out;
-  std::string line;
-  for (int n = 1; std::getline(in, line); ++n) {
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    if (line.find_first_not_of(" \t") == std::string::npos) continue;
-    Prompt p;
-    p.where = path.string() + ": line " + std::to_string(n);
-    const auto hash = line.rfind('#');
-    p.text = line.substr(0, hash);
-    if (hash != std::string::npos) {
-      std::string len = line.substr(hash + 1);
-      len.erase(0, len.find_first_not_of(" \t"));
-      len.erase(len.find_last_not_of(" \t") + 1);
-      if (!len.empty() && len != "NA" && len != "na") p.length = sampler::parse_length(len, p.where);
-    }
-    if (p.text.find_first_not_of(" \t") == std::string::npos) fail(p.where, "", "the prompt has no text");
-    out.push_back(std::move(p));
+  for (text::Prompt& p : text::read_prompt_file(path)) {
+    Prompt q{std::move(p.text), std::nullopt, std::move(p.where)};
+    if (p.length) q.length = sampler::LengthSpec{p.length->value, p.length->seconds};
+    out.push_back(std::move(q));
   }
-  if (out.empty()) fail(path.string(), "", "no prompts in the file");
   return out;
 }
 
@@ -183,6 +171,9 @@ void add_sample_commands(CLI::App& root) {
     cmd->add_option("--length", *length, "Length in frames (64) or seconds (3.2s), 4-196 frames; default: sampled");
     add_bundle_option(cmd, o->bundle);
     cmd->add_option("--threads", o->threads, "Threads for the networks (default: all cores)")->check(CLI::NonNegativeNumber);
+    cmd->add_option("--precision", o->precision,
+                    "Generator weights: fp32, or bf16 (bfloat16 weights, fp32 sums: half the weight memory, but slower on CPUs without bf16 instructions; README)")
+        ->capture_default_str();
     cmd->callback([=] {
       std::vector<Prompt> list;
       if (!prompts->empty()) {

@@ -176,6 +176,11 @@ def bvh_gzip_seeds():
     out(t, "mode2_two_members.bin", b"\x02" + g + g)
     out(t, "mode2_bad_crc.bin", b"\x02" + g[:-8] + b"\0\0\0\0" + g[-4:])
     out(t, "mode2_magic_only.bin", b"\x02\x1f\x8b")
+    # Gzip bombs: mode 3 pads the text with 24 MiB of spaces in the harness (refused by the cap);
+    # 2 MiB of padding at ~1000:1 stays under the cap's 16 MiB floor and reads.
+    out(t, "mode3_bomb_24mib.bin", b"\x03" + SMALL_BVH.encode())
+    out(t, "mode2_ratio_1000_under_floor.bin",
+        b"\x02" + gzip.compress(SMALL_BVH.encode() + b" " * (2 << 20), compresslevel=9, mtime=0))
     bandai = shared("data/bandai-namco/dataset-1/data/dataset-1_walk_normal_001.bvh.gz")
     if bandai:
         out(t, "mode0_bandai_2frames.bin", b"\0" + trim_bvh(gzip.open(bandai, "rt").read(), 2).encode())
@@ -267,7 +272,8 @@ def bundle_seeds():
                  ("vocabulary", {"size": 1 << 40, "dim": 1 << 40}), ("min_sample_codes", -5)]:
         bad = dict(info)
         bad[k] = v
-        out(t, "bad_%s_%s.json" % (k, str(v)[:10].replace("/", "_")), json.dumps(bad))
+        tag = {list: "unknown", dict: "object"}.get(type(v), str(v)[:10].replace("/", "_"))
+        out(t, "bad_%s_%s.json" % (k, tag), json.dumps(bad))
     bad = dict(info)
     bad["network"] = dict(info["network"], dim_pose=2147483648, n_layers=-1)
     out(t, "bad_network.json", json.dumps(bad))
@@ -294,6 +300,19 @@ def text_seeds():
     out(t, "empty_caption.txt", "#a/DET#0#0\n")
     out(t, "empty.txt", "")
     out(t, "blank_lines.txt", "\n\r\n\n")
+    t = "prompt_file"
+    out(t, "momask.txt", "a person walks forward and then turns left.#120\n"
+                         "a man jumps on the spot.#NA\nsomeone waves with the right hand#na\n")
+    out(t, "seconds.txt", "a person runs#3.2s\r\na person sits down# 4.5 S \n")
+    out(t, "hash_in_text.txt", "a #1 fan cheers#40\n##\n")
+    out(t, "no_length.txt", "a person walks\nempty length#\n\n   \t\n")
+    out(t, "empty.txt", "")
+    out(t, "blank_lines.txt", "\n \t\n\r\n")
+    out(t, "no_text.txt", "#64\n")
+    out(t, "bad_lengths.txt", "a#forty\nb#12.5\nc#inf\nd#nan\ne#1e999\nf#-0x1p3\ng#s\n")
+    out(t, "huge_length.txt", "a person walks#" + "9" * 400 + "\n")
+    out(t, "no_newline.txt", "a person walks#64")
+    out(t, "utf8_nul.txt", b"Ein Mensch ge\xc3\xa4ht\0#\xff12\n\xed\xa0\x80#8\n")
     t = "tokenizer"
     for i, c in enumerate(["a man walks forward and then turns left.", "A person's left hand waves, then they can't stop!",
                            "someone jumps 10m up-and-down...", "the figure swings its arms in a counterclockwise circle",

@@ -1,5 +1,8 @@
 #!/usr/bin/env bash
-# The README's test command: installs the Debian packages, builds everything and runs the whole suite.
+# The README's test command (and CI's): installs the Debian packages, builds everything and runs
+# the whole suite, then builds it again with AddressSanitizer + UBSan (build-asan) and runs the
+# whole suite once more under them (scripts/test_sanitize.sh asan, LeakSanitizer with
+# scripts/lsan.supp). T2M_ASAN=0 skips the sanitizer pass for a quick local run.
 # Golden data is read from ../shared when present; tests that need it skip otherwise.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
@@ -7,5 +10,7 @@ bash "$root/scripts/setup.sh"
 export T2M_BUILD_DIR=${T2M_BUILD_DIR:-$root/build}
 # Benchmarks are not needed to test (scripts/run.sh builds them).
 bash "$root/scripts/build.sh" -DT2M_BUILD_BENCH=OFF
-cd "$T2M_BUILD_DIR"
-ctest --output-on-failure -j "$(nproc)" --timeout 900
+(cd "$T2M_BUILD_DIR" && ctest --output-on-failure -j "$(nproc)" --timeout 900)
+if [ "${T2M_ASAN:-1}" != 0 ]; then
+  T2M_JOBS=${T2M_JOBS:-$(nproc)} bash "$root/scripts/test_sanitize.sh" asan
+fi

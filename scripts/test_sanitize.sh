@@ -1,16 +1,18 @@
 #!/usr/bin/env bash
-# The whole test suite under AddressSanitizer + UndefinedBehaviorSanitizer (build-asan), and the
-# code that shares state between threads under ThreadSanitizer: the folder converter of
-# `t2m motion convert` (build-tsan, run by fault_test through the t2m binary) and the dataset
-# builder's pool (build-tsan-dataset, dataset_build_test).
+# The whole test suite under AddressSanitizer + UndefinedBehaviorSanitizer (build-asan; CI runs
+# this through scripts/test.sh), and the code that shares state between threads under
+# ThreadSanitizer: the folder converter of `t2m motion convert` (build-tsan, run by fault_test
+# through the t2m binary), the dataset builder's pool (dataset_build_test) and the viewer's
+# generation worker (generation_worker_test) in build-tsan-model.
 #   scripts/test_sanitize.sh [asan|tsan|all]      (default all)
 # Environment: T2M_JOBS (default 2), T2M_SHARED_DIR (default ../shared).
 #
 # Leaks: LeakSanitizer stays on, with scripts/lsan.supp silencing libtorch's and Mesa's
 # process-lifetime allocations (registries, thread pools, JIT state: not built with ASan, so not
 # ours to fix); a leak in our code still fails the test.
-# TSan: libtorch is not TSan-instrumented (its OpenMP pool would report races TSan cannot see
-# through), so only torch-free targets run under TSan.
+# TSan: libtorch is not TSan-instrumented and its OpenMP pool synchronises in ways TSan cannot
+# see, so torch code runs on one thread there (the worker test sets the sampler's threads to 1):
+# what is checked is our own threads, their queue and their status.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 what=${1:-all}
@@ -22,12 +24,15 @@ stamp() { date +%s; }
 
 if [ "$what" = asan ] || [ "$what" = all ]; then
   t0=$(stamp)
-  cmake -S "$root" -B "$root/build-asan" "${common[@]}" -DT2M_SANITIZE=ON >/dev/null
+  # -O1 -g1 (line tables), asserts on: compiling skeleton/kinematics.cpp took 3.2 s of CPU this
+  # way against 5.1 s at RelWithDebInfo's -O2 -g (Release -O3: 2.5 s), and ASan reports still
+  # name file and line. The difference decides whether CI's two passes fit in 30 minutes.
+  cmake -S "$root" -B "$root/build-asan" "${common[@]}" -DT2M_SANITIZE=ON \
+    -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1" -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O1 -g1" >/dev/null
   ninja -C "$root/build-asan" -j "$jobs"
   t1=$(stamp)
-  export ASAN_OPTIONS=detect_leaks=1:abort_on_error=0:halt_on_error=1:strict_string_checks=1
-  export LSAN_OPTIONS=suppressions=$root/scripts/lsan.supp:print_suppressions=0
-  export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
+  # shellcheck source=scripts/sanitizer_env.sh
+  source "$root/scripts/sanitizer_env.sh"
   (cd "$root/build-asan" && ctest --output-on-failure -j "$jobs" --timeout 1800)
   t2=$(stamp)
   echo "asan: build $((t1 - t0)) s, tests $((t2 - t1)) s"
@@ -42,14 +47,19 @@ if [ "$what" = tsan ] || [ "$what" = all ]; then
   cmake -S "$root" -B "$root/build-tsan" "${common[@]}" -DT2M_TSAN=ON -DT2M_BUILD_MODEL=OFF \
     -DT2M_BUILD_RENDER=OFF >/dev/null
   ninja -C "$root/build-tsan" -j "$jobs" t2m fault_test
-  # The dataset builder's pool: model/ is configured (it needs libtorch found) but only the
-  # torch-free dataset_build_test is built.
-  cmake -S "$root" -B "$root/build-tsan-dataset" "${common[@]}" -DT2M_TSAN=ON -DT2M_BUILD_APP=OFF \
-    -DT2M_BUILD_RENDER=OFF >/dev/null
-  ninja -C "$root/build-tsan-dataset" -j "$jobs" dataset_build_test
+  # The dataset builder's pool and the generation worker: model/ is configured (libtorch found);
+  # only these tests are built (the worker's pulls in the model library, uninstrumented torch).
+  model_tests=(dataset_build_test)
+  model_filter='^DatasetBuild'
+  if [ -f "$root/tests/generation_worker_test.cpp" ]; then
+    model_tests+=(generation_worker_test)
+    model_filter+='|^GenerationWorker'
+  fi
+  cmake -S "$root" -B "$root/build-tsan-model" "${common[@]}" -DT2M_TSAN=ON -DT2M_BUILD_RENDER=OFF >/dev/null
+  ninja -C "$root/build-tsan-model" -j "$jobs" "${model_tests[@]}"
   t1=$(stamp)
   (cd "$root/build-tsan" && ctest --output-on-failure -j "$jobs" --timeout 1800 -R '^CliFaults')
-  (cd "$root/build-tsan-dataset" && ctest --output-on-failure -j "$jobs" --timeout 1800 -R '^DatasetBuild')
+  (cd "$root/build-tsan-model" && ctest --output-on-failure -j "$jobs" --timeout 1800 -R "$model_filter")
   t2=$(stamp)
   echo "tsan: build $((t1 - t0)) s, tests $((t2 - t1)) s"
 fi

@@ -296,15 +296,41 @@ struct FileCloser {
   void operator()(std::FILE* f) const { std::fclose(f); }
 };
 
+// Gzip bombs: deflate reaches ~1000:1, real BVH text 2.8-4.9:1 (the 2,775 Bandai-Namco clips, the
+// CMU files gzipped). Any file may inflate to kGzipFloorBytes (a constant-pose take compresses
+// far better than motion); beyond that the text may be at most kMaxGzipRatio times the
+// compressed size, and never more than kMaxGzipBytes (plain BVH that large is not a motion clip).
+constexpr std::size_t kGzipFloorBytes = std::size_t{16} << 20;
+constexpr std::size_t kMaxGzipRatio = 64;
+constexpr std::size_t kMaxGzipBytes = std::size_t{1} << 30;
+
+std::size_t gzip_text_limit(std::size_t compressed_size) {
+  const std::size_t by_ratio = compressed_size > kMaxGzipBytes / kMaxGzipRatio ? kMaxGzipBytes
+                                                                               : compressed_size * kMaxGzipRatio;
+  return std::min(kMaxGzipBytes, std::max(kGzipFloorBytes, by_ratio));
+}
+
 std::string read_gzip(const std::string& name, std::size_t compressed_size) {
   std::unique_ptr<gzFile_s, GzCloser> f(gzopen(name.c_str(), "rb"));
   if (!f) fail(name, "", std::string("cannot open: ") + std::strerror(errno));
   gzbuffer(f.get(), 128 * 1024);
-  // BVH text compresses about 5:1; grow geometrically from there.
-  std::string text(std::max<std::size_t>(kReadChunk, 8 * compressed_size), '\0');
+  const std::size_t limit = gzip_text_limit(compressed_size);
+  // BVH text compresses about 5:1; grow geometrically from there, up to one byte past the limit
+  // (reading that byte is how a bomb is recognised without inflating it further).
+  std::string text(std::min(limit + 1, std::max<std::size_t>(kReadChunk, 8 * compressed_size)), '\0');
   std::size_t used = 0;
   while (true) {
-    if (used == text.size()) text.resize(text.size() * 2);
+    if (used == text.size()) {
+      if (used > limit) {
+        char what[256];
+        std::snprintf(what, sizeof what,
+                      "decompresses to more than %zu MiB from %zu bytes (over %zu:1; BVH text compresses about "
+                      "3-5:1): refused as a gzip bomb",
+                      limit >> 20, compressed_size, limit / std::max<std::size_t>(compressed_size, 1));
+        fail(name, "", what);
+      }
+      text.resize(std::min(limit + 1, text.size() * 2));
+    }
     const std::size_t want = std::min<std::size_t>(text.size() - used, 1u << 30);
     const int got = gzread(f.get(), text.data() + used, static_cast<unsigned>(want));
     if (got < 0) {

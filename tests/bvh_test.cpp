@@ -187,6 +187,26 @@ TEST_F(BvhTest, DeeplyNestedHierarchyIsAnErrorNotACrash) {
   expect_error([&] { t2m::read_bvh(p); }, p, {"nested deeper than"});
 }
 
+// A gzip bomb (a valid clip padded with spaces, ~1000:1) is refused before it inflates past the
+// cap: 16 MiB for any file, else 64 times the compressed size (real clips are 3-5:1).
+TEST_F(BvhTest, GzipBombIsRefusedNamingTheFile) {
+  const std::string good = with_motion("Frames: 1\n", "0 0 0 0 0 0 0 0 0\n");
+  const fs::path bomb = dir_ / "bomb.bvh.gz";
+  {
+    gzFile g = gzopen(bomb.c_str(), "wb9R");  // R: run-length, fast at ~1000:1
+    ASSERT_NE(g, nullptr);
+    gzwrite(g, good.data(), static_cast<unsigned>(good.size()));
+    const std::string spaces(1 << 20, ' ');
+    for (int i = 0; i < 24; ++i) ASSERT_EQ(gzwrite(g, spaces.data(), static_cast<unsigned>(spaces.size())), 1 << 20);
+    gzclose(g);
+  }
+  ASSERT_LT(fs::file_size(bomb), 256u << 10);  // 16 MiB / 64: the floor, not the ratio, refuses it
+  expect_error([&] { t2m::read_bvh(bomb); }, bomb, {"decompresses to more than 16 MiB", "refused as a gzip bomb"});
+  // The same ratio under the floor is an odd but valid clip (a long constant pose compresses so).
+  const fs::path padded = gz_file("padded.bvh.gz", good + std::string(std::size_t{4} << 20, ' '));
+  EXPECT_EQ(t2m::read_bvh(padded).num_frames, 1);
+}
+
 // ---------------------------------------------------------------------------------------------
 // Edges
 

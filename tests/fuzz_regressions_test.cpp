@@ -55,6 +55,9 @@ T2M_DECLARE_HARNESS(tokenizer)
 #ifdef T2M_FUZZ_HAVE_glove
 T2M_DECLARE_HARNESS(glove)
 #endif
+#ifdef T2M_FUZZ_HAVE_prompt_file
+T2M_DECLARE_HARNESS(prompt_file)
+#endif
 #ifdef T2M_FUZZ_HAVE_label_json
 T2M_DECLARE_HARNESS(label_json)
 #endif
@@ -98,6 +101,9 @@ std::vector<Target> targets() {
 #endif
 #ifdef T2M_FUZZ_HAVE_glove
   T2M_ADD(glove)
+#endif
+#ifdef T2M_FUZZ_HAVE_prompt_file
+  T2M_ADD(prompt_file)
 #endif
 #ifdef T2M_FUZZ_HAVE_label_json
   T2M_ADD(label_json)

@@ -8,6 +8,7 @@ add_library(t2m_text STATIC
   word_vectors.cpp
   word_vectorizer.cpp
   token_report.cpp
+  prompt_file.cpp
 )
 target_include_directories(t2m_text PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(t2m_text PUBLIC skeleton)
