@@ -1,7 +1,8 @@
-// t2m render: headless key-frame figures, PNG frame sequences and GIFs through OSMesa.
-// Motions come from files today (--motion); the generating path (--text, -n, --seed) will fill the
-// same list of LoadedMotion from the model, so everything after "sources" stays as it is.
+// t2m render: headless key-frame figures, PNG frame sequences and GIFs through OSMesa, of motion
+// files (--motion) and/or of motions generated from text (--text, -n, --seed, --length, --bundle).
+#include <cstdint>
 #include <cstdio>
+#include <optional>
 #include <filesystem>
 #include <memory>
 #include <string>
@@ -16,12 +17,23 @@
 #include "render/renderer.h"
 #include "render/text.h"
 #include "skeleton/error.h"
+#ifdef T2M_HAVE_BUNDLE
+#include "app/bundle_option.h"
+#include "app/sample_motion.h"
+#include "model/bundle.h"
+#include "model/sampler.h"
+#endif
 
 namespace t2m::app {
 namespace {
 
 struct RenderArgs {
   std::vector<std::string> motions;
+  std::vector<std::string> texts;
+  int num_samples = 1;
+  std::uint64_t seed = 0;
+  std::string length, bundle;
+  int threads = 0;
   std::vector<std::string> captions;
   std::string out, frames_dir, gif, size, mode = "grid", layout = "grid", view = "three-quarter", title;
   int keyframes = 8;
@@ -29,10 +41,52 @@ struct RenderArgs {
   bool no_trajectory = false, no_contacts = false, no_shadow = false, fixed_camera = false, no_labels = false;
 };
 
+// The samples of every --text, appended to `motions` (a caption each); with a single text and no
+// --title, the text becomes the figure's title and the rows say which sample they are.
+void generate_motions(const RenderArgs& a, std::vector<render::LoadedMotion>& motions, std::string& title) {
+#ifdef T2M_HAVE_BUNDLE
+  if (a.num_samples < 1 || a.num_samples > sampler::kMaxSamples)
+    fail("", "-n", "ask for 1 to " + std::to_string(sampler::kMaxSamples) + " samples");
+  std::optional<sampler::LengthSpec> length;
+  if (!a.length.empty()) length = sampler::parse_length(a.length);
+  sampler::SamplerOptions so;
+  so.threads = a.threads;
+  sampler::Sampler s(bundle::load_bundle(resolve_bundle_dir(a.bundle)), so);
+  const bool one_text = a.texts.size() == 1 && a.motions.empty();
+  if (one_text && title.empty()) title = a.texts[0];
+  for (const std::string& text : a.texts) {
+    sampler::SampleRequest req;
+    req.text = text;
+    req.num_samples = a.num_samples;
+    req.seed = a.seed;
+    req.length = length;
+    const sampler::SampleResult r = s.sample(req);
+    if (!r.text.unknown_words.empty()) {
+      std::string w;
+      for (const auto& u : r.text.unknown_words) w += (w.empty() ? "" : ", ") + u;
+      std::fprintf(stderr, "note: not in the vocabulary (read as 'unk'): %s\n", w.c_str());
+    }
+    for (const sampler::Sample& smp : r.samples) {
+      char where[64];
+      std::snprintf(where, sizeof where, "sample %d, %.1f s", smp.index + 1, smp.frames / static_cast<double>(smp.features.fps));
+      const std::string label = one_text ? std::string(where) : text + " (" + where + ")";
+      motions.push_back(app::loaded_from_sample(smp, s.bundle().info.skeleton, label));
+      std::printf("generated: \"%s\" sample %d: %d frames (seed %llu)\n", text.c_str(), smp.index, smp.frames,
+                  static_cast<unsigned long long>(a.seed));
+    }
+  }
+#else
+  (void)a;
+  (void)motions;
+  (void)title;
+  fail("", "--text", "this t2m was built without the model layer; render motion files with --motion");
+#endif
+}
+
 void run_render(const RenderArgs& a) {
   if (a.out.empty() && a.frames_dir.empty() && a.gif.empty())
     fail("", "--out", "nothing to write: give --out FIG.png, --frames DIR and/or --gif FILE");
-  if (a.motions.empty()) fail("", "--motion", "give at least one motion file");
+  if (a.motions.empty() && a.texts.empty()) fail("", "--motion", "give at least one motion file or --text");
   if (a.captions.size() > a.motions.size())
     fail("", "--caption", std::to_string(a.captions.size()) + " captions for " + std::to_string(a.motions.size()) +
                               " motions");
@@ -51,12 +105,14 @@ void run_render(const RenderArgs& a) {
   const bool has_size = !a.size.empty();
   const glm::ivec2 size = has_size ? render::parse_size(a.size) : glm::ivec2(0);
 
-  // Sources. (--text will append generated motions here.)
+  // Sources: the files, then the samples of each text.
   std::vector<render::LoadedMotion> motions;
   for (std::size_t i = 0; i < a.motions.size(); ++i) {
     motions.push_back(render::load_motion_file(a.motions[i]));
     if (i < a.captions.size()) motions.back().label = a.captions[i];
   }
+  std::string title = a.title;
+  if (!a.texts.empty()) generate_motions(a, motions, title);
 
   const render::Font font = render::Font::load_default();
   render::OsmesaContext context;
@@ -82,7 +138,7 @@ void run_render(const RenderArgs& a) {
     fig.mode = mode;
     fig.keyframes = a.keyframes;
     fig.view = view;
-    fig.title = a.title;
+    fig.title = title;
     fig.scene = scene;
     fig.scene.onion_count = 0;  // ghosts would clutter key frames
     fig.frame_labels = !a.no_labels;
@@ -131,6 +187,14 @@ void add_render_command(CLI::App& root) {
   auto* cmd = root.add_subcommand("render", "Render motions headless (OSMesa): key-frame figures, frame sequences, GIFs");
   cmd->add_option("--motion", args->motions,
                   "motion file: joints .npy (F,22,3), features .npy (F,263)/(F,251) or .bvh/.bvh.gz; repeatable");
+  cmd->add_option("--text", args->texts, "generate motions for this description (repeatable; needs a bundle)");
+  cmd->add_option("-n,--num-samples", args->num_samples, "with --text: samples per text")->capture_default_str();
+  cmd->add_option("--seed", args->seed, "with --text: random seed (sample k of a seed is the same for any -n)")
+      ->capture_default_str();
+  cmd->add_option("--length", args->length, "with --text: length in frames (64) or seconds (3.2s); default: sampled");
+  cmd->add_option("--bundle", args->bundle, "with --text: model bundle folder (default: the bundled model)");
+  cmd->add_option("--threads", args->threads, "with --text: threads for the networks (default: all cores)")
+      ->check(CLI::NonNegativeNumber);
   cmd->add_option("--out", args->out, "key-frame figure PNG");
   cmd->add_option("--keyframes", args->keyframes, "key frames per motion")->capture_default_str();
   cmd->add_option("--mode", args->mode, "figure mode: grid (a panel per key frame) or strip (one floor)")

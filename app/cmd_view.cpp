@@ -1,8 +1,10 @@
-// t2m view: the interactive viewer window (GLFW + Dear ImGui) around app/viewer.h. The generating
-// panels (prompt, length histogram, samples, seed, attention) join when the model bundle is wired in.
-// Without a display it points to `t2m render`.
+// t2m view: the interactive viewer window (GLFW + Dear ImGui) around app/viewer.h, generating from
+// text with a model bundle on a GenerationWorker thread. A missing or broken bundle is reported in
+// the window and on the console, and the window still opens (--motion files play). Without a
+// display it points to `t2m render`.
 #include <chrono>
 #include <cstdio>
+#include <filesystem>
 #include <memory>
 #include <string>
 #include <vector>
@@ -11,7 +13,9 @@
 #include <imgui_impl_glfw.h>
 #include <imgui_impl_opengl3.h>
 
+#include "app/bundle_option.h"
 #include "app/commands.h"
+#include "app/generation_worker.h"
 #include "app/viewer.h"
 #include "render/animation.h"
 #include "render/glfw_context.h"
@@ -24,8 +28,27 @@ namespace {
 struct ViewArgs {
   std::vector<std::string> motions;
   std::string size = "1280x720", layout = "grid", screenshot;
-  int quit_after = 0;  // frames; 0: run until closed
+  std::string bundle, text;
+  int threads = 0;
+  bool generate = false;  // generate `text` once at start
+  int quit_after = 0;     // frames; 0: run until closed
 };
+
+// The worker for the bundle: a bad state (no bundle installed, a broken one) becomes a worker that
+// reports it, so the window opens either way.
+std::unique_ptr<GenerationWorker> make_worker(const ViewArgs& a) {
+  std::filesystem::path dir;
+  try {
+    dir = resolve_bundle_dir(a.bundle);
+  } catch (const Error& e) {
+    std::fprintf(stderr, "viewer: generating is off: %s\n", e.what());
+    return GenerationWorker::unavailable(e.what());
+  }
+  GenerationWorkerOptions o;
+  o.bundle_dir = dir;
+  o.sampler.threads = a.threads;
+  return std::make_unique<GenerationWorker>(o);
+}
 
 // RAII for the ImGui context and its two backends.
 struct ImGuiSession {
@@ -46,10 +69,10 @@ struct ImGuiSession {
 };
 
 void run_view(const ViewArgs& a) {
-  if (a.motions.empty()) fail("", "--motion", "give at least one motion file (generation from text joins with the model)");
   const glm::ivec2 size = render::parse_size(a.size);
   ViewerOptions options;
   options.overlay = render::arrangement_from_name(a.layout, "--layout") == render::Arrangement::Overlay;
+  options.text = a.text.empty() ? "a person walks forward and then turns around" : a.text;
   if (!render::GlfwContext::display_available())
     fail("", "display", "no display available (DISPLAY is not set or cannot be opened); use `t2m render` to render "
                         "figures, frames or a GIF headless");
@@ -57,12 +80,17 @@ void run_view(const ViewArgs& a) {
   for (const auto& m : a.motions) motions.push_back(render::load_motion_file(m));
 
   render::WindowOptions wo;
-  wo.title = "T2M Studio — " + motions[0].label + (motions.size() > 1 ? " + " + std::to_string(motions.size() - 1) : "");
+  wo.title = "T2M Studio";
+  if (!motions.empty())
+    wo.title += " — " + motions[0].label + (motions.size() > 1 ? " + " + std::to_string(motions.size() - 1) : "");
   wo.size = size;
   render::GlfwContext window(wo);
   std::printf("viewer: %s\n", window.gl_description().c_str());
   ImGuiSession imgui(window);
-  Viewer viewer(std::move(motions), window.window_size(), options);
+  // Declared before the viewer so it outlives it; its destructor joins the sampling thread.
+  std::unique_ptr<GenerationWorker> worker = make_worker(a);
+  Viewer viewer(std::move(motions), window.window_size(), options, worker.get());
+  if (a.generate && !viewer.generate()) std::fprintf(stderr, "viewer: %s\n", viewer.message().c_str());
 
   auto last = std::chrono::steady_clock::now();
   for (int frame = 0; !window.should_close(); ++frame) {
@@ -94,8 +122,13 @@ void run_view(const ViewArgs& a) {
 
 void add_view_command(CLI::App& root) {
   auto args = std::make_shared<ViewArgs>();
-  auto* cmd = root.add_subcommand("view", "Interactive viewer: play motions side by side (needs a display)");
+  auto* cmd = root.add_subcommand("view", "Interactive viewer: generate from text, play motions side by side (needs a display)");
   cmd->add_option("--motion", args->motions, "motion file (joints/features .npy or .bvh); repeatable");
+  add_bundle_option(cmd, args->bundle);
+  cmd->add_option("--text", args->text, "the description the Generate panel starts with");
+  cmd->add_flag("--generate", args->generate, "generate the --text at start");
+  cmd->add_option("--threads", args->threads, "threads for the networks (default: all cores)")
+      ->check(CLI::NonNegativeNumber);
   cmd->add_option("--size", args->size, "window size WxH")->capture_default_str();
   cmd->add_option("--layout", args->layout, "several motions: grid or overlay")->capture_default_str();
   cmd->add_option("--screenshot", args->screenshot, "with --quit-after: save the last frame as PNG");

@@ -2,24 +2,91 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <cstring>
 #include <string>
 
 #include <imgui.h>
 
+#include "app/sample_export.h"
+#include "app/sample_motion.h"
 #include "render/animation.h"
+#include "render/gif.h"
 #include "render/gl.h"
 #include "skeleton/error.h"
 
 namespace t2m::app {
 namespace {
 
+namespace fs = std::filesystem;
+
 constexpr float kOrbitPerPixel = 0.006f;
 constexpr float kPanPerPixel = 0.0012f;
 constexpr float kZoomPerWheel = 0.9f;
 constexpr float kPlaybackHeight = 92.0f;  // the playback panel; the scene uses the window above it
 constexpr float kPanelMargin = 10.0f;
+constexpr float kSideFraction = 0.34f;    // the Generate panel's share of the width, within:
+constexpr float kSideMinWidth = 260.0f;
+constexpr float kSideMaxWidth = 400.0f;
+constexpr float kHistogramHeight = 64.0f;
+constexpr int kSmallWindowWidth = 1000;
+constexpr std::size_t kMaxHistory = 50;
+const glm::ivec2 kGifSize{480, 360};
+constexpr float kDefaultDistance = 4.0f;  // an empty scene: the floor seen from a person's distance
+
+const ImVec4 kUnknownColour(0.80f, 0.16f, 0.12f, 1.0f);
+const ImVec4 kCutColour(0.80f, 0.45f, 0.05f, 1.0f);
+const ImVec4 kProblemColour(0.75f, 0.10f, 0.10f, 1.0f);
+const ImU32 kBarColour = IM_COL32(120, 140, 170, 255);
+const ImU32 kBarHover = IM_COL32(70, 100, 150, 255);
+const ImU32 kFixedColour = IM_COL32(214, 120, 20, 255);
+const ImU32 kSampledColour = IM_COL32(200, 40, 40, 255);
+const ImU32 kSelectedColour = IM_COL32(30, 110, 200, 255);
+
+std::string word_of(const std::string& token) { return token.substr(0, token.find('/')); }
+
+// Bundles' lengths are in frames; the UI speaks seconds.
+double seconds_of_frames(int frames, double fps) { return frames / fps; }
 
 }  // namespace
+
+// ---- plain functions ---------------------------------------------------------------------------
+
+int histogram_bar_at(float x, float left, float width, int bars) {
+  if (bars <= 0 || !(width > 0.0f) || !(x >= left) || !(x < left + width)) return -1;
+  const int bar = static_cast<int>((x - left) / width * static_cast<float>(bars));
+  return std::clamp(bar, 0, bars - 1);
+}
+
+std::optional<int> length_of_bar(int cls, int unit_length) {
+  if (unit_length <= 0) return std::nullopt;
+  const int frames = cls * unit_length;
+  if (frames < sampler::kMinFrames || frames > sampler::kMaxFrames) return std::nullopt;
+  return frames;
+}
+
+int attention_step(int frame, int unit_length, int codes) {
+  if (codes <= 0 || unit_length <= 0) return 0;
+  return std::clamp(frame / unit_length, 0, codes - 1);
+}
+
+std::vector<float> attention_row(const sampler::Sample& sample, int cap_len, int frame, int unit_length) {
+  if (cap_len <= 0 || sample.codes <= 0 ||
+      sample.attention.size() != static_cast<std::size_t>(sample.codes) * static_cast<std::size_t>(cap_len))
+    return {};
+  const int step = attention_step(frame, unit_length, sample.codes);
+  const auto first = sample.attention.begin() + static_cast<std::ptrdiff_t>(step) * cap_len;
+  return std::vector<float>(first, first + cap_len);
+}
+
+std::vector<std::string> attention_labels(const sampler::TextInput& text) {
+  std::vector<std::string> out;
+  out.push_back("<sos>");
+  for (const auto& t : text.tokens) out.push_back(word_of(t));
+  out.push_back("<eos>");
+  out.resize(static_cast<std::size_t>(std::max(text.cap_len, 0)), "");
+  return out;
+}
 
 void style_viewer() {
   ImGui::StyleColorsLight();
@@ -29,9 +96,20 @@ void style_viewer() {
   style.WindowBorderSize = 0.0f;
 }
 
-Viewer::Viewer(std::vector<render::LoadedMotion> motions, glm::ivec2 window, const ViewerOptions& options)
-    : motions_(std::move(motions)), overlay_(options.overlay) {
-  if (motions_.empty()) fail("", "viewer", "no motions to show");
+// ---- the viewer ----------------------------------------------------------------------------------
+
+Viewer::Viewer(std::vector<render::LoadedMotion> motions, glm::ivec2 window, const ViewerOptions& options,
+               GenerationWorker* worker)
+    : overlay_(options.overlay), worker_(worker), seed_source_(std::random_device{}()) {
+  std::snprintf(text_, sizeof text_, "%s", options.text.c_str());
+  file_motions_ = motions;
+  last_window_ = window;
+  set_motions(std::move(motions), window);
+}
+
+void Viewer::set_motions(std::vector<render::LoadedMotion> motions, glm::ivec2 window) {
+  motions_ = std::move(motions);
+  tracks_.clear();
   int frames = 1;
   for (const auto& m : motions_) {
     render::MotionTrack t;
@@ -44,8 +122,20 @@ Viewer::Viewer(std::vector<render::LoadedMotion> motions, glm::ivec2 window, con
     tracks_.push_back(std::move(t));
     frames = std::max(frames, m.joints.num_frames);
   }
-  clock_ = render::PlaybackClock(frames, motions_[0].joints.fps);
+  const bool was_playing = clock_.playing();
+  const float speed = clock_.speed();
+  const bool loop = clock_.loop();
+  clock_ = render::PlaybackClock(frames, motions_.empty() ? 20.0f : motions_[0].joints.fps);
+  clock_.set_speed(speed);
+  clock_.set_loop(loop);
+  if (!was_playing) clock_.pause();
   camera_.set_preset(render::ViewPreset::ThreeQuarter);
+  if (tracks_.empty()) {
+    camera_.target = glm::vec3(0.0f, 0.9f, 0.0f);
+    camera_.distance = kDefaultDistance;
+    camera_.fit_clip_planes();
+    return;
+  }
   // One distance at which every pose of every motion fits its cell around its root, so following
   // the root never cuts a body off.
   const auto c = cells(window, 1.0f);
@@ -68,12 +158,93 @@ Viewer::Viewer(std::vector<render::LoadedMotion> motions, glm::ivec2 window, con
   camera_.fit_clip_planes();
 }
 
+float Viewer::side_width(glm::ivec2 window) const {
+  return std::clamp(window.x * kSideFraction, kSideMinWidth, kSideMaxWidth);
+}
+
 std::vector<render::Rect> Viewer::cells(glm::ivec2 size, float scale) const {
-  const int reserved = static_cast<int>((kPlaybackHeight + 2.0f * kPanelMargin) * scale);
-  const glm::ivec2 area(size.x, std::max(size.y - reserved, 16));
-  if (overlay_) return {{0, 0, area.x, area.y}};
+  // `size` is in pixels, `scale` pixels per window unit; the panels are laid out in window units.
+  const int reserved_y = static_cast<int>((kPlaybackHeight + 2.0f * kPanelMargin) * scale);
+  const glm::ivec2 window(static_cast<int>(size.x / scale), static_cast<int>(size.y / scale));
+  const int reserved_x = static_cast<int>((side_width(window) + kPanelMargin) * scale);
+  const glm::ivec2 area(std::max(size.x - reserved_x, 16), std::max(size.y - reserved_y, 16));
+  if (overlay_ || tracks_.size() <= 1) return {{0, 0, area.x, area.y}};
   return render::grid_cells(static_cast<int>(tracks_.size()), area);
 }
+
+// ---- generating ------------------------------------------------------------------------------------
+
+void Viewer::set_text(const std::string& text) { std::snprintf(text_, sizeof text_, "%s", text.c_str()); }
+void Viewer::set_num_samples(int n) { num_samples_ = std::clamp(n, 1, kViewerMaxSamples); }
+void Viewer::set_seed(std::uint64_t seed) {
+  random_seed_ = false;
+  seed_ = seed;
+}
+void Viewer::set_fixed_length(std::optional<int> frames) { fixed_length_ = frames; }
+void Viewer::request_export(const std::filesystem::path& dir, bool all) {
+  std::snprintf(export_dir_, sizeof export_dir_, "%s", dir.string().c_str());
+  export_what_ = static_cast<int>(all ? ExportWhat::All : ExportWhat::Selected);
+  export_requested_ = true;
+}
+
+bool Viewer::generate() {
+  if (!worker_) {
+    message_ = "no model bundle: generating is off";
+    return false;
+  }
+  const std::string text = text_;
+  if (text.find_first_not_of(" \t\r\n") == std::string::npos) {
+    message_ = "type a description first";
+    return false;
+  }
+  if (random_seed_) seed_ = seed_source_() >> 1;  // shown, so the result can be reproduced
+  GenerationRequest r;
+  r.text = text;
+  r.num_samples = num_samples_;
+  r.seed = seed_;
+  r.length_frames = fixed_length_;
+  worker_->cancel();  // the newest request is the one the user waits for
+  pending_id_ = worker_->submit(r);
+  message_.clear();
+  return true;
+}
+
+void Viewer::take_results(glm::ivec2 window) {
+  if (!worker_) return;
+  while (std::optional<GenerationOutcome> out = worker_->poll()) {
+    if (out->id != pending_id_) continue;  // superseded
+    pending_id_ = 0;
+    if (!out->ok) {
+      message_ = out->error;
+      std::fprintf(stderr, "viewer: %s\n", out->error.c_str());
+      continue;
+    }
+    const std::string skeleton = worker_->skeleton();
+    std::vector<render::LoadedMotion> motions;
+    for (const auto& s : out->result.samples) {
+      char label[96];
+      std::snprintf(label, sizeof label, "sample %d  %.1f s", s.index + 1, seconds_of_frames(s.frames, s.features.fps));
+      motions.push_back(loaded_from_sample(s, skeleton, label));
+    }
+    HistoryEntry h{out->request.text, out->request.seed, out->request.num_samples, out->request.length_frames};
+    history_.erase(std::remove_if(history_.begin(), history_.end(),
+                                  [&](const HistoryEntry& e) {
+                                    return e.text == h.text && e.seed == h.seed && e.num_samples == h.num_samples &&
+                                           e.length_frames == h.length_frames;
+                                  }),
+                   history_.end());
+    history_.insert(history_.begin(), h);
+    if (history_.size() > kMaxHistory) history_.pop_back();
+    current_ = std::move(*out);
+    selected_ = 0;
+    showing_generated_ = true;
+    set_motions(std::move(motions), window);
+    clock_.seek(0.0f);
+    clock_.play();
+  }
+}
+
+// ---- panels ---------------------------------------------------------------------------------------
 
 void Viewer::playback_panel(glm::ivec2 window) {
   ImGui::SetNextWindowPos(ImVec2(kPanelMargin, window.y - kPlaybackHeight - kPanelMargin), ImGuiCond_Always);
@@ -106,6 +277,8 @@ void Viewer::playback_panel(glm::ivec2 window) {
 
 void Viewer::scene_panel() {
   ImGui::SetNextWindowPos(ImVec2(kPanelMargin, kPanelMargin), ImGuiCond_FirstUseEver);
+  // In a small window the open panel would hide the scene: it starts folded there.
+  ImGui::SetNextWindowCollapsed(last_window_.x < kSmallWindowWidth, ImGuiCond_FirstUseEver);
   ImGui::SetNextWindowBgAlpha(0.85f);
   ImGui::Begin("View", nullptr, ImGuiWindowFlags_AlwaysAutoResize);
   ImGui::TextUnformatted("Camera");
@@ -122,9 +295,293 @@ void Viewer::scene_panel() {
   ImGui::Checkbox("Trajectory", &scene_.trajectory);
   ImGui::Checkbox("Foot contacts", &scene_.contacts);
   ImGui::Checkbox("Shadows", &scene_.shadow);
+  ImGui::Checkbox("Smooth edges: automatic", &msaa_auto_);
+  if (!msaa_auto_) {
+    ImGui::SameLine();
+    ImGui::Checkbox("on", &msaa_on_);
+  }
   ImGui::SliderInt("Onion skin", &scene_.onion_count, 0, 5);
+  if (!file_motions_.empty() && current_) {
+    if (showing_generated_ ? ImGui::Button("Show the loaded files") : ImGui::Button("Show the generated samples")) {
+      showing_generated_ = !showing_generated_;
+      if (showing_generated_) {
+        std::vector<render::LoadedMotion> motions;
+        for (const auto& s : current_->result.samples) {
+          char label[96];
+          std::snprintf(label, sizeof label, "sample %d  %.1f s", s.index + 1,
+                        seconds_of_frames(s.frames, s.features.fps));
+          motions.push_back(loaded_from_sample(s, worker_->skeleton(), label));
+        }
+        set_motions(std::move(motions), last_window_);
+      } else {
+        set_motions(file_motions_, last_window_);
+      }
+    }
+  }
   ImGui::TextDisabled("drag: orbit, right-drag: pan, wheel: zoom");
   ImGui::TextDisabled("space: play/pause, left/right: step");
+  ImGui::End();
+}
+
+void Viewer::tokens_widget(const sampler::TextInput& text) {
+  // Tokens flow like words, wrapping at the panel's edge.
+  const float right = ImGui::GetWindowPos().x + ImGui::GetWindowContentRegionMax().x;
+  bool first = true;
+  auto place = [&](const std::string& s) {
+    if (!first) {
+      ImGui::SameLine();
+      if (ImGui::GetCursorScreenPos().x + ImGui::CalcTextSize(s.c_str()).x > right) ImGui::NewLine();
+    }
+    first = false;
+  };
+  for (const auto& t : text.tokens) {
+    const std::string word = word_of(t);
+    const bool unknown = std::find(text.unknown_words.begin(), text.unknown_words.end(), word) != text.unknown_words.end();
+    place(t);
+    if (unknown) {
+      ImGui::TextColored(kUnknownColour, "%s?", t.c_str());
+      if (ImGui::IsItemHovered()) ImGui::SetTooltip("not in the model's vocabulary: read as 'unk'");
+    } else {
+      ImGui::TextUnformatted(t.c_str());
+    }
+  }
+  if (text.dropped_tokens > 0) {
+    const std::string cut = "+" + std::to_string(text.dropped_tokens) + " cut";
+    place(cut);
+    ImGui::TextColored(kCutColour, "%s", cut.c_str());
+    if (ImGui::IsItemHovered())
+      ImGui::SetTooltip("the model reads at most 20 tokens: the last %d were cut", text.dropped_tokens);
+  }
+}
+
+void Viewer::length_widget() {
+  const std::optional<sampler::LengthDistribution>& d =
+      current_ ? current_->distribution : std::optional<sampler::LengthDistribution>();
+  const double fps = d ? d->fps : 20.0;
+  bool automatic = !fixed_length_;
+  if (ImGui::Checkbox("automatic", &automatic)) {
+    if (automatic) {
+      fixed_length_.reset();
+    } else {
+      int frames = 64;
+      if (current_ && !current_->result.samples.empty())
+        frames = current_->result.samples[static_cast<std::size_t>(selected_)].frames;
+      fixed_length_ = std::clamp(frames, sampler::kMinFrames, sampler::kMaxFrames);
+    }
+  }
+  if (fixed_length_) {
+    ImGui::SameLine();
+    float seconds = static_cast<float>(seconds_of_frames(*fixed_length_, fps));
+    ImGui::SetNextItemWidth(-1.0f);
+    if (ImGui::SliderFloat("##length", &seconds, static_cast<float>(sampler::kMinFrames / fps),
+                           static_cast<float>(sampler::kMaxFrames / fps), "fixed: %.1f s")) {
+      const int unit = d ? d->unit_length : 4;
+      fixed_length_ = std::clamp(static_cast<int>(std::lround(seconds * fps / unit)) * unit, sampler::kMinFrames,
+                                 sampler::kMaxFrames);
+    }
+  }
+  if (!d) {
+    ImGui::TextDisabled(current_ ? "(this bundle has no length estimator)" : "(the histogram shows after generating)");
+    return;
+  }
+  // The estimator's distribution in seconds; click a bar to fix that length.
+  const int bars = static_cast<int>(d->probabilities.size());
+  const float width = ImGui::GetContentRegionAvail().x;
+  const ImVec2 origin = ImGui::GetCursorScreenPos();
+  ImGui::InvisibleButton("##histogram", ImVec2(width, kHistogramHeight));
+  const bool hovered = ImGui::IsItemHovered();
+  const int hover_bar = hovered ? histogram_bar_at(ImGui::GetIO().MousePos.x, origin.x, width, bars) : -1;
+  if (hover_bar >= 0 && ImGui::IsItemClicked(ImGuiMouseButton_Left))
+    if (std::optional<int> frames = length_of_bar(hover_bar, d->unit_length)) fixed_length_ = frames;
+  double top = 0.0;
+  for (double p : d->probabilities) top = std::max(top, p);
+  ImDrawList* draw = ImGui::GetWindowDrawList();
+  draw->AddRectFilled(origin, ImVec2(origin.x + width, origin.y + kHistogramHeight), IM_COL32(255, 255, 255, 160));
+  const float bar_w = width / std::max(bars, 1);
+  const float plot_h = kHistogramHeight - 4.0f;
+  for (int c = 0; c < bars; ++c) {
+    const float h = top > 0 ? static_cast<float>(d->probabilities[static_cast<std::size_t>(c)] / top) * plot_h : 0.0f;
+    const float x0 = origin.x + c * bar_w;
+    const bool fixed_here = fixed_length_ && *fixed_length_ == c * d->unit_length;
+    const ImU32 colour = fixed_here ? kFixedColour : (c == hover_bar ? kBarHover : kBarColour);
+    draw->AddRectFilled(ImVec2(x0 + 0.5f, origin.y + kHistogramHeight - std::max(h, 1.0f)),
+                        ImVec2(x0 + std::max(bar_w - 0.5f, 1.0f), origin.y + kHistogramHeight), colour);
+  }
+  // The sampled lengths: a tick per sample over its bar, the selected one in the accent colour.
+  if (current_) {
+    for (const auto& s : current_->result.samples) {
+      if (!s.length_sampled) continue;
+      const float x = origin.x + (s.codes + 0.5f) * bar_w;
+      const ImU32 colour = s.index == selected_ ? kSelectedColour : kSampledColour;
+      draw->AddTriangleFilled(ImVec2(x - 4, origin.y), ImVec2(x + 4, origin.y), ImVec2(x, origin.y + 7), colour);
+      draw->AddLine(ImVec2(x, origin.y + 7), ImVec2(x, origin.y + kHistogramHeight), colour, 1.0f);
+    }
+  }
+  if (hover_bar >= 0) {
+    const double p = d->probabilities[static_cast<std::size_t>(hover_bar)];
+    if (length_of_bar(hover_bar, d->unit_length))
+      ImGui::SetTooltip("%.1f s (%d frames): p = %.3f\nclick to fix this length", d->seconds_of(hover_bar),
+                        hover_bar * d->unit_length, p);
+    else
+      ImGui::SetTooltip("%.1f s: p = %.3f (too short to generate)", d->seconds_of(hover_bar), p);
+  }
+  ImGui::TextDisabled("0 s");
+  ImGui::SameLine(width - ImGui::CalcTextSize("9.8 s").x);
+  ImGui::TextDisabled("%.1f s", d->seconds_of(bars - 1));
+}
+
+void Viewer::progress_widget(const GenerationStatus& status) {
+  char overlay[96];
+  std::snprintf(overlay, sizeof overlay, "%s  %.1f s", phase_name(status.phase), status.elapsed_seconds);
+  double f = status.fraction();
+  if (f < 0.0) f = std::fmod(status.elapsed_seconds, 1.0);  // no estimate yet: a moving bar says "alive"
+  ImGui::ProgressBar(static_cast<float>(f), ImVec2(-1.0f, 0.0f), overlay);
+}
+
+void Viewer::samples_widget() {
+  const auto& samples = current_->result.samples;
+  ImGui::TextUnformatted("Selected");
+  for (const auto& s : samples) {
+    ImGui::SameLine();
+    ImGui::RadioButton(std::to_string(s.index + 1).c_str(), &selected_, s.index);
+  }
+  const sampler::Sample& s = samples[static_cast<std::size_t>(selected_)];
+  ImGui::TextDisabled("%d frames, %.2f s (%s), seed %llu, sample seed %llu", s.frames,
+                      seconds_of_frames(s.frames, s.features.fps), s.length_sampled ? "sampled" : "fixed",
+                      static_cast<unsigned long long>(current_->request.seed),
+                      static_cast<unsigned long long>(sampler::sample_seed(current_->request.seed, s.index)));
+}
+
+void Viewer::attention_widget() {
+  const sampler::Sample& s = current_->result.samples[static_cast<std::size_t>(selected_)];
+  const sampler::TextInput& text = current_->result.text;
+  const int unit = s.codes > 0 ? s.frames / s.codes : 4;
+  const int frame = std::min(clock_.frame(), std::max(s.frames - 1, 0));
+  const std::vector<float> row = attention_row(s, text.cap_len, frame, unit);
+  const std::vector<std::string> labels = attention_labels(text);
+  ImGui::TextDisabled("frame %d, step %d of %d", frame, attention_step(frame, unit, s.codes) + 1, s.codes);
+  float top = 0.0f;
+  for (float w : row) top = std::max(top, w);
+  const float label_w = ImGui::GetContentRegionAvail().x * 0.38f;
+  for (std::size_t i = 0; i < row.size(); ++i) {
+    ImGui::TextUnformatted(labels[i].c_str());
+    ImGui::SameLine(label_w);
+    char value[16];
+    std::snprintf(value, sizeof value, "%.2f", row[i]);
+    ImGui::PushStyleColor(ImGuiCol_PlotHistogram, row[i] == top ? ImVec4(0.12f, 0.43f, 0.78f, 1.0f)
+                                                                : ImVec4(0.47f, 0.55f, 0.67f, 1.0f));
+    ImGui::ProgressBar(top > 0.0f ? row[i] / top : 0.0f, ImVec2(-1.0f, ImGui::GetTextLineHeight()), value);
+    ImGui::PopStyleColor();
+  }
+}
+
+void Viewer::export_widget() {
+  ImGui::SetNextItemWidth(-1.0f);
+  ImGui::InputText("##folder", export_dir_, sizeof export_dir_);
+  ImGui::RadioButton("selected", &export_what_, static_cast<int>(ExportWhat::Selected));
+  ImGui::SameLine();
+  ImGui::RadioButton("all samples", &export_what_, static_cast<int>(ExportWhat::All));
+  ImGui::Checkbox("joints", &export_joints_);
+  ImGui::SameLine();
+  ImGui::Checkbox("features", &export_features_);
+  ImGui::SameLine();
+  ImGui::Checkbox("BVH", &export_bvh_);
+  ImGui::Checkbox("key frames PNG", &export_png_);
+  ImGui::SameLine();
+  ImGui::Checkbox("GIF", &export_gif_);
+  if (ImGui::Button("Export")) export_requested_ = true;  // runs in draw_scene, where GL may be used
+  if (!export_message_.empty()) ImGui::TextWrapped("%s", export_message_.c_str());
+}
+
+void Viewer::history_widget() {
+  if (history_.empty()) {
+    ImGui::TextDisabled("(nothing generated yet)");
+    return;
+  }
+  for (std::size_t i = 0; i < history_.size(); ++i) {
+    const HistoryEntry& h = history_[i];
+    char line[640];
+    if (h.length_frames)
+      std::snprintf(line, sizeof line, "%s  [seed %llu, n %d, %d frames]##h%zu", h.text.c_str(),
+                    static_cast<unsigned long long>(h.seed), h.num_samples, *h.length_frames, i);
+    else
+      std::snprintf(line, sizeof line, "%s  [seed %llu, n %d, auto]##h%zu", h.text.c_str(),
+                    static_cast<unsigned long long>(h.seed), h.num_samples, i);
+    if (ImGui::Selectable(line)) {
+      // Reopening regenerates it: same text, seed, count and length give the same samples.
+      const HistoryEntry e = h;  // generate() may reorder history_
+      set_text(e.text);
+      set_seed(e.seed);
+      num_samples_ = e.num_samples;
+      fixed_length_ = e.length_frames;
+      generate();
+      break;
+    }
+  }
+}
+
+void Viewer::generate_panel(glm::ivec2 window) {
+  const float w = side_width(window);
+  ImGui::SetNextWindowPos(ImVec2(window.x - w - kPanelMargin, kPanelMargin), ImGuiCond_Always);
+  ImGui::SetNextWindowSize(ImVec2(w, window.y - kPlaybackHeight - 3.0f * kPanelMargin), ImGuiCond_Always);
+  ImGui::Begin("Generate", nullptr, ImGuiWindowFlags_NoResize | ImGuiWindowFlags_NoMove | ImGuiWindowFlags_NoCollapse);
+  const GenerationStatus status = worker_ ? worker_->status() : GenerationStatus{GenerationPhase::Unavailable,
+                                                                                  "no model bundle was given"};
+  const bool available = status.phase != GenerationPhase::Unavailable;
+  if (!available) {
+    if (!problem_reported_) {
+      std::fprintf(stderr, "viewer: generating is off: %s\n", status.message.c_str());
+      problem_reported_ = true;
+    }
+    ImGui::PushStyleColor(ImGuiCol_Text, kProblemColour);
+    ImGui::TextWrapped("Generating is off: %s", status.message.c_str());
+    ImGui::PopStyleColor();
+    ImGui::TextDisabled("Loaded motions still play.");
+    ImGui::Separator();
+  }
+  ImGui::TextUnformatted("Description");
+  ImGui::SetNextItemWidth(-1.0f);
+  const bool enter = ImGui::InputText("##text", text_, sizeof text_, ImGuiInputTextFlags_EnterReturnsTrue);
+  if (current_) {
+    tokens_widget(current_->result.text);
+    if (current_->result.text.text != text_) ImGui::TextDisabled("(tokens of the last generated text)");
+  }
+  ImGui::Separator();
+  ImGui::TextUnformatted("Length");
+  ImGui::SameLine();
+  length_widget();
+  ImGui::SetNextItemWidth(-1.0f);
+  ImGui::SliderInt("##samples", &num_samples_, 1, kViewerMaxSamples, "%d samples");
+  ImGui::Checkbox("random seed", &random_seed_);
+  ImGui::SameLine();
+  ImGui::SetNextItemWidth(-1.0f);
+  if (ImGui::InputScalar("##seed", ImGuiDataType_U64, &seed_)) random_seed_ = false;  // typed: fixed
+  ImGui::BeginDisabled(!available || status.phase == GenerationPhase::Loading);
+  const bool clicked = ImGui::Button("Generate", ImVec2(status.busy() ? w * 0.6f : -1.0f, 0.0f));
+  ImGui::EndDisabled();
+  if ((clicked || enter) && available) generate();
+  if (status.busy()) {
+    ImGui::SameLine();
+    if (ImGui::Button("Cancel", ImVec2(-1.0f, 0.0f))) {
+      worker_->cancel();
+      pending_id_ = 0;
+    }
+    progress_widget(status);
+  } else if (status.phase == GenerationPhase::Loading) {
+    progress_widget(status);
+  }
+  if (!message_.empty()) {
+    ImGui::PushStyleColor(ImGuiCol_Text, kProblemColour);
+    ImGui::TextWrapped("%s", message_.c_str());
+    ImGui::PopStyleColor();
+  }
+  if (current_ && !current_->result.samples.empty()) {
+    ImGui::Separator();
+    samples_widget();
+    if (ImGui::CollapsingHeader("Words attended now", ImGuiTreeNodeFlags_DefaultOpen)) attention_widget();
+    if (ImGui::CollapsingHeader("Export")) export_widget();
+  }
+  if (ImGui::CollapsingHeader("History")) history_widget();
   ImGui::End();
 }
 
@@ -146,21 +603,26 @@ void Viewer::handle_input() {
 }
 
 void Viewer::build_ui(glm::ivec2 window) {
+  last_window_ = window;
+  take_results(window);
   handle_input();
   scene_panel();
+  generate_panel(window);
   playback_panel(window);
   // Each cell's label (top-right: the View panel is top-left) and the separators, in window units.
   const auto c = cells(window, 1.0f);
   ImDrawList* draw = ImGui::GetBackgroundDrawList();
-  for (std::size_t i = 0; i < c.size(); ++i) {
+  for (std::size_t i = 0; i < c.size() && !tracks_.empty(); ++i) {
     std::string label;
     if (overlay_) {
       for (const auto& t : tracks_) label += (label.empty() ? "" : " + ") + t.label;
     } else {
       label = tracks_[i].label;
     }
+    const bool selected = showing_generated_ && !overlay_ && static_cast<int>(i) == selected_ && tracks_.size() > 1;
     const float w = ImGui::CalcTextSize(label.c_str()).x;
-    draw->AddText(ImVec2(c[i].x + c[i].w - w - 12.0f, c[i].y + 10.0f), IM_COL32(43, 47, 54, 255), label.c_str());
+    draw->AddText(ImVec2(c[i].x + c[i].w - w - 12.0f, c[i].y + 10.0f),
+                  selected ? kSelectedColour : IM_COL32(43, 47, 54, 255), label.c_str());
     if (c[i].x > 0)
       draw->AddLine(ImVec2(c[i].x, c[i].y), ImVec2(c[i].x, c[i].y + c[i].h), IM_COL32(210, 210, 206, 255));
     if (c[i].y > 0)
@@ -168,9 +630,96 @@ void Viewer::build_ui(glm::ivec2 window) {
   }
 }
 
+// ---- export and drawing ---------------------------------------------------------------------------
+
+void Viewer::run_export() {
+  export_requested_ = false;
+  if (!current_ || current_->result.samples.empty()) return;
+  try {
+    const fs::path dir = export_dir_;
+    if (dir.empty()) fail("export", "folder", "give a folder to export into");
+    std::error_code ec;
+    fs::create_directories(dir, ec);
+    if (!fs::is_directory(dir)) fail(dir.string(), "", "cannot create the export folder");
+    const auto& samples = current_->result.samples;
+    std::vector<int> which;
+    if (export_what_ == static_cast<int>(ExportWhat::All)) {
+      for (const auto& s : samples) which.push_back(s.index);
+    } else {
+      which.push_back(selected_);
+    }
+    const std::string skeleton = worker_->skeleton();
+    int files = 0;
+    std::vector<render::LoadedMotion> motions;
+    for (int k : which) {
+      const sampler::Sample& s = samples[static_cast<std::size_t>(k)];
+      char stem[32];
+      std::snprintf(stem, sizeof stem, "sample_%02d", k);
+      SampleExport where;
+      where.dir = dir;
+      where.stem = stem;
+      where.seed = current_->request.seed;
+      where.bundle = worker_->bundle_dir();
+      where.threads = current_->result.threads;
+      where.features = export_features_;
+      where.joints = export_joints_;
+      where.bvh = export_bvh_ && skeleton == "t2m";
+      files += static_cast<int>(write_sample_files(where, current_->result.text, s).size());
+      char label[64];
+      std::snprintf(label, sizeof label, "sample %d (%.1f s)", k + 1, seconds_of_frames(s.frames, s.features.fps));
+      motions.push_back(loaded_from_sample(s, skeleton, label));
+    }
+    const std::string base = which.size() == 1 ? "sample_" + std::string(which[0] < 10 ? "0" : "") +
+                                                     std::to_string(which[0])
+                                               : std::string("samples");
+    std::vector<render::MotionTrack> tracks;
+    for (const auto& m : motions) {
+      render::MotionTrack t;
+      t.motion = &m.joints;
+      t.skeleton = m.skeleton;
+      t.contacts = m.contacts;
+      t.label = m.label;
+      tracks.push_back(std::move(t));
+    }
+    if ((export_png_ || export_gif_) && !font_) font_ = std::make_unique<render::Font>(render::Font::load_default());
+    if (export_png_) {
+      render::FigureOptions fig;
+      fig.title = current_->result.text.text;
+      fig.scene = scene_;
+      fig.scene.onion_count = 0;  // ghosts would clutter key frames
+      std::vector<render::FigureRow> rows;
+      for (const auto& t : tracks) rows.push_back({t, t.label});
+      render::write_png(dir / (base + "_keyframes.png"), render::render_figure(renderer_, rows, fig, *font_));
+      ++files;
+    }
+    if (export_gif_) {
+      render::AnimationOptions anim;
+      anim.size = kGifSize;
+      anim.scene = scene_;
+      render::Animator animator(renderer_, tracks, anim, font_.get());
+      render::write_gif(dir / (base + ".gif"), render::render_all_frames(animator), animator.fps());
+      ++files;
+    }
+    export_message_ = std::to_string(files) + " files written to " + fs::absolute(dir).string();
+  } catch (const std::exception& e) {
+    export_message_ = std::string("export failed: ") + e.what();
+    std::fprintf(stderr, "viewer: %s\n", export_message_.c_str());
+  }
+}
+
 void Viewer::draw_scene(glm::ivec2 framebuffer, glm::ivec2 window) {
+  if (export_requested_) run_export();  // GL work of its own before the frame's drawing
   if (framebuffer.x <= 0 || framebuffer.y <= 0) return;  // minimised
-  if (!target_) target_ = std::make_unique<render::RenderTarget>(framebuffer);
+  // 4x MSAA costs llvmpipe about 4x per small triangle: smooth edges for up to kMsaaMaxMotions
+  // skeletons, aliased ones beyond, so 8 side by side still play at 60 fps (bench/render_bench.cpp).
+  const int samples = msaa_auto_ ? (tracks_.size() <= kMsaaMaxMotions ? 4 : 0) : (msaa_on_ ? 4 : 0);
+  if (!target_ || samples != target_samples_) {
+    render::RenderTargetOptions ro;
+    ro.samples = samples;
+    ro.supersample = 1;  // without MSAA, no supersampling either (it costs more than MSAA)
+    target_ = std::make_unique<render::RenderTarget>(framebuffer, ro);
+    target_samples_ = samples;
+  }
   target_->resize(framebuffer);
   target_->bind();
   const glm::vec4 bg = render::SceneDraw{}.background;

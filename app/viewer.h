@@ -1,14 +1,25 @@
-// The viewer's window contents without the window: Dear ImGui panels (view, playback), mouse and
-// key controls, and the motions drawn side by side or overlaid on one clock. The platform part
-// (GLFW events, swapping) stays in cmd_view.cpp, so a whole UI frame can also be drawn into an
+// The viewer's window contents without the window: Dear ImGui panels (view, playback, generate),
+// mouse and key controls, and the motions drawn side by side or overlaid on one clock. The platform
+// part (GLFW events, swapping) stays in cmd_view.cpp, so a whole UI frame can also be drawn into an
 // OSMesa context (tests).
+//
+// Generating: the Generate panel sends requests to a GenerationWorker (app/generation_worker.h) and
+// takes its results each frame, so the window never waits on the networks. Without a worker, or
+// with one whose bundle failed to load, the panel says why and the loaded motions still play.
 #pragma once
 
+#include <cstdint>
+#include <filesystem>
 #include <memory>
+#include <optional>
+#include <random>
+#include <string>
 #include <vector>
 
 #include <glm/vec2.hpp>
 
+#include "app/generation_worker.h"
+#include "model/sampler.h"
 #include "render/camera.h"
 #include "render/figure.h"  // Rect
 #include "render/inputs.h"
@@ -16,11 +27,30 @@
 #include "render/render_target.h"
 #include "render/renderer.h"
 #include "render/scene.h"
+#include "render/text.h"
 
 namespace t2m::app {
 
+inline constexpr int kViewerMaxSamples = 8;
+
+// ---- the generating panel's logic, plain functions (unit-tested without GL) ------------------------
+
+// The bar under x when `bars` equal bars span [left, left + width); -1 outside.
+int histogram_bar_at(float x, float left, float width, int bars);
+// The fixed length (frames) a click on bar `cls` (cls codes) chooses; unset below the sampler's
+// minimum (class 0 would be an empty motion) or above its maximum.
+std::optional<int> length_of_bar(int cls, int unit_length);
+// The generator step whose attention is shown at motion frame `frame`: frame / unit_length, clamped
+// to the sample's codes (a motion holds its last pose past its end).
+int attention_step(int frame, int unit_length, int codes);
+// The attention weights over the cap_len tokens (sos, words, eos) at that step.
+std::vector<float> attention_row(const sampler::Sample& sample, int cap_len, int frame, int unit_length);
+// Display names of those cap_len entries: "<sos>", the word of each "word/UPOS" token, "<eos>".
+std::vector<std::string> attention_labels(const sampler::TextInput& text);
+
 struct ViewerOptions {
   bool overlay = false;  // several motions in one scene instead of side by side
+  std::string text;      // the description the Generate panel starts with
 };
 
 // The viewer's Dear ImGui look (light, rounded); call after ImGui::CreateContext().
@@ -28,26 +58,70 @@ void style_viewer();
 
 class Viewer {
  public:
-  // Needs a current GL context; `window` is the size in window units (initial framing).
-  Viewer(std::vector<render::LoadedMotion> motions, glm::ivec2 window, const ViewerOptions& options = {});
+  // Needs a current GL context; `window` is the size in window units (initial framing). `motions`
+  // may be empty (generate first). `worker` may be null (no generating) and must outlive the viewer.
+  Viewer(std::vector<render::LoadedMotion> motions, glm::ivec2 window, const ViewerOptions& options = {},
+         GenerationWorker* worker = nullptr);
 
-  // Between ImGui::NewFrame() and ImGui::Render(): panels, labels, keys and mouse.
+  // Between ImGui::NewFrame() and ImGui::Render(): takes finished results, panels, labels, keys, mouse.
   void build_ui(glm::ivec2 window);
-  // Draws the scene into framebuffer 0 (resolved from the MSAA target); then draw ImGui on top.
+  // Draws the scene into framebuffer 0 (resolved from the MSAA target) and runs a pending export;
+  // then draw ImGui on top.
   void draw_scene(glm::ivec2 framebuffer, glm::ivec2 window);
   // Advances motion time by wall-clock seconds.
   void advance(double seconds) { clock_.advance(seconds); }
 
+  // What the Generate button does: sends the description with the panel's settings to the worker.
+  // False (with the reason in the panel) when there is no worker or the text is blank.
+  bool generate();
+  // The panel's settings, as the widgets set them.
+  void set_text(const std::string& text);
+  void set_num_samples(int n);
+  void set_seed(std::uint64_t seed);  // fixed seed
+  void set_fixed_length(std::optional<int> frames);
+  // What the Export button does: the selected sample or all of the current result into `dir` (made
+  // if missing), with the panel's file choices; runs in the next draw_scene (it renders with GL).
+  void request_export(const std::filesystem::path& dir, bool all);
+  const std::string& export_message() const { return export_message_; }
+
   render::PlaybackClock& clock() { return clock_; }
   render::Camera& camera() { return camera_; }
+  const std::optional<GenerationOutcome>& current() const { return current_; }
+  const std::string& message() const { return message_; }
+  int num_motions() const { return static_cast<int>(motions_.size()); }
+  int selected() const { return selected_; }
+  std::uint64_t seed() const { return seed_; }
+  std::size_t history_size() const { return history_.size(); }
 
  private:
+  struct HistoryEntry {
+    std::string text;
+    std::uint64_t seed = 0;
+    int num_samples = 1;
+    std::optional<int> length_frames;
+  };
+  enum class ExportWhat { Selected, All };
+
+  void set_motions(std::vector<render::LoadedMotion> motions, glm::ivec2 window);
   std::vector<render::Rect> cells(glm::ivec2 size, float scale) const;
+  float side_width(glm::ivec2 window) const;
+  void take_results(glm::ivec2 window);
   void scene_panel();
   void playback_panel(glm::ivec2 window);
+  void generate_panel(glm::ivec2 window);
+  void tokens_widget(const sampler::TextInput& text);
+  void length_widget();
+  void progress_widget(const GenerationStatus& status);
+  void samples_widget();
+  void attention_widget();
+  void export_widget();
+  void history_widget();
+  void run_export();
   void handle_input();
 
-  std::vector<render::LoadedMotion> motions_;
+  std::vector<render::LoadedMotion> motions_;       // what the scene shows
+  std::vector<render::LoadedMotion> file_motions_;  // from --motion, to go back to
+  bool showing_generated_ = false;
   std::vector<render::MotionTrack> tracks_;
   render::PlaybackClock clock_;
   render::Camera camera_;
@@ -56,6 +130,34 @@ class Viewer {
   bool overlay_ = false;
   render::SceneRenderer renderer_;
   std::unique_ptr<render::RenderTarget> target_;
+  static constexpr std::size_t kMsaaMaxMotions = 2;
+  bool msaa_auto_ = true;  // MSAA for few skeletons, none for many
+  bool msaa_on_ = true;    // when not automatic
+  int target_samples_ = -1;
+  glm::ivec2 last_window_{0, 0};
+
+  // Generating.
+  GenerationWorker* worker_ = nullptr;
+  char text_[512] = {};
+  int num_samples_ = 3;
+  bool random_seed_ = true;
+  std::uint64_t seed_ = 0;
+  std::mt19937_64 seed_source_;
+  std::optional<int> fixed_length_;  // frames; unset: sampled per sample
+  std::uint64_t pending_id_ = 0;
+  std::optional<GenerationOutcome> current_;
+  int selected_ = 0;
+  std::string message_;  // the last error or notice, shown in the panel
+  bool problem_reported_ = false;
+  std::vector<HistoryEntry> history_;
+
+  // Export.
+  char export_dir_[512] = "t2m_export";
+  int export_what_ = 0;  // ExportWhat
+  bool export_joints_ = true, export_features_ = true, export_bvh_ = true, export_png_ = true, export_gif_ = false;
+  bool export_requested_ = false;
+  std::string export_message_;
+  std::unique_ptr<render::Font> font_;
 };
 
 }  // namespace t2m::app

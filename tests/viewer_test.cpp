@@ -1,19 +1,29 @@
-// app/viewer: one whole frame of the viewer UI (Dear ImGui panels over the scene) drawn into an
-// OSMesa context, with the OpenGL 3 backend compiled against the project's glad loader: the panels
-// and the scene show, the clock moves at 20 fps, and the frame matches its reference image.
+// app/viewer: the generating panel's plain functions (histogram clicks, attention rows) without GL;
+// then whole frames of the viewer UI (Dear ImGui panels over the scene) drawn into an OSMesa
+// context, with the OpenGL 3 backend compiled against the project's glad loader: the panels and the
+// scene show, the clock moves at 20 fps, the default frame (no model bundle given) matches its
+// reference image, a viewer without motions opens, and samples generated with the fixture bundle
+// arrive through the worker into the scene, the history and the export folder.
 #include "app/viewer.h"
 
+#include <chrono>
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <limits>
 #include <string>
+#include <thread>
 
 #include <gtest/gtest.h>
 #include <imgui.h>
 #include <imgui_impl_opengl3.h>
 
+#include "bundle_fixture.h"
 #include "render/osmesa_context.h"
 #include "shared_data.h"
+#include "skeleton/atomic_file.h"
 #include "skeleton/error.h"
+#include "skeleton/npy.h"
 
 namespace fs = std::filesystem;
 using namespace t2m;
@@ -41,23 +51,164 @@ Image ui_frame(app::Viewer& viewer, OsmesaContext& context, glm::ivec2 size, dou
 
 }  // namespace
 
-TEST(Viewer, NoMotionsIsAnError) {
-  OsmesaContext context({16, 16});
-  EXPECT_THROW(app::Viewer({}, {640, 360}), Error);
+// ---- plain functions -------------------------------------------------------------------------------
+
+TEST(ViewerLogic, HistogramBarUnderTheMouse) {
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  struct Case {
+    float x, left, width;
+    int bars, bar;
+  };
+  const Case cases[] = {
+      {10.0f, 10.0f, 100.0f, 50, 0},        // left edge
+      {11.99f, 10.0f, 100.0f, 50, 0},       // inside the first bar (2 units wide)
+      {12.0f, 10.0f, 100.0f, 50, 1},        // the second bar starts
+      {109.99f, 10.0f, 100.0f, 50, 49},     // right edge, inside
+      {110.0f, 10.0f, 100.0f, 50, -1},      // just outside
+      {9.99f, 10.0f, 100.0f, 50, -1},       // left of it
+      {50.0f, 10.0f, 0.0f, 50, -1},         // no width
+      {50.0f, 10.0f, 100.0f, 0, -1},        // no bars
+      {nan, 10.0f, 100.0f, 50, -1},         // no mouse
+      {60.0f, 10.0f, 100.0f, 1, 0},         // one bar
+  };
+  for (const Case& c : cases)
+    EXPECT_EQ(app::histogram_bar_at(c.x, c.left, c.width, c.bars), c.bar) << c.x << " " << c.width << " " << c.bars;
 }
 
-TEST(Viewer, WholeUiFrameDrawsIntoOsmesa) {
+TEST(ViewerLogic, BarClickFixesItsLength) {
+  EXPECT_FALSE(app::length_of_bar(0, 4));   // an empty motion
+  EXPECT_FALSE(app::length_of_bar(-1, 4));
+  EXPECT_FALSE(app::length_of_bar(50, 4));  // 200 frames > 196
+  EXPECT_FALSE(app::length_of_bar(3, 0));   // no unit
+  EXPECT_EQ(app::length_of_bar(1, 4), 4);
+  EXPECT_EQ(app::length_of_bar(16, 4), 64);  // 3.2 s at 20 fps
+  EXPECT_EQ(app::length_of_bar(49, 4), 196);
+}
+
+TEST(ViewerLogic, AttentionRowOfTheCurrentFrame) {
+  // 3 steps over 4 tokens (sos, two words, eos): weight = step * 10 + token.
+  sampler::Sample s;
+  s.codes = 3;
+  s.frames = 12;
+  for (int step = 0; step < 3; ++step)
+    for (int tok = 0; tok < 4; ++tok) s.attention.push_back(static_cast<float>(step * 10 + tok));
+  struct Case {
+    int frame, step;
+  };
+  for (const Case c : {Case{0, 0}, Case{3, 0}, Case{4, 1}, Case{7, 1}, Case{8, 2}, Case{11, 2}, Case{40, 2}, Case{-3, 0}}) {
+    EXPECT_EQ(app::attention_step(c.frame, 4, 3), c.step) << c.frame;
+    const std::vector<float> row = app::attention_row(s, 4, c.frame, 4);
+    ASSERT_EQ(row.size(), 4u);
+    EXPECT_EQ(row[0], c.step * 10.0f);
+    EXPECT_EQ(row[3], c.step * 10.0f + 3.0f);
+  }
+  EXPECT_EQ(app::attention_step(5, 4, 0), 0);
+  EXPECT_TRUE(app::attention_row(s, 5, 0, 4).empty());  // cap_len does not match the weights
+  EXPECT_TRUE(app::attention_row(s, 0, 0, 4).empty());
+  sampler::TextInput text;
+  text.tokens = {"a/DET", "man/NOUN"};
+  text.cap_len = 4;
+  EXPECT_EQ(app::attention_labels(text), (std::vector<std::string>{"<sos>", "a", "man", "<eos>"}));
+}
+
+// ---- frames ----------------------------------------------------------------------------------------
+
+// An OSMesa context with Dear ImGui and its OpenGL 3 backend, for the viewer.
+class ViewerFrame : public ::testing::Test {
+ protected:
+  const glm::ivec2 kSize{640, 400};
+  void SetUp() override {
+    context_ = std::make_unique<OsmesaContext>(kSize);
+    IMGUI_CHECKVERSION();
+    ImGui::CreateContext();
+    ImGui::GetIO().IniFilename = nullptr;
+    app::style_viewer();
+    ASSERT_TRUE(ImGui_ImplOpenGL3_Init("#version 330 core"));
+  }
+  void TearDown() override {
+    ImGui_ImplOpenGL3_Shutdown();
+    ImGui::DestroyContext();
+  }
+  std::unique_ptr<OsmesaContext> context_;
+};
+
+TEST_F(ViewerFrame, OpensWithoutMotionsOrModel) {
+  app::Viewer viewer({}, kSize);
+  EXPECT_EQ(viewer.num_motions(), 0);
+  EXPECT_FALSE(viewer.generate());
+  EXPECT_NE(viewer.message().find("no model"), std::string::npos) << viewer.message();
+  const Image shot = ui_frame(viewer, *context_, kSize, 1.0);
+  EXPECT_GT(shot.at(kSize.x / 2, kSize.y - 20).r, 200);  // the playback panel
+}
+
+TEST_F(ViewerFrame, GeneratedSamplesArriveThroughTheWorker) {
+  T2M_REQUIRE_FIXTURE_BUNDLE();
+  if (!fs::exists("/usr/share/wordnet")) GTEST_SKIP() << "WordNet (wordnet-base) is not installed";
+  test::TempDir tmp;
+  auto fb = test::make_fixture_contents();
+  bundle::write_bundle(tmp.path / "b", fb->contents);
+  app::GenerationWorkerOptions o;
+  o.bundle_dir = tmp.path / "b";
+  o.sampler.threads = 1;
+  app::GenerationWorker worker(o);
+  app::Viewer viewer({}, kSize, {}, &worker);
+  viewer.set_text("   ");
+  EXPECT_FALSE(viewer.generate());  // blank: nothing sent
+  viewer.set_text("a person walks forward and turns left");
+  viewer.set_num_samples(3);
+  viewer.set_seed(42);
+  viewer.set_fixed_length(40);
+  ASSERT_TRUE(viewer.generate());
+  // The UI keeps drawing while the worker runs; the result is taken by a frame after it is done.
+  ui_frame(viewer, *context_, kSize, 0.0);
+  ASSERT_TRUE(worker.wait_idle(300.0));
+  ui_frame(viewer, *context_, kSize, 0.0);
+  const Image shot = ui_frame(viewer, *context_, kSize, 0.5);
+  ASSERT_TRUE(viewer.current()) << viewer.message();
+  EXPECT_EQ(viewer.num_motions(), 3);
+  EXPECT_EQ(viewer.history_size(), 1u);
+  EXPECT_EQ(viewer.seed(), 42u);
+  EXPECT_EQ(viewer.clock().frame(), 10);  // plays from the start at 20 fps
+  ASSERT_TRUE(viewer.current()->distribution);
+  if (const char* keep = std::getenv("T2M_RENDER_KEEP")) write_png(fs::path(keep) / "viewer_generated.png", shot);
+  // The same request again (a history entry reopened) gives the same samples.
+  const auto first = viewer.current()->result.samples[2].joints.positions;
+  ASSERT_TRUE(viewer.generate());
+  ASSERT_TRUE(worker.wait_idle(300.0));
+  ui_frame(viewer, *context_, kSize, 0.0);
+  EXPECT_EQ(viewer.current()->result.samples[2].joints.positions, first);
+  EXPECT_EQ(viewer.history_size(), 1u);  // the same entry, not a second one
+  // Export of all samples: the files of `t2m sample` per sample and one key-frame figure.
+  const fs::path out = tmp.path / "export" / "all";
+  viewer.request_export(out, true);
+  ui_frame(viewer, *context_, kSize, 0.0);
+  EXPECT_NE(viewer.export_message().find("13 files"), std::string::npos) << viewer.export_message();
+  for (int k = 0; k < 3; ++k) {
+    const std::string stem = "sample_0" + std::to_string(k);
+    for (const char* suffix : {"_features.npy", "_joints.npy", ".bvh", ".json"})
+      EXPECT_TRUE(fs::exists(out / (stem + suffix))) << stem << suffix;
+    const NpyArray joints = read_npy(out / (stem + "_joints.npy"));
+    EXPECT_EQ(joints.shape, (std::vector<std::size_t>{40, 22, 3}));
+  }
+  const Image fig = read_png(out / "samples_keyframes.png");
+  EXPECT_GT(fig.height, 3 * 100);  // three rows
+  // A folder that cannot be made is a message, not a crash.
+  write_file_atomic(tmp.path / "file", "x");
+  viewer.request_export(tmp.path / "file" / "sub", false);
+  ui_frame(viewer, *context_, kSize, 0.0);
+  EXPECT_NE(viewer.export_message().find("export failed"), std::string::npos) << viewer.export_message();
+}
+
+TEST_F(ViewerFrame, WholeUiFrameDrawsIntoOsmesa) {
   const std::string path = "data/humanml3d/new_joints/012314.npy";
   T2M_REQUIRE_SHARED(path);
-  const glm::ivec2 size(640, 400);
-  OsmesaContext context(size);
-  IMGUI_CHECKVERSION();
-  ImGui::CreateContext();
-  ImGui::GetIO().IniFilename = nullptr;
-  app::style_viewer();
-  ASSERT_TRUE(ImGui_ImplOpenGL3_Init("#version 330 core"));
+  const glm::ivec2 size = kSize;
+  OsmesaContext& context = *context_;
   {
-    app::Viewer viewer({load_motion_file(test::shared_path(path))}, size);
+    // No worker: the Generate panel says generating is off; the motion plays.
+    app::ViewerOptions options;
+    options.text = "a person walks forward and then turns around";
+    app::Viewer viewer({load_motion_file(test::shared_path(path))}, size, options);
     const Image shot = ui_frame(viewer, context, size, 1.0);
     // 1 s of wall time = 20 motion frames (two UI frames of 1/60 s add nothing: advance is explicit).
     EXPECT_EQ(viewer.clock().frame(), 20);
@@ -67,7 +218,7 @@ TEST(Viewer, WholeUiFrameDrawsIntoOsmesa) {
     EXPECT_GT(panel.r, 200);
     int warm = 0, cool = 0;
     for (int y = 0; y < size.y - 120; ++y)
-      for (int x = 0; x < size.x; ++x) {
+      for (int x = 0; x < size.x - 280; ++x) {  // the scene, left of the Generate panel
         const Rgba8 c = shot.at(x, y);
         warm += c.r > c.b + 60;
         cool += c.b > c.r + 60;
@@ -86,6 +237,4 @@ TEST(Viewer, WholeUiFrameDrawsIntoOsmesa) {
       EXPECT_LT(sum / ref.pixels.size(), 1.5) << "the viewer frame differs from " << ref_path;
     }
   }
-  ImGui_ImplOpenGL3_Shutdown();
-  ImGui::DestroyContext();
 }

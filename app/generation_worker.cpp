@@ -1,0 +1,210 @@
+#include "app/generation_worker.h"
+
+#include <algorithm>
+#include <exception>
+#include <utility>
+
+#include "model/bundle.h"
+
+namespace t2m::app {
+namespace {
+
+constexpr double kEstimateWeight = 0.5;   // weight of the newest request in the running estimate
+constexpr double kMaxShownFraction = 0.95;  // a late request never shows a full bar before it ends
+
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+}  // namespace
+
+const char* phase_name(GenerationPhase phase) {
+  switch (phase) {
+    case GenerationPhase::Loading: return "loading the model";
+    case GenerationPhase::Unavailable: return "no model";
+    case GenerationPhase::Idle: return "ready";
+    case GenerationPhase::Encoding: return "reading the text";
+    case GenerationPhase::Sampling: return "sampling";
+  }
+  return "?";
+}
+
+double GenerationStatus::fraction() const {
+  if (expected_seconds <= 0.0) return -1.0;
+  return std::min(elapsed_seconds / expected_seconds, kMaxShownFraction);
+}
+
+GenerationWorker::GenerationWorker(GenerationWorkerOptions options) : options_(std::move(options)) {
+  thread_ = std::thread([this] { run(); });
+}
+
+std::unique_ptr<GenerationWorker> GenerationWorker::unavailable(const std::string& problem) {
+  std::unique_ptr<GenerationWorker> w(new GenerationWorker());
+  w->phase_ = GenerationPhase::Unavailable;
+  w->message_ = problem;
+  w->thread_ = std::thread([p = w.get()] { p->run(); });
+  return w;
+}
+
+GenerationWorker::~GenerationWorker() {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    stop_ = true;
+    jobs_.clear();
+    discard_running_ = true;
+  }
+  wake_.notify_all();
+  if (thread_.joinable()) thread_.join();
+}
+
+std::uint64_t GenerationWorker::submit(GenerationRequest request) {
+  std::uint64_t id = 0;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    id = next_id_++;
+    jobs_.push_back({id, std::move(request)});
+  }
+  wake_.notify_one();
+  return id;
+}
+
+void GenerationWorker::cancel() {
+  std::lock_guard<std::mutex> lock(mutex_);
+  jobs_.clear();
+  if (running_id_ != 0) discard_running_ = true;
+  idle_.notify_all();
+}
+
+std::optional<GenerationOutcome> GenerationWorker::poll() {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (done_.empty()) return std::nullopt;
+  GenerationOutcome out = std::move(done_.front());
+  done_.pop_front();
+  return out;
+}
+
+GenerationStatus GenerationWorker::status() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  GenerationStatus s;
+  s.phase = phase_;
+  s.message = message_;
+  s.running_id = running_id_;
+  s.queued = static_cast<int>(jobs_.size());
+  if (running_id_ != 0) {
+    s.elapsed_seconds = seconds_since(started_);
+    s.expected_seconds = seconds_per_sample_ * running_samples_;
+  }
+  return s;
+}
+
+std::filesystem::path GenerationWorker::bundle_dir() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return loaded_dir_;
+}
+
+std::string GenerationWorker::skeleton() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return skeleton_;
+}
+
+bool GenerationWorker::wait_idle(double timeout_seconds) {
+  std::unique_lock<std::mutex> lock(mutex_);
+  return idle_.wait_for(lock, std::chrono::duration<double>(timeout_seconds), [this] {
+    return jobs_.empty() && running_id_ == 0 && phase_ != GenerationPhase::Loading;
+  });
+}
+
+void GenerationWorker::run() {
+  bool load = false;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    load = phase_ == GenerationPhase::Loading;
+  }
+  if (load) {
+    // Loading (mapping the weights, building the networks) takes a moment: here, not in the window.
+    std::unique_ptr<sampler::Sampler> s;
+    std::string problem;
+    try {
+      s = std::make_unique<sampler::Sampler>(bundle::load_bundle(options_.bundle_dir), options_.sampler);
+    } catch (const std::exception& e) {
+      problem = e.what();
+    }
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (s) {
+      sampler_ = std::move(s);
+      loaded_dir_ = sampler_->bundle().dir;
+      skeleton_ = sampler_->bundle().info.skeleton;
+      phase_ = GenerationPhase::Idle;
+    } else {
+      phase_ = GenerationPhase::Unavailable;
+      message_ = problem;
+    }
+    idle_.notify_all();
+  }
+  for (;;) {
+    Job job;
+    {
+      std::unique_lock<std::mutex> lock(mutex_);
+      wake_.wait(lock, [this] { return stop_ || !jobs_.empty(); });
+      if (stop_) return;
+      job = std::move(jobs_.front());
+      jobs_.pop_front();
+      running_id_ = job.id;
+      running_samples_ = job.request.num_samples;
+      discard_running_ = false;
+      started_ = Clock::now();
+      if (phase_ != GenerationPhase::Unavailable) phase_ = GenerationPhase::Encoding;
+    }
+    GenerationOutcome out = generate(job);
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      running_id_ = 0;
+      if (phase_ != GenerationPhase::Unavailable) phase_ = GenerationPhase::Idle;
+      if (out.ok) {
+        const double per_sample = out.seconds / std::max(out.request.num_samples, 1);
+        seconds_per_sample_ = seconds_per_sample_ <= 0.0
+                                  ? per_sample
+                                  : kEstimateWeight * per_sample + (1.0 - kEstimateWeight) * seconds_per_sample_;
+      }
+      if (!discard_running_) done_.push_back(std::move(out));
+      idle_.notify_all();
+    }
+  }
+}
+
+GenerationOutcome GenerationWorker::generate(const Job& job) {
+  const auto t0 = Clock::now();
+  GenerationOutcome out;
+  out.id = job.id;
+  out.request = job.request;
+  if (!sampler_) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    out.error = "cannot generate: " + message_;
+    return out;
+  }
+  try {
+    const GenerationRequest& rq = job.request;
+    sampler::TextInput text = sampler_->encode(rq.text);
+    if (sampler_->bundle().info.has(bundle::Component::LengthEstimator))
+      out.distribution = sampler_->length_distribution(text);
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      phase_ = GenerationPhase::Sampling;
+    }
+    sampler::SampleRequest sr;
+    sr.text = rq.text;
+    sr.tokens = text.tokens;  // tokenised once, above
+    sr.num_samples = rq.num_samples;
+    sr.seed = rq.seed;
+    if (rq.length_frames) sr.length = sampler::LengthSpec{static_cast<double>(*rq.length_frames), false};
+    out.result = sampler_->sample(sr);
+    out.result.text = std::move(text);  // keeps the count of tokens cut beyond 20
+    out.ok = true;
+  } catch (const std::exception& e) {
+    out.error = e.what();
+  }
+  out.seconds = seconds_since(t0);
+  return out;
+}
+
+}  // namespace t2m::app

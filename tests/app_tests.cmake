@@ -1,0 +1,7 @@
+# Tests of app/ units that need no window (the viewer's frame test is in render_tests.cmake).
+# generation_worker_test also runs under ThreadSanitizer: configure with -DT2M_TSAN=ON
+# -DT2M_BUILD_RENDER=OFF and build only this target (libtorch itself is not instrumented; the
+# fixture sampler runs on one intra-op thread, so no torch pool is involved).
+if(TARGET t2m_generation)
+  t2m_add_test(generation_worker_test SOURCES generation_worker_test.cpp LIBS t2m_generation)
+endif()

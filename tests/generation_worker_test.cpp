@@ -1,0 +1,268 @@
+// app/generation_worker.h on the fixture bundle (seeded official networks at small sizes): bad
+// states and bad requests come back as messages, a request's result arrives off the calling thread,
+// several requests in a row arrive in order and reproduce by seed, cancel drops them, and
+// destroying the worker while it loads or samples is safe. Also run under ThreadSanitizer
+// (T2M_TSAN=ON build, see the report of the viewer work / scripts/test_sanitize.sh).
+#include "app/generation_worker.h"
+
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <thread>
+
+#include "bundle_fixture.h"
+#include "skeleton/atomic_file.h"
+#include "skeleton/error.h"
+
+namespace t2m {
+namespace {
+
+namespace fs = std::filesystem;
+using app::GenerationOutcome;
+using app::GenerationPhase;
+using app::GenerationRequest;
+using app::GenerationWorker;
+
+constexpr double kTimeout = 300.0;  // seconds; generous: the machine is shared with training
+const char* kText = "a person walks forward and turns left";
+
+// Polls like the UI does (never blocking on the worker) until `n` outcomes arrived.
+std::vector<GenerationOutcome> take(GenerationWorker& w, std::size_t n) {
+  std::vector<GenerationOutcome> out;
+  const auto t0 = std::chrono::steady_clock::now();
+  while (out.size() < n && std::chrono::steady_clock::now() - t0 < std::chrono::duration<double>(kTimeout)) {
+    if (auto o = w.poll()) {
+      out.push_back(std::move(*o));
+    } else {
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+  }
+  return out;
+}
+
+GenerationRequest request(int n, std::uint64_t seed, std::optional<int> frames = std::nullopt,
+                          const std::string& text = kText) {
+  GenerationRequest r;
+  r.text = text;
+  r.num_samples = n;
+  r.seed = seed;
+  r.length_frames = frames;
+  return r;
+}
+
+bool wordnet() { return fs::exists("/usr/share/wordnet"); }
+
+class GenerationWorkerTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    T2M_REQUIRE_FIXTURE_BUNDLE();
+    if (!wordnet()) GTEST_SKIP() << "WordNet (wordnet-base) is not installed";
+    auto fb = test::make_fixture_contents();
+    dir_ = tmp_.path / "b";
+    bundle::write_bundle(dir_, fb->contents);
+  }
+  std::unique_ptr<GenerationWorker> worker() const {
+    app::GenerationWorkerOptions o;
+    o.bundle_dir = dir_;
+    o.sampler.threads = 1;
+    return std::make_unique<GenerationWorker>(o);
+  }
+  test::TempDir tmp_;
+  fs::path dir_;
+};
+
+// ---- bad states and bad requests -------------------------------------------------------------------
+
+TEST(GenerationWorkerStates, MissingBundleIsReportedAndRequestsFail) {
+  test::TempDir tmp;
+  app::GenerationWorkerOptions o;
+  o.bundle_dir = tmp.path / "no_such_bundle";
+  GenerationWorker w(o);
+  ASSERT_TRUE(w.wait_idle(kTimeout));
+  const auto s = w.status();
+  EXPECT_EQ(s.phase, GenerationPhase::Unavailable);
+  EXPECT_NE(s.message.find("no_such_bundle"), std::string::npos) << s.message;
+  EXPECT_EQ(w.skeleton(), "");
+  const std::uint64_t id = w.submit(request(1, 1));
+  const auto out = take(w, 1);
+  ASSERT_EQ(out.size(), 1u);
+  EXPECT_EQ(out[0].id, id);
+  EXPECT_FALSE(out[0].ok);
+  EXPECT_NE(out[0].error.find("no_such_bundle"), std::string::npos) << out[0].error;
+}
+
+TEST(GenerationWorkerStates, BrokenBundleIsReported) {
+  test::TempDir tmp;
+  const fs::path dir = tmp.path / "broken";
+  fs::create_directories(dir);
+  write_file_atomic(dir / "bundle.json", "{ not json");
+  app::GenerationWorkerOptions o;
+  o.bundle_dir = dir;
+  GenerationWorker w(o);
+  ASSERT_TRUE(w.wait_idle(kTimeout));
+  EXPECT_EQ(w.status().phase, GenerationPhase::Unavailable);
+  EXPECT_NE(w.status().message.find("bundle.json"), std::string::npos) << w.status().message;
+}
+
+TEST(GenerationWorkerStates, UnavailableWorkerFailsEveryRequestWithItsReason) {
+  auto w = GenerationWorker::unavailable("no bundled model is installed yet");
+  EXPECT_EQ(w->status().phase, GenerationPhase::Unavailable);
+  w->submit(request(1, 1));
+  w->submit(request(2, 2));
+  const auto out = take(*w, 2);
+  ASSERT_EQ(out.size(), 2u);
+  for (const auto& o : out) {
+    EXPECT_FALSE(o.ok);
+    EXPECT_NE(o.error.find("no bundled model"), std::string::npos) << o.error;
+  }
+}
+
+TEST_F(GenerationWorkerTest, BadRequestsComeBackAsMessages) {
+  auto w = worker();
+  const std::vector<GenerationRequest> bad = {
+      request(1, 1, std::nullopt, ""),           // empty text
+      request(1, 1, std::nullopt, "   \t "),     // blank text
+      request(1, 1, std::nullopt, "zxqv wqpt"),  // no word in the vocabulary
+      request(0, 1),                             // no samples
+      request(sampler::kMaxSamples + 1, 1),      // too many
+      request(1, 1, 2),                          // shorter than one code
+      request(1, 1, 300),                        // longer than 196 frames
+  };
+  for (const auto& r : bad) w->submit(r);
+  const auto out = take(*w, bad.size());
+  ASSERT_EQ(out.size(), bad.size());
+  for (std::size_t i = 0; i < out.size(); ++i) {
+    EXPECT_FALSE(out[i].ok) << i;
+    EXPECT_FALSE(out[i].error.empty()) << i;
+    EXPECT_EQ(out[i].request.text, bad[i].text);
+  }
+  EXPECT_NE(out[0].error.find("empty"), std::string::npos) << out[0].error;
+  EXPECT_NE(out[5].error.find("4..196"), std::string::npos) << out[5].error;
+  // The worker is still fine afterwards.
+  w->submit(request(1, 3));
+  const auto good = take(*w, 1);
+  ASSERT_EQ(good.size(), 1u);
+  EXPECT_TRUE(good[0].ok) << good[0].error;
+}
+
+// ---- results -----------------------------------------------------------------------------------------
+
+TEST_F(GenerationWorkerTest, RequestResultArrives) {
+  auto w = worker();
+  ASSERT_TRUE(w->wait_idle(kTimeout));
+  EXPECT_EQ(w->status().phase, GenerationPhase::Idle);
+  EXPECT_EQ(w->skeleton(), "t2m");
+  EXPECT_EQ(fs::canonical(w->bundle_dir()), fs::canonical(dir_));
+  EXPECT_FALSE(w->poll());  // nothing before a request
+  const std::uint64_t id = w->submit(request(2, 7));
+  EXPECT_EQ(id, 1u);
+  const auto out = take(*w, 1);
+  ASSERT_EQ(out.size(), 1u);
+  const GenerationOutcome& o = out[0];
+  ASSERT_TRUE(o.ok) << o.error;
+  EXPECT_EQ(o.id, id);
+  EXPECT_GT(o.seconds, 0.0);
+  const auto& text = o.result.text;
+  EXPECT_EQ(text.text, kText);
+  EXPECT_EQ(text.tokens.front(), "a/DET");
+  EXPECT_EQ(text.cap_len, static_cast<int>(text.tokens.size()) + 2);
+  ASSERT_TRUE(o.distribution);
+  EXPECT_EQ(o.distribution->probabilities.size(), 50u);
+  double sum = 0.0;
+  for (double p : o.distribution->probabilities) sum += p;
+  EXPECT_NEAR(sum, 1.0, 1e-6);
+  ASSERT_EQ(o.result.samples.size(), 2u);
+  for (const auto& s : o.result.samples) {
+    EXPECT_TRUE(s.length_sampled);
+    EXPECT_EQ(s.frames, s.codes * 4);
+    EXPECT_EQ(s.joints.num_frames, s.frames);
+    EXPECT_EQ(s.joints.num_joints, 22);
+    EXPECT_EQ(s.attention.size(), static_cast<std::size_t>(s.codes * text.cap_len));
+  }
+  EXPECT_FALSE(w->poll());  // taken once
+  EXPECT_FALSE(w->status().busy());
+  EXPECT_GT(w->status().fraction(), -2.0);  // defined when idle
+}
+
+TEST_F(GenerationWorkerTest, FixedLengthStillHasTheHistogram) {
+  auto w = worker();
+  w->submit(request(3, 11, 40));
+  const auto out = take(*w, 1);
+  ASSERT_EQ(out.size(), 1u);
+  ASSERT_TRUE(out[0].ok) << out[0].error;
+  ASSERT_TRUE(out[0].distribution);
+  EXPECT_FALSE(out[0].result.length);  // the sampler only reports it when it draws lengths
+  for (const auto& s : out[0].result.samples) {
+    EXPECT_FALSE(s.length_sampled);
+    EXPECT_EQ(s.frames, 40);
+  }
+}
+
+TEST_F(GenerationWorkerTest, SeveralRequestsInARowArriveInOrderAndReproduce) {
+  auto w = worker();
+  std::vector<std::uint64_t> ids;
+  for (std::uint64_t seed : {5u, 6u, 5u}) ids.push_back(w->submit(request(2, seed, 24)));
+  EXPECT_TRUE(w->status().busy());
+  const auto out = take(*w, 3);
+  ASSERT_EQ(out.size(), 3u);
+  for (std::size_t i = 0; i < 3; ++i) {
+    EXPECT_EQ(out[i].id, ids[i]);
+    ASSERT_TRUE(out[i].ok) << out[i].error;
+  }
+  // Same seed: the same motion; another seed: a different one.
+  EXPECT_EQ(out[0].result.samples[1].joints.positions, out[2].result.samples[1].joints.positions);
+  EXPECT_NE(out[0].result.samples[1].joints.positions, out[1].result.samples[1].joints.positions);
+  ASSERT_TRUE(w->wait_idle(kTimeout));
+  // After a finished request the status has an estimate for the progress bar.
+  w->submit(request(1, 1, 24));
+  const auto t0 = std::chrono::steady_clock::now();
+  bool saw_estimate = false;
+  while (!saw_estimate && std::chrono::steady_clock::now() - t0 < std::chrono::seconds(60)) {
+    const auto s = w->status();
+    if (!s.busy()) break;
+    if (s.running_id != 0 && s.expected_seconds > 0.0) {
+      saw_estimate = true;
+      EXPECT_GE(s.fraction(), 0.0);
+      EXPECT_LT(s.fraction(), 1.0);
+    }
+  }
+  EXPECT_EQ(take(*w, 1).size(), 1u);
+}
+
+TEST_F(GenerationWorkerTest, CancelDropsQueuedAndRunningRequests) {
+  auto w = worker();
+  ASSERT_TRUE(w->wait_idle(kTimeout));
+  for (int i = 0; i < 5; ++i) w->submit(request(4, static_cast<std::uint64_t>(i), 196));
+  w->cancel();
+  ASSERT_TRUE(w->wait_idle(kTimeout));
+  EXPECT_FALSE(w->poll());
+  EXPECT_FALSE(w->status().busy());
+  const std::uint64_t id = w->submit(request(1, 9, 8));
+  const auto out = take(*w, 1);
+  ASSERT_EQ(out.size(), 1u);
+  EXPECT_EQ(out[0].id, id);
+  EXPECT_TRUE(out[0].ok) << out[0].error;
+}
+
+// ---- shutdown -------------------------------------------------------------------------------------
+
+TEST_F(GenerationWorkerTest, DestroyingWhileLoadingOrSamplingIsSafe) {
+  { auto w = worker(); }  // still loading
+  {
+    auto w = worker();
+    for (int i = 0; i < 3; ++i) w->submit(request(8, static_cast<std::uint64_t>(i), 196));
+  }  // queued requests dropped
+  {
+    auto w = worker();
+    ASSERT_TRUE(w->wait_idle(kTimeout));
+    w->submit(request(8, 1, 196));
+    const auto t0 = std::chrono::steady_clock::now();
+    while (w->status().running_id == 0 && std::chrono::steady_clock::now() - t0 < std::chrono::seconds(30))
+      std::this_thread::yield();
+    EXPECT_NE(w->status().running_id, 0u);  // inside the networks now
+  }  // joins after the running request; its result is discarded
+  SUCCEED();
+}
+
+}  // namespace
+}  // namespace t2m
