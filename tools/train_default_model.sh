@@ -1,0 +1,110 @@
+#!/usr/bin/env bash
+# Makes the bundled default model (assets/default) from nothing but ../shared/data, exactly as it was
+# made (assets_spec/default_model.md): the Bandai-Namco dataset, word vectors over its vocabulary,
+# `t2m train all` with assets_spec/train_budget_2h.json, `t2m eval` recorded into the bundle, the
+# sentence checks, and the copy into assets/default with its provenance.
+#
+# usage: tools/train_default_model.sh BUILD_DIR WORK_DIR [STEP...]
+#   BUILD_DIR  a Release build folder (app/t2m, model/text/t2m_tokenize)
+#   WORK_DIR   receives dataset/, wv/, train/, eval.json, sentences.md, times.txt
+#   STEP       any of dataset vectors train eval package sentences (default: all, in that order);
+#              a step whose output exists is not redone (delete it to redo it)
+# Needs: fasttext, jq. Takes about 2 hours on 2 cores, most of it `train`.
+set -euo pipefail
+
+if [[ $# -lt 2 ]]; then
+  sed -n '2,14p' "$0" >&2
+  exit 2
+fi
+here=$(cd "$(dirname "$0")/.." && pwd)
+build=$(cd "$1" && pwd)
+mkdir -p "$2"
+work=$(cd "$2" && pwd)
+shift 2
+steps=("$@")
+[[ ${#steps[@]} -gt 0 ]] || steps=(dataset vectors train eval package sentences)
+shared=${T2M_SHARED_DIR:-$here/../shared}
+t2m=$build/app/t2m
+[[ -x $t2m ]] || { echo "error: $t2m not built" >&2; exit 1; }
+for tool in jq fasttext; do
+  command -v "$tool" >/dev/null || { echo "error: '$tool' not found (apt-get install $tool)" >&2; exit 1; }
+done
+export OMP_WAIT_POLICY=PASSIVE  # idle OpenMP threads sleep instead of spinning on the 2 cores
+threads=2
+seed=2022
+config=$here/assets_spec/train_budget_2h.json
+reps=${T2M_EVAL_REPS:-20}  # replications of the test-split evaluation (the paper: 20)
+
+timed() {  # NAME COMMAND...: runs it, appends its wall time to times.txt
+  local name=$1 start end
+  shift
+  start=$(date +%s)
+  "$@"
+  end=$(date +%s)
+  echo "$name $((end - start)) s" | tee -a "$work/times.txt"
+}
+
+for step in "${steps[@]}"; do
+  case $step in
+  dataset)
+    [[ -f $work/dataset/Mean.npy ]] ||
+      timed dataset "$t2m" dataset build --source "$shared/data/bandai-namco" --out "$work/dataset" --seed $seed \
+        --threads $threads --quiet
+    ;;
+  vectors)
+    if [[ ! -f $work/wv/kit_fasttext_300d.txt ]]; then
+      # The bundle's vocabulary: the official T2M words plus the dataset's caption words outside them
+      # (style words such as "youthful", "masculine", "nimbly"), which would otherwise all read as "unk".
+      # Most frequent first (the order of their rows in the vectors).
+      find "$work/dataset/texts" -name '*.txt' -print0 | sort -z | xargs -0 cat | cut -d'#' -f2 | tr ' ' '\n' \
+        | sed -E 's#/[A-Z]+$##' | grep -v '^$' | sort | uniq -c | sort -rn | awk '{print $2}' \
+        | grep -vxFf "$shared/data/t2m-vocab/words.txt" > "$work/extra_words.txt" || true
+      cat "$shared/data/t2m-vocab/words.txt" "$work/extra_words.txt" > "$work/words_ext.txt"
+      timed vectors "$here/tools/train_word_vectors.sh" "$build" "$work/wv" "$shared/data/kit-ml/annotations.json" \
+        "$work/words_ext.txt" "$work/dataset"
+    fi
+    ;;
+  train)
+    [[ -f $work/train/bundle/bundle.json ]] ||
+      (cd "$work" && timed train "$t2m" train all --data dataset --out train --config "$config" \
+        --vectors wv/kit_fasttext_300d.txt --seed $seed --threads $threads)
+    ;;
+  eval)
+    [[ -f $work/eval.json ]] ||
+      timed eval "$t2m" eval --data "$work/dataset" --bundle "$work/train/bundle" --replications "$reps" \
+        --threads $threads --seed 0 --markdown --record --json "$work/eval.json" | tee "$work/eval.md"
+    ;;
+  package)
+    # Provenance that holds on any machine (no absolute paths), then an atomic swap into assets/default.
+    dest=$here/assets/default
+    tmp=$here/assets/.default.tmp.$$
+    rm -rf "$tmp"
+    cp -r "$work/train/bundle" "$tmp"
+    rev=$(git -C "$here" rev-parse --short HEAD 2>/dev/null || echo unknown)
+    jq --arg rev "$rev" --arg seed "$seed" --arg reps "$reps" '
+      .provenance.data = "Bandai-Namco Research Motion Dataset 1 and 2 (2,775 takes, CC BY-NC 4.0) made into the HumanML3D layout by t2m dataset build --seed 2022: 4,782 motions with mirrors, 19,142 captions; trained on train.txt, validated on val.txt, measured on test.txt" |
+      .provenance.commands = [
+        "t2m dataset build --source ../shared/data/bandai-namco --out dataset --seed 2022 --threads 2",
+        "tools/train_word_vectors.sh build wv ../shared/data/kit-ml/annotations.json words_ext.txt dataset  # words_ext.txt = T2M words.txt + the 33 caption words outside it",
+        "t2m train all --data dataset --out train --config assets_spec/train_budget_2h.json --vectors wv/kit_fasttext_300d.txt --seed 2022 --threads 2",
+        ("t2m eval --data dataset --bundle train/bundle --replications " + $reps + " --threads 2 --seed 0 --record")] |
+      .provenance.code_version = ("t2m-studio git " + $rev) |
+      .provenance.license = "CC BY-NC 4.0: trained on the Bandai-Namco Research Motion Dataset; non-commercial use only, credit Bandai Namco Research Inc." |
+      .provenance.recipe = "tools/train_default_model.sh; assets_spec/default_model.md"' \
+      "$work/train/bundle/bundle.json" > "$tmp/bundle.json"
+    "$t2m" bundle check "$tmp" >/dev/null
+    rm -rf "$dest.old"
+    [[ ! -e $dest ]] || mv "$dest" "$dest.old"
+    mv "$tmp" "$dest"
+    rm -rf "$dest.old"
+    echo "packaged $dest"
+    ;;
+  sentences)
+    "$here/tools/check_sentences.sh" "$here/assets/default" 8 | tee "$work/sentences.md"
+    ;;
+  *)
+    echo "error: unknown step '$step' (dataset vectors train eval package sentences)" >&2
+    exit 2
+    ;;
+  esac
+done
