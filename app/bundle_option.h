@@ -24,15 +24,15 @@ inline CLI::Option* add_bundle_option(CLI::App* cmd, std::string& value) {
                          "Model bundle folder (default: the bundled model, " + default_bundle_dir().string() + ")");
 }
 
-// The folder to load: the user's, or the default one, which may not be installed yet.
+// The folder to load: the user's, or the default one, which may be missing (a partial checkout).
 inline std::filesystem::path resolve_bundle_dir(const std::string& value) {
   if (!value.empty()) return value;
   const std::filesystem::path dir = default_bundle_dir();
   std::error_code ec;
   if (!std::filesystem::exists(dir / "bundle.json", ec))
     fail(dir.string(), "",
-         "no bundled model is installed yet; pass one with --bundle DIR (make one from the official release with "
-         "tools/convert_official.py, or train one)");
+         "the bundled model is missing (bundle.json not found); pass one with --bundle DIR (make one from "
+         "the official release with tools/convert_official.py, or train one with t2m train)");
   return dir;
 }
 

@@ -12,13 +12,11 @@
 
 #include "app/bundle_option.h"
 #include "app/commands.h"
+#include "app/sample_export.h"
 #include "model/bundle.h"
 #include "model/sampler.h"
 #include "model/text/prompt_file.h"
-#include "skeleton/atomic_file.h"
-#include "skeleton/bvh_writer.h"
 #include "skeleton/error.h"
-#include "skeleton/npy.h"
 
 namespace t2m::app {
 namespace {
@@ -109,29 +107,6 @@ std::vector<Prompt> read_prompts(const fs::path& path) {
   return out;
 }
 
-void write_sample(const fs::path& out, const std::string& stem, const sampler::SampleResult& r, const sampler::Sample& s,
-                  std::uint64_t seed, const fs::path& bundle_dir, bool skeleton_t2m) {
-  write_features_npy(out / (stem + "_features.npy"), s.features);
-  write_joints_npy(out / (stem + "_joints.npy"), s.joints);
-  if (skeleton_t2m) write_t2m_bvh(out / (stem + ".bvh"), s.joints);
-  json j = text_json(r.text);
-  j["sample"] = s.index;
-  j["seed"] = seed;
-  j["sample_seed"] = sampler::sample_seed(seed, s.index);
-  j["length"] = {{"frames", s.frames}, {"seconds", s.frames / static_cast<double>(s.features.fps)},
-                 {"codes", s.codes}, {"sampled", s.length_sampled}, {"draws", s.length_draws}};
-  j["fps"] = s.features.fps;
-  j["bundle"] = fs::absolute(bundle_dir).string();
-  j["threads"] = r.threads;
-  json att = json::array();
-  for (int i = 0; i < s.codes; ++i) {
-    const auto first = s.attention.begin() + static_cast<std::ptrdiff_t>(i) * r.text.cap_len;
-    att.push_back(std::vector<float>(first, first + r.text.cap_len));
-  }
-  j["attention"] = att;  // per step, weight of each of the cap_len tokens (sos ... eos)
-  write_file_atomic(out / (stem + ".json"), j.dump(1) + "\n");
-}
-
 void progress(int done, int total) {
   const int width = 30;
   const int filled = total ? done * width / total : width;
@@ -214,7 +189,14 @@ void add_sample_commands(CLI::App& root) {
             std::snprintf(stem, sizeof stem, "prompt_%03zu_sample_%02d", i, smp.index);
           else
             std::snprintf(stem, sizeof stem, "sample_%02d", smp.index);
-          write_sample(out_dir, stem, r, smp, *seed, s->bundle().dir, t2m_rig);
+          app::SampleExport where;
+          where.dir = out_dir;
+          where.stem = stem;
+          where.seed = *seed;
+          where.bundle = s->bundle().dir;
+          where.threads = r.threads;
+          where.bvh = t2m_rig;
+          app::write_sample_files(where, r.text, smp);
           if (!many)
             std::printf("%s: %d frames (%.2f s%s)\n", (out_dir / stem).string().c_str(), smp.frames,
                         smp.frames / static_cast<double>(smp.features.fps), smp.length_sampled ? ", sampled" : "");

@@ -12,6 +12,7 @@
 #include "app/sample_motion.h"
 #include "render/animation.h"
 #include "render/gif.h"
+#include "render/context.h"
 #include "render/gl.h"
 #include "skeleton/error.h"
 
@@ -102,6 +103,7 @@ Viewer::Viewer(std::vector<render::LoadedMotion> motions, glm::ivec2 window, con
                GenerationWorker* worker)
     : overlay_(options.overlay), worker_(worker), seed_source_(std::random_device{}()) {
   std::snprintf(text_, sizeof text_, "%s", options.text.c_str());
+  software_gl_ = render::is_software_renderer();
   file_motions_ = motions;
   last_window_ = window;
   set_motions(std::move(motions), window);
@@ -710,9 +712,10 @@ void Viewer::run_export() {
 void Viewer::draw_scene(glm::ivec2 framebuffer, glm::ivec2 window) {
   if (export_requested_) run_export();  // GL work of its own before the frame's drawing
   if (framebuffer.x <= 0 || framebuffer.y <= 0) return;  // minimised
-  // 4x MSAA costs llvmpipe about 4x per small triangle: smooth edges for up to kMsaaMaxMotions
-  // skeletons, aliased ones beyond, so 8 side by side still play at 60 fps (bench/render_bench.cpp).
-  const int samples = msaa_auto_ ? (tracks_.size() <= kMsaaMaxMotions ? 4 : 0) : (msaa_on_ ? 4 : 0);
+  // Automatic: 4x MSAA on a GPU, where it is nearly free; none on a software rasteriser (llvmpipe),
+  // where it halves the frame rate whatever the number of skeletons (at 1280x720 on 2 cores, 8
+  // skeletons: 63 fps without, 33 with; 1 skeleton: 77 and 36; bench/render_bench.cpp).
+  const int samples = msaa_auto_ ? (software_gl_ ? 0 : 4) : (msaa_on_ ? 4 : 0);
   if (!target_ || samples != target_samples_) {
     render::RenderTargetOptions ro;
     ro.samples = samples;

@@ -130,8 +130,8 @@ class Viewer {
   bool overlay_ = false;
   render::SceneRenderer renderer_;
   std::unique_ptr<render::RenderTarget> target_;
-  static constexpr std::size_t kMsaaMaxMotions = 2;
-  bool msaa_auto_ = true;  // MSAA for few skeletons, none for many
+  bool software_gl_ = false;  // llvmpipe, softpipe, swrast: MSAA off unless asked for
+  bool msaa_auto_ = true;     // MSAA on a GPU, none on a software rasteriser
   bool msaa_on_ = true;    // when not automatic
   int target_samples_ = -1;
   glm::ivec2 last_window_{0, 0};

@@ -27,6 +27,15 @@ std::string GlContext::gl_description() const {
   return std::string("OpenGL ") + (version ? version : "?") + " (" + (renderer ? renderer : "?") + ")";
 }
 
+bool is_software_renderer() {
+  const auto* r = reinterpret_cast<const char*>(glGetString(GL_RENDERER));
+  if (!r) return false;
+  const std::string name(r);
+  for (const char* cpu : {"llvmpipe", "softpipe", "swrast", "Software Rasterizer"})
+    if (name.find(cpu) != std::string::npos) return true;
+  return false;
+}
+
 void load_gl(GlProcLoader loader, const std::string& backend) {
   const int version = gladLoadGL(reinterpret_cast<GLADloadfunc>(loader));
   if (version == 0) fail("", backend, "could not load the OpenGL entry points");

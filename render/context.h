@@ -40,6 +40,10 @@ using GlProcLoader = void (*(*)(const char* name))();
 // that at least OpenGL 3.3 core is available; throws t2m::Error otherwise.
 void load_gl(GlProcLoader loader, const std::string& backend);
 
+// True when the current context draws on the CPU (Mesa's llvmpipe, softpipe or swrast, as OSMesa
+// and GLX without a GPU do), where MSAA is expensive.
+bool is_software_renderer();
+
 // Reads the currently bound read framebuffer (size w x h) into an image, top row first.
 Image read_framebuffer(int width, int height);
 
