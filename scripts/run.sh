@@ -2,8 +2,8 @@
 # The README's main command: installs the Debian packages, builds T2M Studio, and runs the main job
 # into out/ (or $T2M_OUT):
 #   - with a model bundle (assets/default, or $T2M_BUNDLE): text -> length distribution -> 4 motions
-#     (features, joints, BVH) and a key-frame figure of them;
-#   - without one (the default model is not trained yet): the motion pipeline on real data instead,
+#     (features, joints, BVH), what each does (t2m motion describe) and a key-frame figure of them;
+#   - without one (a checkout without assets/default): the motion pipeline on real data instead,
 #     a HumanML3D sample through process_file, BVH and back, and its key-frame figure.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
@@ -22,6 +22,7 @@ if [ -f "$bundle/bundle.json" ]; then
   "$t2m" length --bundle "$bundle" --text "$text"
   "$t2m" sample --bundle "$bundle" --text "$text" -n 4 --seed 7 --out "$out/sample"
   motions=("$out"/sample/*_joints.npy)
+  "$t2m" motion describe "${motions[@]}"  # what each sample does, measured on its joints
   captions=()
   for m in "${motions[@]}"; do captions+=("$text ($(basename "$m" _joints.npy), seed 7)"); done
   "$t2m" render --motion "${motions[@]}" --caption "${captions[@]}" --keyframes 8 --out "$out/sample.png"
@@ -29,7 +30,7 @@ if [ -f "$bundle/bundle.json" ]; then
   exit 0
 fi
 
-echo "No model bundle at $bundle (the bundled default model is not trained yet): running the motion pipeline."
+echo "No model bundle at $bundle: running the motion pipeline on real data instead."
 shared=${T2M_SHARED:-$root/../shared}
 joints="$shared/data/humanml3d/new_joints/012314.npy"
 bvh_in="$shared/data/bandai-namco/dataset-2/data/dataset-2_walk-turn-left_normal_001.bvh.gz"

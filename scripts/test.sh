@@ -2,7 +2,9 @@
 # The README's test command (and CI's): installs the Debian packages, builds everything and runs
 # the whole suite, then builds it again with AddressSanitizer + UBSan (build-asan) and runs the
 # whole suite once more under them (scripts/test_sanitize.sh asan, LeakSanitizer with
-# scripts/lsan.supp). T2M_ASAN=0 skips the sanitizer pass for a quick local run.
+# scripts/lsan.supp), and last fuzzes every parser for a short bounded time after replaying its
+# seeds (scripts/fuzz.sh -t 10: 12 targets, about 3 minutes with the build). T2M_ASAN=0 and
+# T2M_FUZZ=0 skip those passes for a quick local run.
 # Golden data is read from ../shared when present; tests that need it skip otherwise.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
@@ -13,4 +15,7 @@ bash "$root/scripts/build.sh" -DT2M_BUILD_BENCH=OFF
 (cd "$T2M_BUILD_DIR" && ctest --output-on-failure -j "$(nproc)" --timeout 900)
 if [ "${T2M_ASAN:-1}" != 0 ]; then
   T2M_JOBS=${T2M_JOBS:-$(nproc)} bash "$root/scripts/test_sanitize.sh" asan
+fi
+if [ "${T2M_FUZZ:-1}" != 0 ]; then
+  T2M_JOBS=${T2M_JOBS:-$(nproc)} bash "$root/scripts/fuzz.sh" -t "${T2M_FUZZ_SECONDS:-10}"
 fi
