@@ -30,7 +30,7 @@ constexpr float kSideFraction = 0.34f;    // the Generate panel's share of the w
 constexpr float kSideMinWidth = 260.0f;
 constexpr float kSideMaxWidth = 400.0f;
 constexpr float kHistogramHeight = 64.0f;
-constexpr int kSmallWindowWidth = 1000;
+constexpr int kSmallWindowWidth = 1600;  // below this the open View panel would cover the first sample
 constexpr std::size_t kMaxHistory = 50;
 const glm::ivec2 kGifSize{480, 360};
 constexpr float kDefaultDistance = 4.0f;  // an empty scene: the floor seen from a person's distance
@@ -279,7 +279,7 @@ void Viewer::playback_panel(glm::ivec2 window) {
 
 void Viewer::scene_panel() {
   ImGui::SetNextWindowPos(ImVec2(kPanelMargin, kPanelMargin), ImGuiCond_FirstUseEver);
-  // In a small window the open panel would hide the scene: it starts folded there.
+  // Open, the panel would hide part of the first sample: it starts folded unless the window is wide.
   ImGui::SetNextWindowCollapsed(last_window_.x < kSmallWindowWidth, ImGuiCond_FirstUseEver);
   ImGui::SetNextWindowBgAlpha(0.85f);
   ImGui::Begin("View", nullptr, ImGuiWindowFlags_AlwaysAutoResize);

@@ -4,7 +4,13 @@ t2m_add_test(render_test SOURCES render_test.cpp LIBS render GIF::GIF)
 t2m_add_test(render_scene_test SOURCES render_scene_test.cpp LIBS render)
 t2m_add_test(render_inputs_test SOURCES render_inputs_test.cpp LIBS render GIF::GIF)
 t2m_add_test(render_playback_test SOURCES render_playback_test.cpp LIBS render)
-t2m_add_test(render_window_test SOURCES render_window_test.cpp LIBS render)
+# Under ASan, Mesa's GLX driver (loaded for the Xvfb window) leaks 240 bytes and is unloaded
+# before LeakSanitizer looks, so its frames are "<unknown module>" that no suppression can name:
+# leak checking is off for this one test; every other ASan and UBSan check stays on.
+if(T2M_SANITIZE)
+  set(T2M_WINDOW_TEST_ENV "ASAN_OPTIONS=detect_leaks=0:halt_on_error=1:strict_string_checks=1")
+endif()
+t2m_add_test(render_window_test SOURCES render_window_test.cpp LIBS render ENV ${T2M_WINDOW_TEST_ENV})
 if(TARGET t2m_viewer)  # app/viewer with Dear ImGui, drawn into OSMesa
   t2m_add_test(viewer_test SOURCES viewer_test.cpp LIBS t2m_viewer)
 endif()
