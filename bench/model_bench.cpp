@@ -152,7 +152,7 @@ BENCHMARK(BM_Sample_RandomT2M)
 void BM_Sample_Bundled(benchmark::State& state) {
   const fs::path dir = bundled_model();
   if (!fs::exists(dir / bundle::kJsonFile)) {
-    state.SkipWithError(("no bundled model at " + dir.string() + " (being trained; or set T2M_BUNDLE)").c_str());
+    state.SkipWithError(("no bundled model at " + dir.string() + " (a checkout without assets/; or set T2M_BUNDLE)").c_str());
     for (auto _ : state) {
     }
     return;
