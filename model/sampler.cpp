@@ -11,6 +11,7 @@
 #include "model/safetensors_torch.h"
 #include "model/t2m_nets.h"
 #include "model/text/caption_tokenizer.h"
+#include "model/text/prompt_file.h"
 #include "model/text/word_vectorizer.h"
 #include "model/text/word_vectors.h"
 #include "skeleton/error.h"
@@ -43,26 +44,9 @@ int LengthDistribution::most_likely_class() const {
 }
 
 LengthSpec parse_length(const std::string& text, const std::string& source) {
-  std::string s = text;
-  s.erase(std::remove_if(s.begin(), s.end(), [](unsigned char c) { return std::isspace(c); }), s.end());
-  LengthSpec spec;
-  if (!s.empty() && (s.back() == 's' || s.back() == 'S')) {
-    spec.seconds = true;
-    s.pop_back();
-  }
-  std::size_t used = 0;
-  double v = 0.0;
-  try {
-    v = std::stod(s, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  if (s.empty() || used != s.size() || !std::isfinite(v))
-    fail(source, "", "\"" + text + "\" is not a length: give frames (\"64\") or seconds (\"3.2s\")");
-  if (!spec.seconds && v != std::floor(v))
-    fail(source, "", "\"" + text + "\": a length in frames must be a whole number (or add 's' for seconds)");
-  spec.value = v;
-  return spec;
+  // One grammar for --length and prompt files: the torch-free parser the fuzzer exercises.
+  const t2m::text::PromptLength p = t2m::text::parse_prompt_length(text, source);
+  return LengthSpec{p.value, p.seconds};
 }
 
 int resolve_length_frames(const LengthSpec& spec, double fps, int unit_length, const std::string& source) {
