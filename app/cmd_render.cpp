@@ -125,12 +125,7 @@ void run_render(const RenderArgs& a) {
   scene.onion_count = a.onion;
   std::vector<render::MotionTrack> tracks;
   for (const auto& m : motions) {
-    render::MotionTrack t;
-    t.motion = &m.joints;
-    t.skeleton = m.skeleton;
-    t.contacts = m.contacts;
-    t.label = m.label;
-    tracks.push_back(std::move(t));
+    tracks.push_back(render::track_of(m));
   }
 
   if (!a.out.empty()) {

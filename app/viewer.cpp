@@ -114,11 +114,7 @@ void Viewer::set_motions(std::vector<render::LoadedMotion> motions, glm::ivec2 w
   tracks_.clear();
   int frames = 1;
   for (const auto& m : motions_) {
-    render::MotionTrack t;
-    t.motion = &m.joints;
-    t.skeleton = m.skeleton;
-    t.contacts = m.contacts;
-    t.label = m.label;
+    render::MotionTrack t = render::track_of(m);
     render::validate_track(t);
     render::ensure_contacts(t);
     tracks_.push_back(std::move(t));
@@ -676,12 +672,7 @@ void Viewer::run_export() {
                                                : std::string("samples");
     std::vector<render::MotionTrack> tracks;
     for (const auto& m : motions) {
-      render::MotionTrack t;
-      t.motion = &m.joints;
-      t.skeleton = m.skeleton;
-      t.contacts = m.contacts;
-      t.label = m.label;
-      tracks.push_back(std::move(t));
+      tracks.push_back(render::track_of(m));
     }
     if ((export_png_ || export_gif_) && !font_) font_ = std::make_unique<render::Font>(render::Font::load_default());
     if (export_png_) {

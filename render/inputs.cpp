@@ -55,4 +55,13 @@ glm::ivec2 parse_size(const std::string& text, const std::string& field, int lim
   return {static_cast<int>(w), static_cast<int>(h)};
 }
 
+MotionTrack track_of(const LoadedMotion& m) {
+  MotionTrack t;
+  t.motion = &m.joints;
+  t.skeleton = m.skeleton;
+  t.contacts = m.contacts;
+  t.label = m.label;
+  return t;
+}
+
 }  // namespace t2m::render

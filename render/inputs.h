@@ -8,6 +8,7 @@
 #include <glm/vec2.hpp>
 
 #include "render/contacts.h"
+#include "render/scene.h"
 #include "skeleton/motion.h"
 #include "skeleton/skeleton_def.h"
 
@@ -25,6 +26,9 @@ struct LoadedMotion {
 // (.bvh / .bvh.gz, retargeted to the 22 SMPL joints at 20 fps). KIT motions (millimetres) are
 // scaled to metres. Throws t2m::Error naming the file for anything else.
 LoadedMotion load_motion_file(const std::filesystem::path& path);
+
+// A track that draws `m` (which must outlive it): its joints, skeleton, contacts and label.
+MotionTrack track_of(const LoadedMotion& m);
 
 // Shifts the motion so its lowest joint over all frames is at y = 0 (plot_3d_motion's floor).
 void put_on_floor(JointMotion& motion);

@@ -28,22 +28,6 @@ constexpr int kJoints = 22;
 constexpr int kBvhJoints = 27;  // 22 SMPL joints + 5 chain-start joints (bvh_writer.h)
 const std::vector<std::string> kTokens = {"a/DET", "person/NOUN", "walk/VERB", "forward/ADV"};
 
-nets::NetConfig tiny_network() {
-  nets::NetConfig n = nets::NetConfig::t2m();
-  n.dim_word = test::kFixtureWordDim;
-  n.dim_text_hidden = 8;
-  n.dim_att_vec = 8;
-  n.dim_z = 4;
-  n.dim_movement_enc_hidden = 16;
-  n.dim_movement_dec_hidden = 16;
-  n.dim_movement_latent = 8;
-  n.dim_pri_hidden = n.dim_pos_hidden = n.dim_dec_hidden = 16;
-  n.dim_len_hidden = 8;
-  n.dim_coemb_hidden = 8;
-  n.dim_text_hidden_eval = 8;
-  n.dim_motion_hidden_eval = 16;
-  return n;
-}
 
 // Trained once for the whole file: a few steps of each stage sampling needs.
 class SamplePipeline : public ::testing::Test {
@@ -60,7 +44,7 @@ class SamplePipeline : public ::testing::Test {
     o.log = nullptr;
     o.command = {"t2m train (sample_pipeline_test)"};
     train::TrainConfig& c = o.config;
-    c.network = tiny_network();
+    c.network = test::tiny_network();
     c.threads = 1;
     c.seed = 5;
     c.checkpoint_every = 100;
@@ -142,7 +126,7 @@ TEST_F(SamplePipeline, TrainedBundleHasWhatSamplingNeeds) {
   const bundle::Bundle b = bundle::load_bundle(*bundle_);
   EXPECT_TRUE(b.info.has(bundle::Component::Generator));
   EXPECT_TRUE(b.info.has(bundle::Component::LengthEstimator));
-  EXPECT_EQ(b.info.network, tiny_network());
+  EXPECT_EQ(b.info.network, test::tiny_network());
 }
 
 TEST_F(SamplePipeline, GivenLengthsAtTheEdges) {

@@ -11,12 +11,31 @@
 #include <string>
 #include <vector>
 
+#include "model/net_config.h"
 #include "skeleton/npy.h"
 
 namespace t2m::test {
 
 inline constexpr int kFixtureDim = 263;
 inline constexpr int kFixtureWordDim = 8;
+
+// Networks small enough to train a few steps of every stage in seconds (trainer and sampling tests).
+inline nets::NetConfig tiny_network() {
+  nets::NetConfig n = nets::NetConfig::t2m();
+  n.dim_word = kFixtureWordDim;
+  n.dim_text_hidden = 8;
+  n.dim_att_vec = 8;
+  n.dim_z = 4;
+  n.dim_movement_enc_hidden = 16;
+  n.dim_movement_dec_hidden = 16;
+  n.dim_movement_latent = 8;
+  n.dim_pri_hidden = n.dim_pos_hidden = n.dim_dec_hidden = 16;
+  n.dim_len_hidden = 8;
+  n.dim_coemb_hidden = 8;
+  n.dim_text_hidden_eval = 8;
+  n.dim_motion_hidden_eval = 16;
+  return n;
+}
 
 struct TinyDataset {
   std::filesystem::path dir;

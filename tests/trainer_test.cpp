@@ -31,26 +31,10 @@ std::string error_of(const std::function<void()>& f) {
   return "";
 }
 
-t2m::nets::NetConfig tiny_network() {
-  t2m::nets::NetConfig n = t2m::nets::NetConfig::t2m();
-  n.dim_word = t2m::test::kFixtureWordDim;
-  n.dim_text_hidden = 8;
-  n.dim_att_vec = 8;
-  n.dim_z = 4;
-  n.dim_movement_enc_hidden = 16;
-  n.dim_movement_dec_hidden = 16;
-  n.dim_movement_latent = 8;
-  n.dim_pri_hidden = n.dim_pos_hidden = n.dim_dec_hidden = 16;
-  n.dim_len_hidden = 8;
-  n.dim_coemb_hidden = 8;
-  n.dim_text_hidden_eval = 8;
-  n.dim_motion_hidden_eval = 16;
-  return n;
-}
 
 TrainConfig tiny_config() {
   TrainConfig c;
-  c.network = tiny_network();
+  c.network = t2m::test::tiny_network();
   // One thread: tiny ops gain nothing from two, and spinning OpenMP workers crawl on a busy machine.
   c.threads = 1;
   c.seed = 3;
