@@ -30,7 +30,7 @@ struct CommonOptions {
   std::string text;
   std::string bundle;
   int threads = 0;
-  std::string precision = "fp32";
+  std::string precision = "auto";
 };
 
 std::unique_ptr<sampler::Sampler> make_sampler(const CommonOptions& o) {
@@ -147,7 +147,7 @@ void add_sample_commands(CLI::App& root) {
     add_bundle_option(cmd, o->bundle);
     cmd->add_option("--threads", o->threads, "Threads for the networks (default: all cores)")->check(CLI::NonNegativeNumber);
     cmd->add_option("--precision", o->precision,
-                    "Generator weights: fp32, or bf16 (bfloat16 weights, fp32 sums: half the weight memory, but slower on CPUs without bf16 instructions; README)")
+                    "Generator weights: auto (fp16 when that is exact, as for float16 bundles; else fp32), fp32, fp16 or int8 (rounded weights, fp32 sums: half or a quarter of the memory traffic), bf16 (fast only with bf16 instructions); README")
         ->capture_default_str();
     cmd->callback([=] {
       std::vector<Prompt> list;
@@ -195,6 +195,7 @@ void add_sample_commands(CLI::App& root) {
           where.seed = *seed;
           where.bundle = s->bundle().dir;
           where.threads = r.threads;
+          where.precision = sampler::precision_name(r.precision);
           where.bvh = t2m_rig;
           app::write_sample_files(where, r.text, smp);
           if (!many)

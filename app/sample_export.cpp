@@ -41,6 +41,7 @@ std::vector<std::filesystem::path> write_sample_files(const SampleExport& where,
   j["fps"] = s.features.fps;
   j["bundle"] = where.bundle.empty() ? std::string() : fs::absolute(where.bundle).string();
   j["threads"] = where.threads;
+  j["precision"] = where.precision;
   json att = json::array();
   for (int i = 0; i < s.codes; ++i) {
     const auto first = s.attention.begin() + static_cast<std::ptrdiff_t>(i) * text.cap_len;

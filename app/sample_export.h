@@ -18,6 +18,7 @@ struct SampleExport {
   std::uint64_t seed = 0;        // the request's seed (the json also records sample_seed(seed, k))
   std::filesystem::path bundle;  // recorded in the json
   int threads = 0;               // recorded in the json
+  std::string precision;         // the generator's arithmetic (sampler::precision_name), recorded
   bool features = true, joints = true, json = true;
   bool bvh = true;               // the SMPL rig exists for the t2m skeleton only
 };

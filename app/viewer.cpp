@@ -659,6 +659,7 @@ void Viewer::run_export() {
       where.seed = current_->request.seed;
       where.bundle = worker_->bundle_dir();
       where.threads = current_->result.threads;
+      where.precision = sampler::precision_name(current_->result.precision);
       where.features = export_features_;
       where.joints = export_joints_;
       where.bvh = export_bvh_ && skeleton == "t2m";

@@ -4,15 +4,16 @@
 //                            loaded, text encoding included; a 196-frame target instead of a sampled
 //                            length, so the estimator is skipped)
 //   BM_Sample/.../batch:4   4 samples of 196 frames in one call
-// for the official t2m sizes with random (official-init) weights, in fp32 and bf16, and for the
-// bundled model (assets/default, or $T2M_BUNDLE; skipped with a message when absent).
+// for the official t2m sizes with random (official-init) weights, in fp32, fp16, int8 and bf16, and
+// for the bundled model (assets/default, or $T2M_BUNDLE; skipped with a message when absent) in
+// auto (= fp16 for its float16 weights: exact), fp32 and int8.
 //   BM_GenerateLoop          T2MGenerator::generate alone (the fast step loop)
 //   BM_GenerateModules       the module-by-module loop it replaced (the official calls): before/after
 //   BM_LoadSampler           load_bundle + Sampler construction (weights mapped, copied once)
 //   BM_LoadBundle            load_bundle alone (checksums, finite scan, expected names and shapes)
 //   BM_LoadSamplerBefore     the loading it replaced (all parts built twice, tensors copied twice)
-//   BM_Bf16Deviation         one fixed-noise generation in fp32 and bf16: max |feature| and joint
-//                            (metres) differences as counters
+//   BM_PrecisionDeviation    one fixed-noise generation in fp32 and in fp16 / int8 / bf16: max
+//                            |feature| and joint (metres) differences as counters
 // Counters: threads (the Sampler's intra-op threads), motions/s. Wall time ("Time") and the CPU time
 // of the whole process ("CPU", all threads) are both reported.
 #include <ATen/CPUGeneratorImpl.h>
@@ -108,6 +109,11 @@ sampler::Sampler& sampler_for(const fs::path& dir, int threads, sampler::Precisi
   return *s;
 }
 
+// The bench's precision argument: 0 auto, 1 fp32, 2 fp16, 3 int8, 4 bf16 (the label names it).
+constexpr sampler::Precision kPrecisions[] = {sampler::Precision::kAuto, sampler::Precision::kFp32,
+                                              sampler::Precision::kFp16, sampler::Precision::kInt8,
+                                              sampler::Precision::kBf16};
+
 sampler::SampleRequest request(int n) {
   sampler::SampleRequest r;
   r.text = kCaption;
@@ -121,7 +127,7 @@ sampler::SampleRequest request(int n) {
 void run_sampler(benchmark::State& state, const fs::path& dir) {
   const int batch = static_cast<int>(state.range(0));
   const int threads = state.range(1) > 0 ? static_cast<int>(state.range(1)) : all_threads();
-  const auto precision = state.range(2) ? sampler::Precision::kBf16 : sampler::Precision::kFp32;
+  const auto precision = kPrecisions[state.range(2)];
   sampler::Sampler& s = sampler_for(dir, threads, precision);
   const sampler::SampleRequest r = request(batch);
   for (auto _ : state) {
@@ -130,19 +136,16 @@ void run_sampler(benchmark::State& state, const fs::path& dir) {
   }
   state.counters["threads"] = s.threads();
   state.counters["motions/s"] = benchmark::Counter(static_cast<double>(batch), benchmark::Counter::kIsRate);
-  state.SetLabel(sampler::precision_name(precision));
+  state.SetLabel(sampler::precision_name(s.precision()));  // auto: as resolved
 }
 
-// Arguments: {batch, threads (0 = all), bf16}.
+// Arguments: {batch, threads (0 = all), precision (kPrecisions)}.
 void BM_Sample_RandomT2M(benchmark::State& state) { run_sampler(state, random_bundle().dir); }
 BENCHMARK(BM_Sample_RandomT2M)
-    ->ArgNames({"batch", "threads", "bf16"})
-    ->Args({1, 0, 0})
-    ->Args({4, 0, 0})
-    ->Args({1, 1, 0})
-    ->Args({4, 1, 0})
-    ->Args({1, 0, 1})
-    ->Args({4, 0, 1})
+    ->ArgNames({"batch", "threads", "precision"})
+    ->ArgsProduct({{1, 4}, {0}, {1, 2, 3, 4}})
+    ->Args({1, 1, 1})
+    ->Args({4, 1, 1})
     ->Unit(benchmark::kMillisecond)
     ->Repetitions(5)
     ->ReportAggregatesOnly(true)
@@ -160,11 +163,8 @@ void BM_Sample_Bundled(benchmark::State& state) {
   run_sampler(state, dir);
 }
 BENCHMARK(BM_Sample_Bundled)
-    ->ArgNames({"batch", "threads", "bf16"})
-    ->Args({1, 0, 0})
-    ->Args({4, 0, 0})
-    ->Args({1, 0, 1})
-    ->Args({4, 0, 1})
+    ->ArgNames({"batch", "threads", "precision"})
+    ->ArgsProduct({{1, 4}, {0}, {0, 1, 3}})
     ->Unit(benchmark::kMillisecond)
     ->Repetitions(5)
     ->ReportAggregatesOnly(true)
@@ -265,16 +265,17 @@ void BM_LoadSamplerBefore(benchmark::State& state) {
 }
 BENCHMARK(BM_LoadSamplerBefore)->Unit(benchmark::kMillisecond)->Iterations(3)->MeasureProcessCPUTime()->UseRealTime();
 
-// bf16 against fp32 on the same request and noise: the deviation the option costs.
-void BM_Bf16Deviation(benchmark::State& state) {
+// A reduced precision against fp32 on the same request and noise (official sizes, random weights):
+// the deviation the option costs. Argument: the precision (kPrecisions).
+void BM_PrecisionDeviation(benchmark::State& state) {
   const fs::path dir = random_bundle().dir;
   const int threads = all_threads();
   sampler::Sampler& fp32 = sampler_for(dir, threads, sampler::Precision::kFp32);
-  sampler::Sampler& bf16 = sampler_for(dir, threads, sampler::Precision::kBf16);
+  sampler::Sampler& reduced = sampler_for(dir, threads, kPrecisions[state.range(0)]);
   const sampler::SampleRequest r = request(4);
   double feature = 0, joint = 0, scale = 0;
   for (auto _ : state) {
-    const auto a = fp32.sample(r), b = bf16.sample(r);
+    const auto a = fp32.sample(r), b = reduced.sample(r);
     for (std::size_t k = 0; k < a.samples.size(); ++k) {
       const auto& fa = a.samples[k].features.values;
       const auto& fb = b.samples[k].features.values;
@@ -291,7 +292,8 @@ void BM_Bf16Deviation(benchmark::State& state) {
   state.counters["max_feature_diff"] = feature;
   state.counters["max_feature_abs"] = scale;
   state.counters["max_joint_diff_m"] = joint;
+  state.SetLabel(sampler::precision_name(reduced.precision()));
 }
-BENCHMARK(BM_Bf16Deviation)->Unit(benchmark::kMillisecond)->Iterations(1)->UseRealTime();
+BENCHMARK(BM_PrecisionDeviation)->ArgName("precision")->DenseRange(2, 4)->Unit(benchmark::kMillisecond)->Iterations(1)->UseRealTime();
 
 }  // namespace

@@ -21,6 +21,13 @@ add_library(safetensors STATIC safetensors.cpp)
 target_include_directories(safetensors PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(safetensors PUBLIC skeleton PRIVATE nlohmann_json::nlohmann_json)
 
+# Batched matrix-vector products for the generator's step loop (batched_gemv.h), torch-free. No
+# contraction of a*b+c into FMA: the AVX2 and the portable code must round the same way.
+add_library(t2m_gemv STATIC batched_gemv.cpp)
+target_include_directories(t2m_gemv PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(t2m_gemv PUBLIC skeleton PRIVATE safetensors)
+target_compile_options(t2m_gemv PRIVATE -ffp-contract=off)
+
 find_package(Torch REQUIRED)
 
 # Sources of the torch library; each unit adds its own line.
@@ -45,7 +52,7 @@ if(T2M_MODEL_SOURCES)
   target_precompile_headers(model PRIVATE <torch/torch.h>)
   # The torch-free units of the library skip the torch header: it would triple their compile time.
   set_source_files_properties(bundle.cpp bundle_metrics.cpp eval_table.cpp net_config.cpp PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
-  target_link_libraries(model PUBLIC safetensors)
+  target_link_libraries(model PUBLIC safetensors PRIVATE t2m_gemv)
   # SHA-256 of bundle files (model/bundle.cpp).
   find_package(OpenSSL REQUIRED)
   target_link_libraries(model PRIVATE OpenSSL::Crypto)

@@ -269,6 +269,8 @@ GeneratorSource::GeneratorSource(const bundle::Bundle& b, const GeneratorOptions
   m.generator = nets::T2MGenerator(config);
   nets::load_state(nets::state_entries(*m.generator), component_tensors(b, bundle::Component::Generator), source);
   m.generator->eval();
+  // Exactly the float32 arithmetic for a float16 bundle, with half the bytes read per step.
+  if (m.generator->step_weights_fit_half()) m.generator->set_step_precision(nets::StepPrecision::kFp16);
   if (!options.real_length) {
     m.estimator = nets::MotionLenEstimatorBiGRU(config.dim_word, config.dim_pos_ohot, config.dim_len_hidden,
                                                 config.num_classes);

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <mutex>
 #include <thread>
+#include <utility>
 
 #include "model/safetensors_torch.h"
 #include "model/t2m_nets.h"
@@ -31,12 +32,24 @@ std::uint64_t sample_seed(std::uint64_t seed, int k) {
   return mix(mix(seed) ^ (static_cast<std::uint64_t>(k) * 0xD1B54A32D192ED03ull + 1));
 }
 
-const char* precision_name(Precision precision) { return precision == Precision::kBf16 ? "bf16" : "fp32"; }
+namespace {
+constexpr std::pair<Precision, const char*> kPrecisionNames[] = {{Precision::kAuto, "auto"},
+                                                                {Precision::kFp32, "fp32"},
+                                                                {Precision::kFp16, "fp16"},
+                                                                {Precision::kInt8, "int8"},
+                                                                {Precision::kBf16, "bf16"}};
+}  // namespace
+
+const char* precision_name(Precision precision) {
+  for (const auto& [p, name] : kPrecisionNames)
+    if (p == precision) return name;
+  return "?";
+}
 
 Precision parse_precision(const std::string& text, const std::string& source) {
-  if (text == "fp32") return Precision::kFp32;
-  if (text == "bf16") return Precision::kBf16;
-  fail(source, "", "\"" + text + "\" is not a precision: give fp32 or bf16");
+  for (const auto& [p, name] : kPrecisionNames)
+    if (text == name) return p;
+  fail(source, "", "\"" + text + "\" is not a precision: give auto, fp32, fp16, int8 or bf16");
 }
 
 int LengthDistribution::most_likely_class() const {
@@ -77,6 +90,17 @@ torch::Tensor mapped_tensor(const safetensors::TensorView& view) {
   return torch::from_blob(const_cast<std::byte*>(view.data), view.shape, torch::kFloat32);
 }
 
+}  // namespace
+
+namespace {
+nets::StepPrecision step_precision(Precision p) {
+  switch (p) {
+    case Precision::kFp16: return nets::StepPrecision::kFp16;
+    case Precision::kInt8: return nets::StepPrecision::kInt8;
+    case Precision::kBf16: return nets::StepPrecision::kBf16;
+    default: return nets::StepPrecision::kFp32;
+  }
+}
 }  // namespace
 
 struct Sampler::Impl {
@@ -128,8 +152,9 @@ Sampler::Sampler(bundle::Bundle b, const SamplerOptions& options) : impl_(std::m
   }
   m.nets->load(tensors, (m.bundle.dir / bundle::kWeightsFile).string(), parts);
   m.nets->eval();
-  m.nets->generator->set_step_precision(options.precision == Precision::kBf16 ? nets::StepPrecision::kBf16
-                                                                                : nets::StepPrecision::kFp32);
+  if (m.options.precision == Precision::kAuto)
+    m.options.precision = m.nets->generator->step_weights_fit_half() ? Precision::kFp16 : Precision::kFp32;
+  m.nets->generator->set_step_precision(step_precision(m.options.precision));
   m.mean = torch::from_blob(m.bundle.mean.data(), {static_cast<std::int64_t>(m.bundle.mean.size())}, torch::kFloat32)
                .clone();
   m.std = torch::from_blob(m.bundle.std.data(), {static_cast<std::int64_t>(m.bundle.std.size())}, torch::kFloat32)
@@ -225,6 +250,7 @@ SampleResult Sampler::sample(const SampleRequest& request) {
     fail("-n", "", std::to_string(request.num_samples) + " samples: ask for 1 to " + std::to_string(kMaxSamples));
   SampleResult result;
   result.threads = m.threads;
+  result.precision = m.options.precision;
   result.text = request.tokens.empty() ? encode(request.text) : encode_tokens(request.text, request.tokens);
   const int n = request.num_samples;
   const int unit = info.unit_length;

@@ -28,17 +28,21 @@ inline constexpr int kMaxRedraws = 2;   // a sampled length below the minimum is
 inline constexpr int kMaxSamples = 64;  // per call
 
 // The arithmetic of the generator's per-step linear layers (model/t2m_nets.h StepPrecision).
-//   fp32: the official float32 arithmetic (the default).
-//   bf16: bfloat16 weights and layer inputs, float32 accumulation and everything else float32 (oneDNN).
-//         Deviates from fp32 by rounding (bench/model_bench, tests/sampler_test show how much).
-enum class Precision { kFp32, kBf16 };
-const char* precision_name(Precision precision);  // "fp32", "bf16"
-// "fp32" / "bf16"; throws t2m::Error naming `source` otherwise.
+//   auto: fp16 when the bundle's generator weights are float16 values (a float16 bundle, such as
+//         the bundled model): exactly the fp32 result, reading half the bytes; fp32 otherwise.
+//   fp32: the official float32 arithmetic.
+//   fp16: weights rounded to IEEE half, float32 sums (F16C converts them; half the memory traffic).
+//   int8: weights as int8 with a float scale per row, float32 sums (a quarter of the traffic).
+//   bf16: bfloat16 weights and layer inputs, float32 accumulation (oneDNN); fast only with bf16 hardware.
+// The reduced ones deviate from fp32 by rounding (bench/model_bench and tests/sampler_test show how much).
+enum class Precision { kAuto, kFp32, kFp16, kInt8, kBf16 };
+const char* precision_name(Precision precision);  // "auto", "fp32", "fp16", "int8", "bf16"
+// One of those names; throws t2m::Error naming `source` otherwise.
 Precision parse_precision(const std::string& text, const std::string& source = "--precision");
 
 struct SamplerOptions {
   int threads = 0;  // intra-op threads for the networks; 0 = all hardware threads
-  Precision precision = Precision::kFp32;
+  Precision precision = Precision::kAuto;
   std::string wordnet_dir = "/usr/share/wordnet";  // for the caption tokenizer (Debian wordnet-base)
 };
 
@@ -100,6 +104,7 @@ struct SampleResult {
   std::optional<LengthDistribution> length;  // when lengths were sampled
   std::vector<Sample> samples;
   int threads = 0;
+  Precision precision = Precision::kFp32;  // as resolved (part of what makes a result reproducible)
 };
 
 class Sampler {
@@ -124,7 +129,7 @@ class Sampler {
 
   const bundle::Bundle& bundle() const;
   int threads() const;
-  Precision precision() const;
+  Precision precision() const;  // as resolved: never kAuto
 
  private:
   struct Impl;

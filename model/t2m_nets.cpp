@@ -6,6 +6,7 @@
 
 #include <cmath>
 
+#include "model/batched_gemv.h"
 #include "skeleton/error.h"
 
 // BLAS (the library torch itself links, OpenBLAS here): the CBLAS single-precision gemv.
@@ -18,7 +19,13 @@ void cblas_sgemv(int order, int trans, int m, int n, float alpha, const float* a
 namespace t2m::nets {
 
 const char* precision_name(StepPrecision precision) {
-  return precision == StepPrecision::kBf16 ? "bf16" : "fp32";
+  switch (precision) {
+    case StepPrecision::kFp32: return "fp32";
+    case StepPrecision::kFp16: return "fp16";
+    case StepPrecision::kInt8: return "int8";
+    case StepPrecision::kBf16: return "bf16";
+  }
+  return "?";
 }
 
 namespace {
@@ -146,51 +153,87 @@ Generation T2MGeneratorImpl::generate_modules(const torch::Tensor& word_embs, co
 
 // ---- the inference step loop -----------------------------------------------------------------
 
-// One linear layer of the step loop: the module's float32 weight (N, K) and bias, and for bf16 a
-// bfloat16 copy of the weight.
+// One linear layer of the step loop: the module's float32 weight (N, K) and bias, and for the
+// reduced precisions a copy: packed (fp16, int8) or bfloat16 (bf16).
 struct StepLinear {
   torch::Tensor weight, bias, weight16;
+  gemv::PackedWeights packed;
+
+  gemv::Weights view() const {
+    if (packed.rows > 0) return packed.view();
+    gemv::Weights w;
+    w.rows = weight.size(0);
+    w.cols = weight.size(1);
+    w.data = weight.data_ptr<float>();
+    w.bias = bias.data_ptr<float>();
+    return w;
+  }
 };
 
 // The per-step layers of the prior (seq_pri) and the generator (seq_dec), and the attention query.
 struct StepWeights {
   StepLinear att_q, pri_emb, pri_mu, pri_logvar, dec_emb, dec_out0, dec_out3;
   std::vector<StepLinear> pri_ih, pri_hh, dec_ih, dec_hh;  // per GRU layer
+
+  template <typename F>
+  void for_each(F&& f) const {
+    for (const StepLinear* l : {&att_q, &pri_emb, &pri_mu, &pri_logvar, &dec_emb, &dec_out0, &dec_out3}) f(*l);
+    for (const auto* group : {&pri_ih, &pri_hh, &dec_ih, &dec_hh})
+      for (const StepLinear& l : *group) f(l);
+  }
 };
 
 namespace {
 
 namespace nn = torch::nn;
 
-StepLinear step_linear(const torch::Tensor& weight, const torch::Tensor& bias, bool bf16) {
-  if (weight.scalar_type() != torch::kFloat32 || !weight.is_contiguous() || !bias.defined())
-    fail("", "generate", "the step loop needs contiguous float32 weights with biases");
-  StepLinear l{weight, bias, {}};
-  if (bf16) {
-    l.weight16 = weight.to(torch::kBFloat16).contiguous();
-    l.bias = bias.clone();  // the snapshot holds the bias of the same moment
+StepLinear step_linear(const torch::Tensor& weight, const torch::Tensor& bias, StepPrecision precision,
+                       const char* name) {
+  if (weight.scalar_type() != torch::kFloat32 || !weight.is_contiguous() || !bias.defined() ||
+      !bias.is_contiguous())
+    fail("", "generate", std::string("the step loop needs contiguous float32 weights with biases (") + name + ")");
+  StepLinear l{weight, bias, {}, {}};
+  switch (precision) {
+    case StepPrecision::kFp32:
+      break;
+    case StepPrecision::kFp16:
+    case StepPrecision::kInt8:
+      l.packed = gemv::pack(weight.data_ptr<float>(), bias.data_ptr<float>(), weight.size(0), weight.size(1),
+                            precision == StepPrecision::kFp16 ? gemv::WeightType::kF16 : gemv::WeightType::kI8, name);
+      l.weight = l.bias = torch::Tensor();  // the snapshot holds what it computes with, nothing more
+      break;
+    case StepPrecision::kBf16:
+      l.weight16 = weight.to(torch::kBFloat16).contiguous();
+      l.bias = bias.clone();  // the snapshot holds the bias of the same moment
+      break;
   }
   return l;
 }
 
-StepLinear step_linear(const nn::Linear& l, bool bf16) { return step_linear(l->weight, l->bias, bf16); }
+StepLinear step_linear(const nn::Linear& l, StepPrecision precision, const char* name) {
+  return step_linear(l->weight, l->bias, precision, name);
+}
+StepLinear step_linear(nn::Sequential seq, std::size_t index, StepPrecision precision, const char* name) {
+  const auto* l = seq[index]->as<nn::Linear>();
+  return step_linear(l->weight, l->bias, precision, name);
+}
 
-StepWeights step_weights(T2MGeneratorImpl& g, bool bf16) {
+StepWeights step_weights(T2MGeneratorImpl& g, StepPrecision precision) {
   StepWeights w;
-  w.att_q = step_linear(g.att_layer->W_q, bf16);
-  w.pri_emb = step_linear(g.seq_pri->emb[0]->as<nn::Linear>()->weight, g.seq_pri->emb[0]->as<nn::Linear>()->bias, bf16);
-  w.pri_mu = step_linear(g.seq_pri->mu_net, bf16);
-  w.pri_logvar = step_linear(g.seq_pri->logvar_net, bf16);
-  w.dec_emb = step_linear(g.seq_dec->emb[0]->as<nn::Linear>()->weight, g.seq_dec->emb[0]->as<nn::Linear>()->bias, bf16);
-  w.dec_out0 = step_linear(g.seq_dec->output[0]->as<nn::Linear>()->weight, g.seq_dec->output[0]->as<nn::Linear>()->bias, bf16);
-  w.dec_out3 = step_linear(g.seq_dec->output[3]->as<nn::Linear>()->weight, g.seq_dec->output[3]->as<nn::Linear>()->bias, bf16);
+  w.att_q = step_linear(g.att_layer->W_q, precision, "att_layer.W_q");
+  w.pri_emb = step_linear(g.seq_pri->emb, 0, precision, "seq_pri.emb.0");
+  w.pri_mu = step_linear(g.seq_pri->mu_net, precision, "seq_pri.mu_net");
+  w.pri_logvar = step_linear(g.seq_pri->logvar_net, precision, "seq_pri.logvar_net");
+  w.dec_emb = step_linear(g.seq_dec->emb, 0, precision, "seq_dec.emb.0");
+  w.dec_out0 = step_linear(g.seq_dec->output, 0, precision, "seq_dec.output.0");
+  w.dec_out3 = step_linear(g.seq_dec->output, 3, precision, "seq_dec.output.3");
   for (std::int64_t i = 0; i < g.config.n_layers; ++i) {
     const auto* p = g.seq_pri->gru[i]->as<nn::GRUCell>();
-    w.pri_ih.push_back(step_linear(p->weight_ih, p->bias_ih, bf16));
-    w.pri_hh.push_back(step_linear(p->weight_hh, p->bias_hh, bf16));
+    w.pri_ih.push_back(step_linear(p->weight_ih, p->bias_ih, precision, "seq_pri.gru.weight_ih"));
+    w.pri_hh.push_back(step_linear(p->weight_hh, p->bias_hh, precision, "seq_pri.gru.weight_hh"));
     const auto* d = g.seq_dec->gru[i]->as<nn::GRUCell>();
-    w.dec_ih.push_back(step_linear(d->weight_ih, d->bias_ih, bf16));
-    w.dec_hh.push_back(step_linear(d->weight_hh, d->bias_hh, bf16));
+    w.dec_ih.push_back(step_linear(d->weight_ih, d->bias_ih, precision, "seq_dec.gru.weight_ih"));
+    w.dec_hh.push_back(step_linear(d->weight_hh, d->bias_hh, precision, "seq_dec.gru.weight_hh"));
   }
   return w;
 }
@@ -202,55 +245,64 @@ struct LinearCall {
   torch::Tensor* y;        // (B, N) float32, contiguous, preallocated
 };
 
-// Runs a group of independent linear layers. fp32: the weights are cut into blocks of rows; every
-// block is read from memory once and, while it sits in the cache, multiplied with each sample's
-// input by a BLAS gemv. All blocks of the group are shared out over the threads in one parallel
-// region. A row's result does not depend on the batch, the block cut or the thread count.
+// Runs a group of independent linear layers. The weights are cut into blocks of rows, all blocks
+// of the group shared out over the threads in one parallel region; each block reads its rows once
+// for the whole batch (model/batched_gemv.h). A row's result does not depend on the batch, the block
+// cut or the thread count. bf16 goes through torch (oneDNN) instead, and fp32 on a CPU without
+// AVX2 through BLAS gemv, one sample at a time.
 class StepLinears {
  public:
-  explicit StepLinears(bool bf16) : bf16_(bf16) {}
+  explicit StepLinears(StepPrecision precision)
+      : precision_(precision),
+        blas_(precision == StepPrecision::kFp32 && gemv::best_isa() == gemv::Isa::kPortable) {}
 
   void run(std::initializer_list<LinearCall> calls) { run(calls.begin(), calls.size()); }
   void run(const LinearCall* calls, std::size_t count) {
-    if (bf16_) {
+    if (precision_ == StepPrecision::kBf16) {
       for (const LinearCall* c = calls; c != calls + count; ++c)
         c->y->copy_(torch::linear(c->x->to(torch::kBFloat16), c->layer->weight16)).add_(c->layer->bias);
       return;
     }
     blocks_.clear();
     for (const LinearCall* call = calls; call != calls + count; ++call) {
-      const LinearCall& c = *call;
-      const auto rows = c.layer->weight.size(0);
-      for (std::int64_t r = 0; r < rows; r += kRowBlock) blocks_.push_back({&c, r, std::min(kRowBlock, rows - r)});
+      gemv::Job job;
+      job.weights = call->layer->view();
+      job.batch = call->x->size(0);
+      job.x = call->x->data_ptr<float>();
+      job.x_stride = call->x->stride(0);
+      job.y = call->y->data_ptr<float>();
+      job.y_stride = call->y->size(1);
+      for (std::int64_t r = 0; r < job.weights.rows; r += kRowBlock) {
+        job.row_begin = r;
+        job.row_end = std::min(r + kRowBlock, job.weights.rows);
+        blocks_.push_back(job);
+      }
     }
     at::parallel_for(0, static_cast<std::int64_t>(blocks_.size()), 1, [&](std::int64_t begin, std::int64_t end) {
-      for (std::int64_t k = begin; k < end; ++k) {
-        const Block& b = blocks_[k];
-        const LinearCall& c = *b.call;
-        const auto batch = c.x->size(0), in = c.layer->weight.size(1), out = c.layer->weight.size(0);
-        const float* w = c.layer->weight.data_ptr<float>() + b.row0 * in;
-        const float* bias = c.layer->bias.data_ptr<float>() + b.row0;
-        const float* x = c.x->data_ptr<float>();
-        float* y = c.y->data_ptr<float>() + b.row0;
-        for (std::int64_t i = 0; i < batch; ++i) {
-          float* yi = y + i * out;
-          std::copy(bias, bias + b.rows, yi);
-          cblas_sgemv(kCblasRowMajor, kCblasNoTrans, static_cast<int>(b.rows), static_cast<int>(in), 1.0f, w,
-                      static_cast<int>(in), x + i * c.x->stride(0), 1, 1.0f, yi, 1);
-        }
-      }
+      for (std::int64_t k = begin; k < end; ++k) blas_ ? run_blas(blocks_[k]) : blocks_[k].run();
     });
   }
 
  private:
-  // 128 rows of a 1024-wide layer are 512 KB: they stay in a core's L2 while each sample reads them.
+  // 128 rows of a 1024-wide float32 layer are 512 KB: one share of work big enough to start a
+  // thread for, and the rows stay in a core's cache while each group of samples reads them.
   static constexpr std::int64_t kRowBlock = 128;
-  struct Block {
-    const LinearCall* call;
-    std::int64_t row0, rows;
-  };
-  bool bf16_;
-  std::vector<Block> blocks_;
+
+  static void run_blas(const gemv::Job& j) {
+    const gemv::Weights& w = j.weights;
+    const auto rows = j.row_end - j.row_begin;
+    const float* a = static_cast<const float*>(w.data) + j.row_begin * w.cols;
+    for (std::int64_t i = 0; i < j.batch; ++i) {
+      float* yi = j.y + i * j.y_stride + j.row_begin;
+      std::copy(w.bias + j.row_begin, w.bias + j.row_end, yi);
+      cblas_sgemv(kCblasRowMajor, kCblasNoTrans, static_cast<int>(rows), static_cast<int>(w.cols), 1.0f, a,
+                  static_cast<int>(w.cols), j.x + i * j.x_stride, 1, 1.0f, yi, 1);
+    }
+  }
+
+  StepPrecision precision_;
+  bool blas_;
+  std::vector<gemv::Job> blocks_;
 };
 
 // at::gru_cell's arithmetic (ATen's GRUCell, op for op) on gates computed outside:
@@ -279,7 +331,18 @@ torch::Tensor rows_for(const torch::Tensor& t, std::int64_t batch) {
 void T2MGeneratorImpl::set_step_precision(StepPrecision precision) {
   torch::NoGradGuard no_grad;
   precision_ = precision;
-  bf16_ = precision == StepPrecision::kBf16 ? std::make_shared<const StepWeights>(step_weights(*this, true)) : nullptr;
+  reduced_ = precision == StepPrecision::kFp32 ? nullptr
+                                               : std::make_shared<const StepWeights>(step_weights(*this, precision));
+}
+
+bool T2MGeneratorImpl::step_weights_fit_half() {
+  torch::NoGradGuard no_grad;
+  bool fits = true;
+  step_weights(*this, StepPrecision::kFp32).for_each([&](const StepLinear& l) {
+    for (const torch::Tensor* t : {&l.weight, &l.bias})
+      fits = fits && t->to(torch::kHalf).to(torch::kFloat32).equal(*t);
+  });
+  return fits;
 }
 
 Generation T2MGeneratorImpl::generate(const torch::Tensor& word_embs, const torch::Tensor& pos_ohot,
@@ -295,11 +358,11 @@ Generation T2MGeneratorImpl::generate(const torch::Tensor& word_embs, const torc
   if (steps < 0) steps = codes_left.max().item<std::int64_t>();
   if (steps < 1) fail("", "generate", "no step to run (m_lens below one unit)");
 
-  const bool bf16 = precision_ == StepPrecision::kBf16;
-  const StepWeights fp32_weights = bf16 ? StepWeights{} : step_weights(*this, false);
-  const StepWeights& w = bf16 ? *bf16_ : fp32_weights;
+  const bool reduced = precision_ != StepPrecision::kFp32;
+  const StepWeights fp32_weights = reduced ? StepWeights{} : step_weights(*this, StepPrecision::kFp32);
+  const StepWeights& w = reduced ? *reduced_ : fp32_weights;
   const SingleThreadedBlas one_thread_blas;
-  StepLinears linears(bf16);
+  StepLinears linears(precision_);
 
   // What does not change over the steps: c0, the words' encoding and their attention keys and
   // values, the initial states (computed for one text row, shared by the samples).
@@ -331,7 +394,7 @@ Generation T2MGeneratorImpl::generate(const torch::Tensor& word_embs, const torc
   const torch::Tensor in_pri = in.narrow(1, 0, lat + att);
   torch::Tensor in_mov = in.narrow(1, 0, lat), in_att = in.narrow(1, lat, att), in_z = in.narrow(1, lat + att, dz);
   in_mov.copy_(out.mov_in0);
-  auto buffer = [&](const StepLinear& l) { return torch::empty({batch, l.weight.size(0)}, f32); };
+  auto buffer = [&](const StepLinear& l) { return torch::empty({batch, l.view().rows}, f32); };
   torch::Tensor query = buffer(w.att_q), pri_e = buffer(w.pri_emb), mu = buffer(w.pri_mu), logvar = buffer(w.pri_logvar);
   torch::Tensor dec_e = buffer(w.dec_emb), dec_o0 = buffer(w.dec_out0), code = buffer(w.dec_out3);
   torch::Tensor pri_gi = buffer(w.pri_ih[0]), dec_gi = buffer(w.dec_ih[0]);

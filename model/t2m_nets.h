@@ -20,20 +20,25 @@ NoiseFn seeded_noise(at::Generator generator);
 // Given noise eps (steps, B, dim_z): eps[step] (the fixtures' way to pin the sampling).
 NoiseFn given_noise(torch::Tensor eps);
 
-// The arithmetic of generate()'s per-step linear layers (inference, NoGradGuard).
-//   kFp32: the modules' own float32 weights (always current), one matrix-vector product per sample
-//          and weight block through BLAS gemv (no packing of the weights at every call, as GEMM does).
-//   kBf16: a bfloat16 copy of the per-step weights taken by set_step_precision (take it again after
-//          changing the weights); the layers' inputs are rounded to bfloat16, products accumulate in
-//          float32 (oneDNN), everything between the layers stays float32.
-enum class StepPrecision { kFp32, kBf16 };
-const char* precision_name(StepPrecision precision);  // "fp32", "bf16"
+// The arithmetic of generate()'s per-step linear layers (inference, NoGradGuard). All but bf16 run
+// model/batched_gemv.h: each weight row is read once for the whole batch, and every sample's sums
+// are taken in one fixed order, so sample k does not depend on the batch.
+//   kFp32: the modules' own float32 weights (always current).
+//   kFp16: an IEEE-half copy of the per-step weights (half the bytes to read per step), float32
+//          sums. Exact for weights a float16 bundle stored (step_weights_fit_half()).
+//   kInt8: int8 weights with one float scale per row (a quarter of the bytes), float32 sums.
+//   kBf16: a bfloat16 copy; the layers' inputs are rounded to bfloat16, products accumulate in
+//          float32 (oneDNN), everything between the layers stays float32. Fast only on CPUs with
+//          bf16 instructions.
+// The copies are snapshots taken by set_step_precision: take them again after changing the weights.
+enum class StepPrecision { kFp32, kFp16, kInt8, kBf16 };
+const char* precision_name(StepPrecision precision);  // "fp32", "fp16", "int8", "bf16"
 
 // Sets the intra-op threads of torch and of the BLAS library torch calls (OpenBLAS keeps its own
 // pool, which torch::set_num_threads does not reach in this build).
 void set_num_threads(int threads);
 
-struct StepWeights;  // the bf16 snapshot
+struct StepWeights;  // the reduced-precision snapshot
 
 struct Generation {
   torch::Tensor mov_in0;      // (B, latent) the code of four all-zero frames, c0
@@ -72,6 +77,9 @@ class T2MGeneratorImpl : public torch::nn::Module {
 
   void set_step_precision(StepPrecision precision);
   StepPrecision step_precision() const { return precision_; }
+  // True when every per-step weight and bias is a float16 value (as loaded from an F16 bundle):
+  // then kFp16 computes exactly what kFp32 does, reading half the bytes.
+  bool step_weights_fit_half();
 
   NetConfig config;
   TextEncoderBiGRU text_enc{nullptr};
@@ -83,7 +91,7 @@ class T2MGeneratorImpl : public torch::nn::Module {
 
  private:
   StepPrecision precision_ = StepPrecision::kFp32;
-  std::shared_ptr<const StepWeights> bf16_;
+  std::shared_ptr<const StepWeights> reduced_;
 };
 TORCH_MODULE(T2MGenerator);
 

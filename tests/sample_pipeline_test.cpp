@@ -158,21 +158,24 @@ TEST_F(SamplePipeline, SampledLengths) {
   }
 }
 
-TEST_F(SamplePipeline, Bf16GoesThroughTheSamePath) {
+TEST_F(SamplePipeline, ReducedPrecisionsGoThroughTheSamePath) {
   auto fp32 = make();
-  auto bf16 = make(sampler::Precision::kBf16);
-  EXPECT_EQ(bf16->precision(), sampler::Precision::kBf16);
   const auto a = fp32->sample(request(2, sampler::LengthSpec{64, false}));
-  const auto b = bf16->sample(request(2, sampler::LengthSpec{64, false}));
-  for (int k = 0; k < 2; ++k) {
-    check_motion(b.samples[k], "bf16_" + std::to_string(k));
-    double joint = 0;
-    for (std::size_t i = 0; i < a.samples[k].joints.positions.size(); ++i) {
-      const glm::vec3 d = a.samples[k].joints.positions[i] - b.samples[k].joints.positions[i];
-      joint = std::max(joint, static_cast<double>(std::sqrt(d.x * d.x + d.y * d.y + d.z * d.z)));
+  for (auto precision : {sampler::Precision::kFp16, sampler::Precision::kInt8, sampler::Precision::kBf16}) {
+    const char* name = sampler::precision_name(precision);
+    auto reduced = make(precision);
+    EXPECT_EQ(reduced->precision(), precision);
+    const auto b = reduced->sample(request(2, sampler::LengthSpec{64, false}));
+    for (int k = 0; k < 2; ++k) {
+      check_motion(b.samples[k], std::string(name) + "_" + std::to_string(k));
+      double joint = 0;
+      for (std::size_t i = 0; i < a.samples[k].joints.positions.size(); ++i) {
+        const glm::vec3 d = a.samples[k].joints.positions[i] - b.samples[k].joints.positions[i];
+        joint = std::max(joint, static_cast<double>(std::sqrt(d.x * d.x + d.y * d.y + d.z * d.z)));
+      }
+      std::printf("sample %d: %s vs fp32 max joint difference %.3g m\n", k, name, joint);
+      EXPECT_LT(joint, 0.05) << name;  // a few steps of training: small weights, rounding stays small
     }
-    std::printf("sample %d: bf16 vs fp32 max joint difference %.3g m\n", k, joint);
-    EXPECT_LT(joint, 0.05);  // a few steps of training: small weights, rounding stays small
   }
 }
 

@@ -217,10 +217,13 @@ TEST_F(SamplerTest, SampleKDoesNotDependOnN) {
     for (std::size_t i = 0; i < x.values.size(); ++i) m = std::max(m, double(std::abs(x.values[i] - y.values[i])));
     return m;
   };
-  // Equal up to the rounding of batched matrix products.
-  std::printf("sample 0, N=1 vs N=8: max |difference| %.3g\n", max_diff(one.samples[0].features, eight.samples[0].features));
-  EXPECT_LT(max_diff(one.samples[0].features, eight.samples[0].features), 1e-4);
-  for (int k = 0; k < 3; ++k) EXPECT_LT(max_diff(three.samples[k].features, eight.samples[k].features), 1e-4) << k;
+  // Bit for bit: the step loop sums each sample's products in one order whatever the batch
+  // (model/batched_gemv.h), and the rest of the path works on each sample alone.
+  EXPECT_EQ(max_diff(one.samples[0].features, eight.samples[0].features), 0.0);
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_EQ(three.samples[k].features.values, eight.samples[k].features.values) << k;
+    EXPECT_EQ(three.samples[k].joints.positions, eight.samples[k].joints.positions) << k;
+  }
 }
 
 TEST_F(SamplerTest, NoiseSeamReplacesTheGenerator) {
@@ -238,62 +241,98 @@ TEST_F(SamplerTest, NoiseSeamReplacesTheGenerator) {
   EXPECT_EQ(calls, 2 * 2 * 6);  // samples x calls x steps
   // Zero noise: z = mu, the seed no longer matters, and both samples are the same.
   EXPECT_EQ(a.samples[0].features.values, b.samples[0].features.values);
-  // Two batch rows with the same input agree up to the GEMM's row blocking (last bits).
-  double diff = 0;
-  for (std::size_t i = 0; i < a.samples[0].features.values.size(); ++i)
-    diff = std::max(diff, double(std::abs(a.samples[0].features.values[i] - a.samples[1].features.values[i])));
-  EXPECT_LT(diff, 1e-5);
+  // Two batch rows with the same input agree bit for bit (each row's sums in one fixed order).
+  EXPECT_EQ(a.samples[0].features.values, a.samples[1].features.values);
 }
 
 // ---- reduced precision -----------------------------------------------------------------------------
 
 TEST(SamplerPrecision, Parse) {
-  EXPECT_EQ(sampler::parse_precision("fp32"), sampler::Precision::kFp32);
-  EXPECT_EQ(sampler::parse_precision("bf16"), sampler::Precision::kBf16);
-  for (const char* bad : {"", "FP32", "fp16", "int8", "bf16 "}) EXPECT_THROW(sampler::parse_precision(bad), Error) << bad;
-  EXPECT_STREQ(sampler::precision_name(sampler::Precision::kBf16), "bf16");
-  EXPECT_EQ(sampler::SamplerOptions{}.precision, sampler::Precision::kFp32);  // fp32 stays the default
+  for (auto p : {sampler::Precision::kAuto, sampler::Precision::kFp32, sampler::Precision::kFp16,
+                 sampler::Precision::kInt8, sampler::Precision::kBf16})
+    EXPECT_EQ(sampler::parse_precision(sampler::precision_name(p)), p) << sampler::precision_name(p);
+  EXPECT_EQ(sampler::parse_precision("int8"), sampler::Precision::kInt8);
+  for (const char* bad : {"", "FP32", "fp64", "int4", "bf16 ", "half"}) {
+    try {
+      sampler::parse_precision(bad, "--precision");
+      ADD_FAILURE() << "accepted '" << bad << "'";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("--precision"), std::string::npos) << e.what();
+    }
+  }
+  EXPECT_EQ(sampler::SamplerOptions{}.precision, sampler::Precision::kAuto);
 }
 
-// bf16 weights and layer inputs against fp32 over a whole generation (fixture weights, 196 frames,
-// the same fixed noise): the deviation the option costs, in features and in joint positions.
-TEST_F(SamplerTest, Bf16DeviatesFromFp32ByRoundingOnly) {
+// auto: float32 weights stay fp32; a float16 bundle runs fp16, which computes exactly what fp32
+// computes on the same (half-valued) weights.
+TEST_F(SamplerTest, AutoPrecisionIsFp16OnlyWhereItIsExact) {
+  EXPECT_EQ(s_->precision(), sampler::Precision::kFp32);  // the fixture's weights are float32
+  auto fb = test::make_fixture_contents(true);
+  const fs::path half_dir = tmp_.path / "half";
+  bundle::write_bundle(half_dir, fb->contents);
   sampler::SamplerOptions o;
   o.threads = 1;
-  o.precision = sampler::Precision::kBf16;
-  Sampler bf16(bundle::load_bundle(dir_), o);
-  EXPECT_EQ(bf16.precision(), sampler::Precision::kBf16);
+  Sampler automatic(bundle::load_bundle(half_dir), o);
+  EXPECT_EQ(automatic.precision(), sampler::Precision::kFp16);
+  o.precision = sampler::Precision::kFp32;
+  Sampler fp32(bundle::load_bundle(half_dir), o);
+  EXPECT_EQ(fp32.precision(), sampler::Precision::kFp32);
+  const auto r = request(3, 11, LengthSpec{196, false});
+  const auto a = automatic.sample(r), b = fp32.sample(r);
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_EQ(a.samples[k].features.values, b.samples[k].features.values) << k;
+    EXPECT_EQ(a.samples[k].attention, b.samples[k].attention) << k;
+  }
+}
+
+// fp16, int8 and bf16 against fp32 over a whole generation (fixture weights, float32, 196 frames,
+// the same fixed noise): the deviation each option costs, in features and in joint positions.
+TEST_F(SamplerTest, ReducedPrecisionsDeviateFromFp32ByRoundingOnly) {
   EXPECT_EQ(s_->precision(), sampler::Precision::kFp32);
   auto r = request(2, 5, LengthSpec{196, false});
   r.noise = [](int sample, int step, float* out, int dim) {
     for (int d = 0; d < dim; ++d) out[d] = static_cast<float>(std::sin(0.37 * d + 1.3 * step + 2.1 * sample));
   };
   const auto a = s_->sample(r);
-  const auto b = bf16.sample(r);
-  const auto b2 = bf16.sample(r);
-  double feature = 0, scale = 0, joint = 0;
-  for (int k = 0; k < 2; ++k) {
-    const auto& fa = a.samples[k].features.values;
-    const auto& fb = b.samples[k].features.values;
-    ASSERT_EQ(fa.size(), fb.size());
-    EXPECT_EQ(fb, b2.samples[k].features.values);  // deterministic
-    for (std::size_t i = 0; i < fa.size(); ++i) {
-      ASSERT_TRUE(std::isfinite(fb[i]));
-      feature = std::max(feature, double(std::abs(fa[i] - fb[i])));
-      scale = std::max(scale, double(std::abs(fa[i])));
+  const struct {
+    sampler::Precision precision;
+    double feature_share, joint_m;  // bounds: of the largest |feature|, and in metres
+  } cases[] = {{sampler::Precision::kFp16, 0.01, 0.02},
+               {sampler::Precision::kInt8, 0.05, 0.10},
+               {sampler::Precision::kBf16, 0.05, 0.10}};
+  for (const auto& c : cases) {
+    sampler::SamplerOptions o;
+    o.threads = 1;
+    o.precision = c.precision;
+    Sampler reduced(bundle::load_bundle(dir_), o);
+    EXPECT_EQ(reduced.precision(), c.precision);
+    const auto b = reduced.sample(r);
+    const auto b2 = reduced.sample(r);
+    double feature = 0, scale = 0, joint = 0;
+    for (int k = 0; k < 2; ++k) {
+      const auto& fa = a.samples[k].features.values;
+      const auto& fb = b.samples[k].features.values;
+      ASSERT_EQ(fa.size(), fb.size());
+      EXPECT_EQ(fb, b2.samples[k].features.values);  // deterministic
+      for (std::size_t i = 0; i < fa.size(); ++i) {
+        ASSERT_TRUE(std::isfinite(fb[i]));
+        feature = std::max(feature, double(std::abs(fa[i] - fb[i])));
+        scale = std::max(scale, double(std::abs(fa[i])));
+      }
+      const auto& ja = a.samples[k].joints.positions;
+      const auto& jb = b.samples[k].joints.positions;
+      for (std::size_t i = 0; i < ja.size(); ++i) {
+        const auto d = ja[i] - jb[i];
+        joint = std::max(joint, std::sqrt(double(d.x) * d.x + double(d.y) * d.y + double(d.z) * d.z));
+      }
     }
-    const auto& ja = a.samples[k].joints.positions;
-    const auto& jb = b.samples[k].joints.positions;
-    for (std::size_t i = 0; i < ja.size(); ++i) {
-      const auto d = ja[i] - jb[i];
-      joint = std::max(joint, std::sqrt(double(d.x) * d.x + double(d.y) * d.y + double(d.z) * d.z));
-    }
+    const char* name = sampler::precision_name(c.precision);
+    std::printf("%s vs fp32, 196 frames: max |feature difference| %.3g (max |feature| %.3g), max joint difference %.3g m\n",
+                name, feature, scale, joint);
+    EXPECT_GT(feature, 0.0) << name;  // it really ran reduced
+    EXPECT_LT(feature, c.feature_share * scale) << name;
+    EXPECT_LT(joint, c.joint_m) << name;
   }
-  std::printf("bf16 vs fp32, 196 frames: max |feature difference| %.3g (max |feature| %.3g), max joint difference %.3g m\n",
-              feature, scale, joint);
-  EXPECT_GT(feature, 0.0);  // it really ran in bf16
-  EXPECT_LT(feature, 0.05 * scale);
-  EXPECT_LT(joint, 0.10);
 }
 
 }  // namespace

@@ -1,0 +1,258 @@
+#include "model/batched_gemv.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+
+#if defined(__x86_64__) || defined(__i386__)
+#include <immintrin.h>
+#define T2M_GEMV_X86 1
+#endif
+
+#include "model/safetensors.h"
+#include "skeleton/error.h"
+
+namespace t2m::gemv {
+
+const char* weight_type_name(WeightType type) {
+  switch (type) {
+    case WeightType::kF32: return "f32";
+    case WeightType::kF16: return "f16";
+    case WeightType::kI8: return "i8";
+  }
+  return "?";
+}
+
+const char* isa_name(Isa isa) { return isa == Isa::kAvx2 ? "avx2" : "portable"; }
+
+Weights PackedWeights::view() const {
+  Weights w;
+  w.type = type;
+  w.rows = rows;
+  w.cols = cols;
+  w.data = type == WeightType::kF32 ? static_cast<const void*>(f32.data())
+           : type == WeightType::kF16 ? static_cast<const void*>(f16.data())
+                                      : static_cast<const void*>(i8.data());
+  w.row_scale = type == WeightType::kI8 ? row_scale.data() : nullptr;
+  w.bias = bias.empty() ? nullptr : bias.data();
+  return w;
+}
+
+PackedWeights pack(const float* weights, const float* bias, std::int64_t rows, std::int64_t cols, WeightType type,
+                   const std::string& source) {
+  if (rows < 1 || cols < 1) fail(source, "shape", "needs at least one row and one column");
+  if (weights == nullptr) fail(source, "weights", "no data");
+  PackedWeights p;
+  p.type = type;
+  p.rows = rows;
+  p.cols = cols;
+  const std::size_t n = static_cast<std::size_t>(rows * cols);
+  for (std::size_t i = 0; i < n; ++i)
+    if (!std::isfinite(weights[i]))
+      fail(source, "weights", "non-finite value at row " + std::to_string(i / cols) + ", column " +
+                                  std::to_string(i % cols));
+  if (bias != nullptr) p.bias.assign(bias, bias + rows);
+  switch (type) {
+    case WeightType::kF32:
+      p.f32.assign(weights, weights + n);
+      break;
+    case WeightType::kF16:
+      p.f16.resize(n);
+      for (std::size_t i = 0; i < n; ++i) p.f16[i] = safetensors::float_to_half(weights[i]);
+      break;
+    case WeightType::kI8:
+      p.i8.resize(n);
+      p.row_scale.resize(static_cast<std::size_t>(rows));
+      for (std::int64_t r = 0; r < rows; ++r) {
+        const float* row = weights + r * cols;
+        float peak = 0.0f;
+        for (std::int64_t k = 0; k < cols; ++k) peak = std::max(peak, std::fabs(row[k]));
+        const float scale = peak > 0.0f ? peak / 127.0f : 1.0f;
+        p.row_scale[static_cast<std::size_t>(r)] = scale;
+        for (std::int64_t k = 0; k < cols; ++k) {
+          const float q = std::nearbyint(row[k] / scale);
+          p.i8[static_cast<std::size_t>(r * cols + k)] = static_cast<std::int8_t>(std::clamp(q, -127.0f, 127.0f));
+        }
+      }
+      break;
+  }
+  return p;
+}
+
+void Job::validate(const std::string& source) const {
+  const Weights& w = weights;
+  if (w.rows < 1 || w.cols < 1) fail(source, "weights", "needs at least one row and one column");
+  if (w.data == nullptr) fail(source, "weights", "no data");
+  if (w.type == WeightType::kI8 && w.row_scale == nullptr) fail(source, "row_scale", "int8 weights need row scales");
+  if (row_begin < 0 || row_end > w.rows || row_begin >= row_end)
+    fail(source, "rows", "[" + std::to_string(row_begin) + ", " + std::to_string(row_end) +
+                             ") is not a non-empty range of the " + std::to_string(w.rows) + " rows");
+  if (batch < 1) fail(source, "batch", "needs at least one sample");
+  if (x == nullptr) fail(source, "x", "no input");
+  if (y == nullptr) fail(source, "y", "no output");
+  if (batch > 1 && x_stride < w.cols)
+    fail(source, "x_stride", std::to_string(x_stride) + " is shorter than a row of " + std::to_string(w.cols));
+  if (batch > 1 && y_stride < row_end)
+    fail(source, "y_stride", std::to_string(y_stride) + " is shorter than the " + std::to_string(row_end) +
+                                 " outputs it must hold");
+}
+
+namespace {
+
+constexpr std::int64_t kLanes = 8;
+constexpr std::int64_t kStep = 2 * kLanes;  // columns per iteration: two accumulators
+
+float weight_at(const Weights& w, std::int64_t index) {
+  switch (w.type) {
+    case WeightType::kF32: return static_cast<const float*>(w.data)[index];
+    case WeightType::kF16: return safetensors::half_to_float(static_cast<const std::uint16_t*>(w.data)[index]);
+    case WeightType::kI8: return static_cast<float>(static_cast<const std::int8_t*>(w.data)[index]);
+  }
+  return 0.0f;
+}
+
+// The fixed order's last part, shared by both paths: tail columns, row scale, bias.
+float finish_row(const Weights& w, std::int64_t r, float sum, const float* x) {
+  const std::int64_t cols = w.cols, body = cols - cols % kStep;
+  for (std::int64_t k = body; k < cols; ++k) sum = std::fma(weight_at(w, r * cols + k), x[k], sum);
+  if (w.type == WeightType::kI8) sum *= w.row_scale[r];
+  if (w.bias != nullptr) sum += w.bias[r];
+  return sum;
+}
+
+// The same arithmetic one lane at a time (CPUs without AVX2, and the tests' reference).
+void run_portable(const Job& j) {
+  const Weights& w = j.weights;
+  const std::int64_t body = w.cols - w.cols % kStep;
+  for (std::int64_t s = 0; s < j.batch; ++s) {
+    const float* x = j.x + s * j.x_stride;
+    float* y = j.y + s * j.y_stride;
+    for (std::int64_t r = j.row_begin; r < j.row_end; ++r) {
+      float acc[2][kLanes] = {};
+      const std::int64_t base = r * w.cols;
+      for (std::int64_t k = 0; k < body; k += kStep)
+        for (int a = 0; a < 2; ++a)
+          for (std::int64_t l = 0; l < kLanes; ++l) {
+            const std::int64_t c = k + a * kLanes + l;
+            acc[a][l] = std::fma(weight_at(w, base + c), x[c], acc[a][l]);
+          }
+      float v[kLanes];
+      for (std::int64_t l = 0; l < kLanes; ++l) v[l] = acc[0][l] + acc[1][l];
+      float u[4];
+      for (int l = 0; l < 4; ++l) u[l] = v[l] + v[l + 4];
+      const float sum = (u[0] + u[2]) + (u[1] + u[3]);
+      y[r] = finish_row(w, r, sum, x);
+    }
+  }
+}
+
+#ifdef T2M_GEMV_X86
+
+#define T2M_AVX2 __attribute__((target("avx2,fma,f16c")))
+
+template <WeightType T>
+T2M_AVX2 inline __m256 load8(const void* data, std::int64_t index) {
+  if constexpr (T == WeightType::kF32) {
+    return _mm256_loadu_ps(static_cast<const float*>(data) + index);
+  } else if constexpr (T == WeightType::kF16) {
+    return _mm256_cvtph_ps(_mm_loadu_si128(reinterpret_cast<const __m128i*>(static_cast<const std::uint16_t*>(data) + index)));
+  } else {
+    return _mm256_cvtepi32_ps(
+        _mm256_cvtepi8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(static_cast<const std::int8_t*>(data) + index))));
+  }
+}
+
+// (acc0 + acc1) summed lanes 0-3 with 4-7, then 0-1 with 2-3, then 0 with 1: the portable order.
+T2M_AVX2 inline float reduce(__m256 acc0, __m256 acc1) {
+  const __m256 v = _mm256_add_ps(acc0, acc1);
+  const __m128 u = _mm_add_ps(_mm256_castps256_ps128(v), _mm256_extractf128_ps(v, 1));
+  const __m128 p = _mm_add_ps(u, _mm_movehl_ps(u, u));
+  return _mm_cvtss_f32(_mm_add_ss(p, _mm_shuffle_ps(p, p, 1)));
+}
+
+// R rows x S samples at once: 2*R*S accumulators stay in the 16 registers for R*S <= 4. Each weight
+// vector is loaded once and used for the S samples.
+template <WeightType T, int R, int S>
+T2M_AVX2 void tile(const Weights& w, std::int64_t r0, const float* x, std::int64_t x_stride, float* y,
+                   std::int64_t y_stride) {
+  const std::int64_t cols = w.cols, body = cols - cols % kStep;
+  __m256 acc[R][S][2];
+  for (int r = 0; r < R; ++r)
+    for (int s = 0; s < S; ++s) acc[r][s][0] = acc[r][s][1] = _mm256_setzero_ps();
+  for (std::int64_t k = 0; k < body; k += kStep) {
+    for (int r = 0; r < R; ++r) {
+      const __m256 w0 = load8<T>(w.data, (r0 + r) * cols + k);
+      const __m256 w1 = load8<T>(w.data, (r0 + r) * cols + k + kLanes);
+      for (int s = 0; s < S; ++s) {
+        const float* xs = x + s * x_stride + k;
+        acc[r][s][0] = _mm256_fmadd_ps(w0, _mm256_loadu_ps(xs), acc[r][s][0]);
+        acc[r][s][1] = _mm256_fmadd_ps(w1, _mm256_loadu_ps(xs + kLanes), acc[r][s][1]);
+      }
+    }
+  }
+  for (int r = 0; r < R; ++r)
+    for (int s = 0; s < S; ++s)
+      y[s * y_stride + r0 + r] = finish_row(w, r0 + r, reduce(acc[r][s][0], acc[r][s][1]), x + s * x_stride);
+}
+
+// Rows in tiles of R for S samples, the last rows one at a time.
+template <WeightType T, int R, int S>
+T2M_AVX2 void rows_of(const Job& j, std::int64_t s0) {
+  const float* x = j.x + s0 * j.x_stride;
+  float* y = j.y + s0 * j.y_stride;
+  std::int64_t r = j.row_begin;
+  for (; r + R <= j.row_end; r += R) tile<T, R, S>(j.weights, r, x, j.x_stride, y, j.y_stride);
+  for (; r < j.row_end; ++r) tile<T, 1, S>(j.weights, r, x, j.x_stride, y, j.y_stride);
+}
+
+template <WeightType T>
+T2M_AVX2 void run_avx2_typed(const Job& j) {
+  std::int64_t s = 0;
+  for (; s + 4 <= j.batch; s += 4) rows_of<T, 1, 4>(j, s);
+  switch (j.batch - s) {
+    case 3: rows_of<T, 1, 3>(j, s); break;
+    case 2: rows_of<T, 2, 2>(j, s); break;
+    case 1: rows_of<T, 4, 1>(j, s); break;
+    default: break;
+  }
+}
+
+void run_avx2(const Job& j) {
+  switch (j.weights.type) {
+    case WeightType::kF32: run_avx2_typed<WeightType::kF32>(j); break;
+    case WeightType::kF16: run_avx2_typed<WeightType::kF16>(j); break;
+    case WeightType::kI8: run_avx2_typed<WeightType::kI8>(j); break;
+  }
+}
+
+bool cpu_has_avx2() {
+  __builtin_cpu_init();
+  return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma") && __builtin_cpu_supports("f16c");
+}
+
+#else
+
+void run_avx2(const Job&) { fail("", "isa", "AVX2 code is not built for this processor"); }
+bool cpu_has_avx2() { return false; }
+
+#endif
+
+}  // namespace
+
+Isa best_isa() {
+  static const Isa isa = cpu_has_avx2() ? Isa::kAvx2 : Isa::kPortable;
+  return isa;
+}
+
+void Job::run() const { run(best_isa()); }
+
+void Job::run(Isa isa) const {
+  if (isa == Isa::kAvx2) {
+    if (best_isa() != Isa::kAvx2) fail("", "isa", "this CPU lacks AVX2, FMA or F16C");
+    run_avx2(*this);
+  } else {
+    run_portable(*this);
+  }
+}
+
+}  // namespace t2m::gemv

@@ -1,0 +1,73 @@
+// Matrix-vector products of one weight matrix with a small batch of inputs, each weight row read
+// once for all the samples: y[s] = W x[s] + b. The generator's step loop (model/t2m_nets.cpp) is
+// made of these: 49 steps, ~18 M weights, batch 1 to 8, where a BLAS gemv per sample reads the
+// weights once per sample and GEMM packs them at every call.
+//
+// Every (row, sample) result is summed in one fixed order, whatever the batch, the rows asked for
+// or the instruction set: 16 columns at a time into two 8-lane accumulators (fused multiply-add),
+// the lanes added pairwise (the 8 lanes of both, then halves, then pairs), the columns past the
+// last multiple of 16 one by one (fused), then the row scale (int8), then the bias. So sample k of
+// a batch equals the same input alone, bit for bit, and the AVX2 and the portable code agree bit for
+// bit too.
+//
+// Weights: float32 (borrowed, e.g. a module's own tensor), or packed copies in IEEE half (F16C
+// converts 8 at a time, half the bytes to read) or int8 with one float scale per row (symmetric,
+// a quarter of the bytes). Torch-free.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace t2m::gemv {
+
+enum class WeightType { kF32, kF16, kI8 };
+const char* weight_type_name(WeightType type);  // "f32", "f16", "i8"
+
+// One linear layer's weights, row-major (rows, cols), not owned.
+struct Weights {
+  WeightType type = WeightType::kF32;
+  std::int64_t rows = 0, cols = 0;
+  const void* data = nullptr;        // rows * cols elements: float, uint16_t (half) or int8_t
+  const float* row_scale = nullptr;  // kI8 only: W[r][k] = data[r][k] * row_scale[r]
+  const float* bias = nullptr;       // rows values, or none
+};
+
+// An owned reduced-precision copy of float32 weights.
+struct PackedWeights {
+  WeightType type = WeightType::kF32;
+  std::int64_t rows = 0, cols = 0;
+  std::vector<float> f32;           // kF32
+  std::vector<std::uint16_t> f16;   // kF16: round to nearest even
+  std::vector<std::int8_t> i8;      // kI8: round(W / scale), scale = max |W[r]| / 127 (1 for a zero row)
+  std::vector<float> row_scale;     // kI8
+  std::vector<float> bias;          // copied, so the pack is a snapshot of one moment
+  Weights view() const;
+};
+// `weights` (rows, cols) row-major, `bias` rows values or null. Throws t2m::Error naming `source`
+// for empty sizes, null data or non-finite weights.
+PackedWeights pack(const float* weights, const float* bias, std::int64_t rows, std::int64_t cols, WeightType type,
+                   const std::string& source);
+
+enum class Isa { kPortable, kAvx2 };  // kAvx2: AVX2 + FMA + F16C
+const char* isa_name(Isa isa);        // "portable", "avx2"
+Isa best_isa();                       // what this CPU runs (checked once)
+
+// y[s * y_stride + r] = (W x_s)[r] + b[r] for r in [row_begin, row_end), s < batch, with
+// x_s = x + s * x_stride (cols floats). Rows of one layer may be split over threads as jobs.
+struct Job {
+  Weights weights;
+  std::int64_t row_begin = 0, row_end = 0;
+  std::int64_t batch = 0;
+  const float* x = nullptr;
+  std::int64_t x_stride = 0;
+  float* y = nullptr;
+  std::int64_t y_stride = 0;
+
+  // Throws t2m::Error naming `source` and the field at fault. run() does not check (the hot path).
+  void validate(const std::string& source) const;
+  void run() const;          // best_isa()
+  void run(Isa isa) const;   // kAvx2 on a CPU without it: t2m::Error
+};
+
+}  // namespace t2m::gemv

@@ -1,0 +1,246 @@
+// model/batched_gemv.h: every invalid job and pack first, then products at the edges of the tiling
+// (columns around multiples of 16, rows around the tiles, batches around 4) against a float64
+// reference, and the promises the step loop rests on: a sample's result does not depend on the
+// batch or the rows asked for, and the AVX2 code equals the portable code bit for bit.
+#include "model/batched_gemv.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <random>
+#include <vector>
+
+#include "expect_error.h"
+#include "model/safetensors.h"
+
+namespace {
+
+using t2m::gemv::Isa;
+using t2m::gemv::Job;
+using t2m::gemv::PackedWeights;
+using t2m::gemv::WeightType;
+using t2m::test::expect_error_with;
+
+constexpr WeightType kTypes[] = {WeightType::kF32, WeightType::kF16, WeightType::kI8};
+
+std::vector<float> random_values(std::size_t n, std::uint32_t seed, float scale = 1.0f) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<float> normal(0.0f, scale);
+  std::vector<float> v(n);
+  for (float& x : v) x = normal(rng);
+  return v;
+}
+
+// A layer, its pack and inputs for `batch` samples (rows padded by 3 floats to test strides).
+struct Case {
+  std::int64_t rows, cols, batch;
+  WeightType type;
+  std::vector<float> w, bias, x;
+  PackedWeights packed;
+  std::int64_t x_stride, y_stride;
+
+  Case(std::int64_t r, std::int64_t c, std::int64_t b, WeightType t, std::uint32_t seed = 1)
+      : rows(r), cols(c), batch(b), type(t), x_stride(c + 3), y_stride(r + 5) {
+    w = random_values(static_cast<std::size_t>(rows * cols), seed, 0.05f);
+    bias = random_values(static_cast<std::size_t>(rows), seed + 1);
+    x = random_values(static_cast<std::size_t>(batch * x_stride), seed + 2);
+    packed = t2m::gemv::pack(w.data(), bias.data(), rows, cols, type, "layer");
+  }
+  // An output buffer for all samples, -1 where nothing may be written.
+  std::vector<float> output() const { return std::vector<float>(static_cast<std::size_t>(batch * y_stride), -1.0f); }
+  Job job(std::vector<float>& y) const {
+    y = output();
+    Job j;
+    j.weights = packed.view();
+    j.row_begin = 0;
+    j.row_end = rows;
+    j.batch = batch;
+    j.x = x.data();
+    j.x_stride = x_stride;
+    j.y = y.data();
+    j.y_stride = y_stride;
+    return j;
+  }
+  // The weight the packed type holds, as a float.
+  double weight(std::int64_t r, std::int64_t k) const {
+    const std::size_t i = static_cast<std::size_t>(r * cols + k);
+    switch (type) {
+      case WeightType::kF32: return packed.f32[i];
+      case WeightType::kF16: return t2m::safetensors::half_to_float(packed.f16[i]);
+      case WeightType::kI8: return static_cast<double>(packed.i8[i]) * packed.row_scale[static_cast<std::size_t>(r)];
+    }
+    return 0;
+  }
+  double reference(std::int64_t s, std::int64_t r) const {
+    double sum = bias[static_cast<std::size_t>(r)];
+    for (std::int64_t k = 0; k < cols; ++k) sum += weight(r, k) * x[static_cast<std::size_t>(s * x_stride + k)];
+    return sum;
+  }
+};
+
+Job valid_job(std::vector<float>& w, std::vector<float>& x, std::vector<float>& y) {
+  w.assign(6, 0.5f);
+  x.assign(6, 1.0f);
+  y.assign(6, 0.0f);
+  Job j;
+  j.weights.rows = 2;
+  j.weights.cols = 3;
+  j.weights.data = w.data();
+  j.row_begin = 0;
+  j.row_end = 2;
+  j.batch = 2;
+  j.x = x.data();
+  j.x_stride = 3;
+  j.y = y.data();
+  j.y_stride = 2;
+  return j;
+}
+
+TEST(BatchedGemvValidate, EveryInvalidJobNamesItsField) {
+  std::vector<float> w, x, y;
+  const struct {
+    const char* field;
+    void (*change)(Job&);
+  } cases[] = {
+      {"weights", [](Job& j) { j.weights.rows = 0; }},
+      {"weights", [](Job& j) { j.weights.cols = -1; }},
+      {"weights", [](Job& j) { j.weights.data = nullptr; }},
+      {"row_scale", [](Job& j) { j.weights.type = WeightType::kI8; }},
+      {"rows", [](Job& j) { j.row_begin = -1; }},
+      {"rows", [](Job& j) { j.row_end = 3; }},
+      {"rows", [](Job& j) { j.row_begin = j.row_end = 1; }},
+      {"batch", [](Job& j) { j.batch = 0; }},
+      {"x", [](Job& j) { j.x = nullptr; }},
+      {"y", [](Job& j) { j.y = nullptr; }},
+      {"x_stride", [](Job& j) { j.x_stride = 2; }},
+      {"y_stride", [](Job& j) { j.y_stride = 1; }},
+  };
+  for (const auto& c : cases) {
+    Job j = valid_job(w, x, y);
+    c.change(j);
+    expect_error_with([&] { j.validate("att_layer.W_q"); }, {"att_layer.W_q", c.field});
+  }
+  Job ok = valid_job(w, x, y);
+  EXPECT_NO_THROW(ok.validate("layer"));
+  ok.run();
+  EXPECT_FLOAT_EQ(y[0], 1.5f);
+  EXPECT_FLOAT_EQ(y[3], 1.5f);
+}
+
+TEST(BatchedGemvValidate, PackRefusesEmptyNullAndNonFiniteWeights) {
+  std::vector<float> w(6, 1.0f);
+  expect_error_with([&] { t2m::gemv::pack(w.data(), nullptr, 0, 3, WeightType::kF16, "dec_ih"); },
+                    {"dec_ih", "shape"});
+  expect_error_with([&] { t2m::gemv::pack(nullptr, nullptr, 2, 3, WeightType::kF16, "dec_ih"); },
+                    {"dec_ih", "weights", "no data"});
+  w[4] = std::nanf("");
+  expect_error_with([&] { t2m::gemv::pack(w.data(), nullptr, 2, 3, WeightType::kI8, "dec_ih"); },
+                    {"dec_ih", "weights", "row 1, column 1"});
+  w[4] = INFINITY;
+  expect_error_with([&] { t2m::gemv::pack(w.data(), nullptr, 2, 3, WeightType::kF32, "dec_ih"); },
+                    {"dec_ih", "non-finite"});
+}
+
+TEST(BatchedGemvPack, Int8KeepsEachWeightWithinHalfAStepOfItsRowScale) {
+  const Case c(5, 37, 1, WeightType::kI8);
+  for (std::int64_t r = 0; r < c.rows; ++r) {
+    const float scale = c.packed.row_scale[static_cast<std::size_t>(r)];
+    float peak = 0;
+    for (std::int64_t k = 0; k < c.cols; ++k) peak = std::max(peak, std::fabs(c.w[static_cast<std::size_t>(r * c.cols + k)]));
+    EXPECT_FLOAT_EQ(scale, peak / 127.0f);
+    for (std::int64_t k = 0; k < c.cols; ++k)
+      EXPECT_LE(std::fabs(c.weight(r, k) - c.w[static_cast<std::size_t>(r * c.cols + k)]), 0.5001 * scale);
+  }
+  const std::vector<float> zero(8, 0.0f);
+  const PackedWeights z = t2m::gemv::pack(zero.data(), nullptr, 2, 4, WeightType::kI8, "zero");
+  EXPECT_EQ(z.row_scale, (std::vector<float>{1.0f, 1.0f}));
+}
+
+TEST(BatchedGemvPack, HalfRoundsToNearestAndCopiesTheBias) {
+  const Case c(3, 20, 1, WeightType::kF16);
+  for (std::size_t i = 0; i < c.w.size(); ++i)
+    EXPECT_LE(std::fabs(t2m::safetensors::half_to_float(c.packed.f16[i]) - c.w[i]), std::fabs(c.w[i]) / 2048.0f + 1e-8f);
+  EXPECT_EQ(c.packed.bias, c.bias);
+  EXPECT_EQ(c.packed.view().bias, c.packed.bias.data());
+}
+
+// Columns around the 16-column step, rows around the tiles (1, 2, 4), batches around 4.
+TEST(BatchedGemvRun, MatchesFloat64AtTheEdgesOfTheTiling) {
+  for (WeightType type : kTypes)
+    for (std::int64_t cols : {1, 7, 8, 15, 16, 17, 33, 1024, 1027})
+      for (std::int64_t rows : {1, 2, 3, 5, 9})
+        for (std::int64_t batch : {1, 2, 3, 4, 5, 9}) {
+          const Case c(rows, cols, batch, type, static_cast<std::uint32_t>(cols * 131 + rows * 7 + batch));
+          std::vector<float> y;
+          c.job(y).run();
+          for (std::int64_t s = 0; s < batch; ++s) {
+            for (std::int64_t r = 0; r < rows; ++r) {
+              const double want = c.reference(s, r);
+              EXPECT_NEAR(y[static_cast<std::size_t>(s * c.y_stride + r)], want, 1e-5 * (1.0 + std::sqrt(double(cols))))
+                  << t2m::gemv::weight_type_name(type) << " cols " << cols << " rows " << rows << " batch " << batch;
+            }
+            // Padding between the samples' outputs stays untouched.
+            for (std::int64_t r = rows; r < c.y_stride && s + 1 < batch; ++r)
+              EXPECT_EQ(y[static_cast<std::size_t>(s * c.y_stride + r)], -1.0f);
+          }
+        }
+}
+
+// Sample k equals the same input alone, and a row equals itself computed in any row range.
+TEST(BatchedGemvRun, SampleAndRowResultsDoNotDependOnTheBatchOrTheRowRange) {
+  for (WeightType type : kTypes) {
+    const Case all(11, 272, 8, type, 5);
+    std::vector<float> y_all;
+    all.job(y_all).run();
+    for (std::int64_t s = 0; s < all.batch; ++s) {
+      std::vector<float> y_one;
+      Job one = all.job(y_one);
+      one.batch = 1;
+      one.x = all.x.data() + s * all.x_stride;
+      one.y = y_one.data();
+      one.run();
+      for (std::int64_t r = 0; r < all.rows; ++r)
+        EXPECT_EQ(y_one[static_cast<std::size_t>(r)], y_all[static_cast<std::size_t>(s * all.y_stride + r)])
+            << t2m::gemv::weight_type_name(type) << " sample " << s << " row " << r;
+    }
+    for (std::int64_t split : {1, 3, 4, 7, 10}) {
+      std::vector<float> y_split;
+      Job a = all.job(y_split);
+      Job b = a;
+      a.row_end = split;
+      b.row_begin = split;
+      a.run();
+      b.run();
+      EXPECT_EQ(y_split, y_all) << "split at " << split;
+    }
+  }
+}
+
+TEST(BatchedGemvRun, Avx2EqualsPortableBitForBit) {
+  if (t2m::gemv::best_isa() != Isa::kAvx2) GTEST_SKIP() << "this CPU has no AVX2/FMA/F16C";
+  for (WeightType type : kTypes)
+    for (std::int64_t cols : {5, 16, 48, 1152})
+      for (std::int64_t batch : {1, 2, 3, 4, 6}) {
+        const Case c(13, cols, batch, type, static_cast<std::uint32_t>(cols + batch));
+        std::vector<float> y_avx, y_portable;
+        c.job(y_avx).run(Isa::kAvx2);
+        c.job(y_portable).run(Isa::kPortable);
+        EXPECT_EQ(std::memcmp(y_avx.data(), y_portable.data(), y_avx.size() * sizeof(float)), 0)
+            << t2m::gemv::weight_type_name(type) << " cols " << cols << " batch " << batch;
+      }
+}
+
+TEST(BatchedGemvRun, NoBiasMeansZeroBias) {
+  const Case c(4, 40, 2, WeightType::kF32);
+  const PackedWeights no_bias = t2m::gemv::pack(c.w.data(), nullptr, c.rows, c.cols, WeightType::kF32, "l");
+  std::vector<float> y;
+  Job j = c.job(y);
+  j.weights = no_bias.view();
+  j.run();
+  for (std::int64_t s = 0; s < c.batch; ++s)
+    for (std::int64_t r = 0; r < c.rows; ++r)
+      EXPECT_NEAR(y[static_cast<std::size_t>(s * c.y_stride + r)], c.reference(s, r) - c.bias[static_cast<std::size_t>(r)], 1e-5);
+}
+
+}  // namespace
