@@ -1,6 +1,6 @@
 // One generated sample written to a folder as `t2m sample` lays it out: <stem>_features.npy,
 // <stem>_joints.npy, <stem>.bvh (t2m skeleton only) and <stem>.json (text, tokens, length, seed,
-// bundle and the attention weights of every step). Every file goes through the atomic writers.
+// bundle, threads, precision and the attention weights of every step). Every file goes through the atomic writers.
 #pragma once
 
 #include <cstdint>

@@ -4,7 +4,7 @@ function(t2m_add_bench name)
   cmake_parse_arguments(B "" "" "SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${B_SOURCES})
   target_link_libraries(${name} PRIVATE ${B_LIBS} benchmark::benchmark benchmark::benchmark_main)
-  target_compile_definitions(${name} PRIVATE T2M_SHARED_DIR="${T2M_SHARED_DIR}")
+  target_compile_definitions(${name} PRIVATE T2M_SHARED_DIR="${T2M_SHARED_DIR}" T2M_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 endfunction()
 
 include(skeleton_bench.cmake OPTIONAL)

@@ -12,6 +12,7 @@
 //   BM_LoadSampler           load_bundle + Sampler construction (weights mapped, copied once)
 //   BM_LoadBundle            load_bundle alone (checksums, finite scan, expected names and shapes)
 //   BM_LoadSamplerBefore     the loading it replaced (all parts built twice, tensors copied twice)
+//   BM_MemoryRead            the machine's memory read bandwidth, 1 and 2 threads (GB/s)
 //   BM_PrecisionDeviation    one fixed-noise generation in fp32 and in fp16 / int8 / bf16: max
 //                            |feature| and joint (metres) differences as counters
 // Counters: threads (the Sampler's intra-op threads), motions/s. Wall time ("Time") and the CPU time
@@ -27,6 +28,7 @@
 #include <map>
 #include <memory>
 #include <thread>
+#include <vector>
 
 #include <glm/geometric.hpp>
 
@@ -295,5 +297,31 @@ void BM_PrecisionDeviation(benchmark::State& state) {
   state.SetLabel(sampler::precision_name(reduced.precision()));
 }
 BENCHMARK(BM_PrecisionDeviation)->ArgName("precision")->DenseRange(2, 4)->Unit(benchmark::kMillisecond)->Iterations(1)->UseRealTime();
+
+// Memory read bandwidth: `threads` threads each summing its share of a 512 MB float array (far
+// beyond the caches), the bound the step loop's weight reads meet. Counter: GB/s.
+void BM_MemoryRead(benchmark::State& state) {
+  const int threads = static_cast<int>(state.range(0));
+  constexpr std::size_t kFloats = 128u << 20;  // 512 MB
+  static std::vector<float> data(kFloats, 1.0f);
+  std::vector<double> sums(static_cast<std::size_t>(threads));
+  for (auto _ : state) {
+    std::vector<std::thread> pool;
+    for (int t = 0; t < threads; ++t)
+      pool.emplace_back([&, t] {
+        const std::size_t begin = kFloats / threads * t, end = kFloats / threads * (t + 1);
+        float acc[8] = {};
+        for (std::size_t i = begin; i < end; i += 8)
+          for (int l = 0; l < 8; ++l) acc[l] += data[i + l];
+        sums[static_cast<std::size_t>(t)] = acc[0] + acc[7];
+      });
+    for (auto& th : pool) th.join();
+    benchmark::DoNotOptimize(sums.data());
+  }
+  state.counters["GB/s"] = benchmark::Counter(static_cast<double>(kFloats * sizeof(float)) * 1e-9,
+                                              benchmark::Counter::kIsIterationInvariantRate);
+}
+BENCHMARK(BM_MemoryRead)->ArgName("threads")->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->Repetitions(5)
+    ->ReportAggregatesOnly(true)->UseRealTime();
 
 }  // namespace

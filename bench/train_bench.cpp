@@ -1,5 +1,6 @@
-// Training steps per second of each stage (model/trainer.h) on this machine, at the official sizes
-// and at the reduced size proposed for the bundled model (hidden 512 instead of 1024), 2 threads.
+// Training steps per second of each stage (model/trainer.h) on this machine, 2 threads: at the
+// official sizes, at "reduced" (the official design with 512 instead of 1024 GRU units) and at
+// "budget" (the bundled model's configuration). Run with OMP_WAIT_POLICY=PASSIVE, as training is.
 // Each benchmark iteration times a few steps on random inputs of the stage's batch shape; the
 // reported time is per optimizer step.
 #include <benchmark/benchmark.h>
@@ -26,23 +27,30 @@ TrainConfig reduced() {
   return c;
 }
 
-// The configuration proposed for the bundled model (2 hours on 2 cores, <= 40 MB in float16): also 256
-// instead of 512 units in the text GRUs and the attention (the attention's key projection over the 22
-// words is recomputed at every step and dominates the reduced generator), the length estimator, and the
-// snippet codes and autoencoder.
+// The configuration the bundled model was trained with (assets_spec/train_budget_2h.json, read from
+// the source tree): 256 units in the text GRUs, the attention, the length estimator and the snippet
+// autoencoder, 512 in the prior, posterior, generator and evaluator motion GRU.
 TrainConfig budget() {
-  TrainConfig c = reduced();
-  c.network.dim_text_hidden = 256;
-  c.network.dim_att_vec = 256;
-  c.network.dim_len_hidden = 256;
-  c.network.dim_text_hidden_eval = 256;
-  c.network.dim_movement_enc_hidden = c.network.dim_movement_dec_hidden = c.network.dim_movement_latent = 256;
+  TrainConfig c = t2m::train::read_config(std::string(T2M_SOURCE_DIR) + "/assets_spec/train_budget_2h.json");
+  c.threads = 2;
   return c;
 }
 
+// Counters: steps/s (optimizer steps, each on one batch of the stage's batch size) and the batch size.
 void run(benchmark::State& state, Stage stage, const TrainConfig& config, int schedule_len) {
   const int steps = 3;
-  for (auto _ : state) state.SetIterationTime(t2m::train::time_training_step(stage, config, steps, schedule_len));
+  double seconds = 0;
+  for (auto _ : state) {
+    const double per_step = t2m::train::time_training_step(stage, config, steps, schedule_len);
+    seconds = per_step;
+    state.SetIterationTime(per_step);
+  }
+  state.counters["steps/s"] = seconds > 0 ? 1.0 / seconds : 0.0;
+  const auto& sc = stage == Stage::Autoencoder ? config.autoencoder
+                   : stage == Stage::Length    ? config.length
+                   : stage == Stage::Generator ? config.generator
+                                               : config.evaluator;
+  state.counters["batch"] = sc.batch_size;
 }
 
 void BM_Autoencoder(benchmark::State& s, TrainConfig c) { run(s, Stage::Autoencoder, c, 0); }
@@ -64,5 +72,5 @@ T2M_TRAIN_BENCH(BM_Evaluator, official, official);
 T2M_TRAIN_BENCH(BM_Evaluator, reduced, reduced);
 T2M_TRAIN_BENCH(BM_Autoencoder, budget, budget);
 T2M_TRAIN_BENCH(BM_Length, budget, budget);
-T2M_TRAIN_BENCH(BM_Generator, budget, budget)->Arg(10)->Arg(30)->Arg(49);
+T2M_TRAIN_BENCH(BM_Generator, budget, budget)->Arg(10)->Arg(30)->Arg(44);  // the data's longest: 44 codes
 T2M_TRAIN_BENCH(BM_Evaluator, budget, budget);

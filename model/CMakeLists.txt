@@ -56,6 +56,12 @@ if(T2M_MODEL_SOURCES)
   # SHA-256 of bundle files (model/bundle.cpp).
   find_package(OpenSSL REQUIRED)
   target_link_libraries(model PRIVATE OpenSSL::Crypto)
+  # The step loop's at::parallel_for (model/t2m_nets.cpp) is inline OpenMP in this libtorch
+  # (AT_PARALLEL_OPENMP): without -fopenmp it silently runs on one thread. Its own flags, so the
+  # shared torch header is left out for this file.
+  find_package(OpenMP REQUIRED)
+  set_source_files_properties(t2m_nets.cpp PROPERTIES COMPILE_OPTIONS "${OpenMP_CXX_FLAGS}" SKIP_PRECOMPILE_HEADERS ON)
+  target_link_libraries(model PRIVATE ${OpenMP_CXX_LIBRARIES})
   # The generator step loop calls BLAS gemv itself (model/t2m_nets.cpp): the BLAS torch links, and dlsym.
   find_package(BLAS REQUIRED)
   target_link_libraries(model PRIVATE BLAS::BLAS ${CMAKE_DL_LIBS})
