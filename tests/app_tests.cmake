@@ -4,4 +4,5 @@
 # fixture sampler runs on one intra-op thread, so no torch pool is involved).
 if(TARGET t2m_generation)
   t2m_add_test(generation_worker_test SOURCES generation_worker_test.cpp LIBS t2m_generation)
+  t2m_add_test(sample_export_test SOURCES sample_export_test.cpp LIBS t2m_generation)
 endif()
