@@ -147,7 +147,7 @@ void add_sample_commands(CLI::App& root) {
     add_bundle_option(cmd, o->bundle);
     cmd->add_option("--threads", o->threads, "Threads for the networks (default: all cores)")->check(CLI::NonNegativeNumber);
     cmd->add_option("--precision", o->precision,
-                    "Generator weights: auto (fp16 when that is exact, as for float16 bundles; else fp32), fp32, fp16 or int8 (rounded weights, fp32 sums: half or a quarter of the memory traffic), bf16 (fast only with bf16 instructions); README")
+                    "Generator weights: auto (fp16 when that is exact, as for float16 bundles; else fp32), fp32, fp16 (half weights, fp32 sums: half the memory traffic), int8 (int8 weights times int16-rounded inputs, integer sums: a quarter of the traffic), bf16 (fast only with bf16 instructions); README")
         ->capture_default_str();
     cmd->callback([=] {
       std::vector<Prompt> list;

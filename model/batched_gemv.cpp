@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <limits>
 
 #if defined(__x86_64__) || defined(__i386__)
 #include <immintrin.h>
@@ -88,6 +89,8 @@ void Job::validate(const std::string& source) const {
     fail(source, "rows", "[" + std::to_string(row_begin) + ", " + std::to_string(row_end) +
                              ") is not a non-empty range of the " + std::to_string(w.rows) + " rows");
   if (batch < 1) fail(source, "batch", "needs at least one sample");
+  if ((xq.q == nullptr) != (xq.scale == nullptr)) fail(source, "xq", "a rounded input needs both its values and its scales");
+  if (xq.q != nullptr && w.type != WeightType::kI8) fail(source, "xq", "a rounded input is for int8 weights only");
   if (x == nullptr) fail(source, "x", "no input");
   if (y == nullptr) fail(source, "y", "no output");
   if (batch > 1 && x_stride < w.cols)
@@ -106,23 +109,90 @@ float weight_at(const Weights& w, std::int64_t index) {
   switch (w.type) {
     case WeightType::kF32: return static_cast<const float*>(w.data)[index];
     case WeightType::kF16: return safetensors::half_to_float(static_cast<const std::uint16_t*>(w.data)[index]);
-    case WeightType::kI8: return static_cast<float>(static_cast<const std::int8_t*>(w.data)[index]);
+    case WeightType::kI8: break;  // the integer path (below)
   }
   return 0.0f;
 }
 
-// The fixed order's last part, shared by both paths: tail columns, row scale, bias.
+// The fixed order's last part, shared by both paths: tail columns, bias (float weights).
 float finish_row(const Weights& w, std::int64_t r, float sum, const float* x) {
   const std::int64_t cols = w.cols, body = cols - cols % kStep;
   for (std::int64_t k = body; k < cols; ++k) sum = std::fma(weight_at(w, r * cols + k), x[k], sum);
-  if (w.type == WeightType::kI8) sum *= w.row_scale[r];
   if (w.bias != nullptr) sum += w.bias[r];
   return sum;
+}
+
+// ---- int8: integer products --------------------------------------------------------------------
+// Each sample's input is rounded to int16 against its own peak (max |x| -> 32767), so a product of
+// int8 weights and the input is a sum of integer products: exact, in any order, on any ISA. int32
+// lanes hold at most kIntChunk columns' products (2048 * 127 * 32767 < 2^31), then go into int64.
+constexpr std::int64_t kInputPeak = 32767;
+constexpr std::int64_t kIntChunk = 2048;
+
+// q = round(x * 32767 / peak); returns the input scale peak / 32767, 0 for a zero input and NaN
+// for a non-finite one (q is then all 0 and every output NaN, as a float product would be).
+float quantize_portable(const float* x, std::int64_t cols, std::int16_t* q) {
+  float peak = 0.0f;
+  bool finite = true;
+  for (std::int64_t k = 0; k < cols; ++k) {
+    finite = finite && std::isfinite(x[k]);
+    peak = std::max(peak, std::fabs(x[k]));
+  }
+  if (!finite || peak == 0.0f) {
+    std::fill(q, q + cols, std::int16_t{0});
+    return finite ? 0.0f : std::numeric_limits<float>::quiet_NaN();
+  }
+  const float inv = static_cast<float>(kInputPeak) / peak;
+  for (std::int64_t k = 0; k < cols; ++k) {
+    const float v = std::nearbyint(x[k] * inv);
+    q[k] = static_cast<std::int16_t>(std::clamp(v, -static_cast<float>(kInputPeak), static_cast<float>(kInputPeak)));
+  }
+  return peak / static_cast<float>(kInputPeak);
+}
+
+// The integer sum's columns past the last multiple of 16, then the scales and the bias.
+float finish_int_row(const Weights& w, std::int64_t r, std::int64_t sum, const std::int16_t* q, float x_scale) {
+  const std::int64_t cols = w.cols, body = cols - cols % kStep;
+  const auto* row = static_cast<const std::int8_t*>(w.data) + r * cols;
+  for (std::int64_t k = body; k < cols; ++k) sum += std::int64_t{row[k]} * q[k];
+  float v = static_cast<float>(sum) * w.row_scale[r] * x_scale;
+  if (w.bias != nullptr) v += w.bias[r];
+  return v;
+}
+
+// The job's rounded inputs: given, or rounded here into a per-thread buffer reused between jobs.
+template <typename Quantize>
+QuantizedInput quantized_inputs(const Job& j, Quantize quantize) {
+  if (j.xq.q != nullptr) return j.xq;
+  thread_local std::vector<std::int16_t> q;
+  thread_local std::vector<float> scale;
+  const std::int64_t cols = j.weights.cols;
+  q.resize(static_cast<std::size_t>(j.batch * cols));
+  scale.resize(static_cast<std::size_t>(j.batch));
+  for (std::int64_t s = 0; s < j.batch; ++s)
+    scale[static_cast<std::size_t>(s)] = quantize(j.x + s * j.x_stride, cols, q.data() + s * cols);
+  return {q.data(), scale.data()};
+}
+
+void run_portable_int8(const Job& j) {
+  const Weights& w = j.weights;
+  const QuantizedInput in = quantized_inputs(j, quantize_portable);
+  const std::int64_t body = w.cols - w.cols % kStep;
+  for (std::int64_t s = 0; s < j.batch; ++s) {
+    const std::int16_t* q = in.q + s * w.cols;
+    for (std::int64_t r = j.row_begin; r < j.row_end; ++r) {
+      const auto* row = static_cast<const std::int8_t*>(w.data) + r * w.cols;
+      std::int64_t sum = 0;
+      for (std::int64_t k = 0; k < body; ++k) sum += std::int64_t{row[k]} * q[k];
+      j.y[s * j.y_stride + r] = finish_int_row(w, r, sum, q, in.scale[s]);
+    }
+  }
 }
 
 // The same arithmetic one lane at a time (CPUs without AVX2, and the tests' reference).
 void run_portable(const Job& j) {
   const Weights& w = j.weights;
+  if (w.type == WeightType::kI8) return run_portable_int8(j);
   const std::int64_t body = w.cols - w.cols % kStep;
   for (std::int64_t s = 0; s < j.batch; ++s) {
     const float* x = j.x + s * j.x_stride;
@@ -154,11 +224,9 @@ template <WeightType T>
 T2M_AVX2 inline __m256 load8(const void* data, std::int64_t index) {
   if constexpr (T == WeightType::kF32) {
     return _mm256_loadu_ps(static_cast<const float*>(data) + index);
-  } else if constexpr (T == WeightType::kF16) {
-    return _mm256_cvtph_ps(_mm_loadu_si128(reinterpret_cast<const __m128i*>(static_cast<const std::uint16_t*>(data) + index)));
   } else {
-    return _mm256_cvtepi32_ps(
-        _mm256_cvtepi8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(static_cast<const std::int8_t*>(data) + index))));
+    static_assert(T == WeightType::kF16, "int8 weights take the integer path");
+    return _mm256_cvtph_ps(_mm_loadu_si128(reinterpret_cast<const __m128i*>(static_cast<const std::uint16_t*>(data) + index)));
   }
 }
 
@@ -205,6 +273,115 @@ T2M_AVX2 void rows_of(const Job& j, std::int64_t s0) {
   for (; r < j.row_end; ++r) tile<T, 1, S>(j.weights, r, x, j.x_stride, y, j.y_stride);
 }
 
+// The rounding of quantize_portable, 8 inputs at a time (cvtps rounds to nearest even, as
+// nearbyint does in the default mode).
+T2M_AVX2 float quantize_avx2(const float* x, std::int64_t cols, std::int16_t* q) {
+  const __m256 sign = _mm256_set1_ps(-0.0f), zero = _mm256_setzero_ps();
+  __m256 peak8 = zero, bad8 = zero;  // bad8 sums x * 0: NaN once any x is infinite or NaN
+  std::int64_t k = 0;
+  for (; k + kLanes <= cols; k += kLanes) {
+    const __m256 v = _mm256_loadu_ps(x + k);
+    peak8 = _mm256_max_ps(peak8, _mm256_andnot_ps(sign, v));
+    bad8 = _mm256_add_ps(bad8, _mm256_mul_ps(v, zero));
+  }
+  float peaks[kLanes], bads[kLanes];
+  _mm256_storeu_ps(peaks, peak8);
+  _mm256_storeu_ps(bads, bad8);
+  float peak = 0.0f;
+  bool finite = true;
+  for (std::int64_t l = 0; l < kLanes; ++l) {
+    peak = std::max(peak, peaks[l]);
+    finite = finite && bads[l] == 0.0f;
+  }
+  for (; k < cols; ++k) {
+    finite = finite && std::isfinite(x[k]);
+    peak = std::max(peak, std::fabs(x[k]));
+  }
+  if (!finite || peak == 0.0f) return quantize_portable(x, cols, q);
+  const float inv = static_cast<float>(kInputPeak) / peak;
+  const __m256 inv8 = _mm256_set1_ps(inv);
+  const __m256i hi = _mm256_set1_epi32(kInputPeak), lo = _mm256_set1_epi32(-kInputPeak);
+  k = 0;
+  for (; k + 2 * kLanes <= cols; k += 2 * kLanes) {
+    __m256i a = _mm256_cvtps_epi32(_mm256_mul_ps(_mm256_loadu_ps(x + k), inv8));
+    __m256i b = _mm256_cvtps_epi32(_mm256_mul_ps(_mm256_loadu_ps(x + k + kLanes), inv8));
+    a = _mm256_max_epi32(_mm256_min_epi32(a, hi), lo);
+    b = _mm256_max_epi32(_mm256_min_epi32(b, hi), lo);
+    // packs works within 128-bit lanes: restore the order with a 64-bit permute.
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(q + k), _mm256_permute4x64_epi64(_mm256_packs_epi32(a, b), 0xD8));
+  }
+  for (; k < cols; ++k) {
+    const float v = std::nearbyint(x[k] * inv);
+    q[k] = static_cast<std::int16_t>(std::clamp(v, -static_cast<float>(kInputPeak), static_cast<float>(kInputPeak)));
+  }
+  return peak / static_cast<float>(kInputPeak);
+}
+
+T2M_AVX2 inline __m256i widen_add(__m256i acc64, __m256i acc32) {
+  return _mm256_add_epi64(acc64, _mm256_add_epi64(_mm256_cvtepi32_epi64(_mm256_castsi256_si128(acc32)),
+                                                  _mm256_cvtepi32_epi64(_mm256_extracti128_si256(acc32, 1))));
+}
+
+T2M_AVX2 inline std::int64_t lanes_sum(__m256i acc64) {
+  alignas(32) std::int64_t v[4];
+  _mm256_store_si256(reinterpret_cast<__m256i*>(v), acc64);
+  return (v[0] + v[1]) + (v[2] + v[3]);
+}
+
+// R rows x S samples of int8 weights and int16 inputs: 16 products per vpmaddwd, the weights
+// loaded once for the S samples.
+template <int R, int S>
+T2M_AVX2 void int8_tile(const Weights& w, std::int64_t r0, const std::int16_t* q, const float* x_scale, float* y,
+                        std::int64_t y_stride) {
+  const std::int64_t cols = w.cols, body = cols - cols % kStep;
+  const auto* data = static_cast<const std::int8_t*>(w.data);
+  __m256i acc64[R][S];
+  for (int r = 0; r < R; ++r)
+    for (int s = 0; s < S; ++s) acc64[r][s] = _mm256_setzero_si256();
+  for (std::int64_t k0 = 0; k0 < body; k0 += kIntChunk) {
+    const std::int64_t k1 = std::min(body, k0 + kIntChunk);
+    __m256i acc[R][S];
+    for (int r = 0; r < R; ++r)
+      for (int s = 0; s < S; ++s) acc[r][s] = _mm256_setzero_si256();
+    for (std::int64_t k = k0; k < k1; k += kStep) {
+      for (int r = 0; r < R; ++r) {
+        const __m256i wv = _mm256_cvtepi8_epi16(_mm_loadu_si128(reinterpret_cast<const __m128i*>(data + (r0 + r) * cols + k)));
+        for (int s = 0; s < S; ++s) {
+          const __m256i xv = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(q + s * cols + k));
+          acc[r][s] = _mm256_add_epi32(acc[r][s], _mm256_madd_epi16(wv, xv));
+        }
+      }
+    }
+    for (int r = 0; r < R; ++r)
+      for (int s = 0; s < S; ++s) acc64[r][s] = widen_add(acc64[r][s], acc[r][s]);
+  }
+  for (int r = 0; r < R; ++r)
+    for (int s = 0; s < S; ++s)
+      y[s * y_stride + r0 + r] = finish_int_row(w, r0 + r, lanes_sum(acc64[r][s]), q + s * cols, x_scale[s]);
+}
+
+template <int R, int S>
+T2M_AVX2 void int8_rows_of(const Job& j, const QuantizedInput& in, std::int64_t s0) {
+  const std::int16_t* q = in.q + s0 * j.weights.cols;
+  const float* scale = in.scale + s0;
+  float* y = j.y + s0 * j.y_stride;
+  std::int64_t r = j.row_begin;
+  for (; r + R <= j.row_end; r += R) int8_tile<R, S>(j.weights, r, q, scale, y, j.y_stride);
+  for (; r < j.row_end; ++r) int8_tile<1, S>(j.weights, r, q, scale, y, j.y_stride);
+}
+
+T2M_AVX2 void run_avx2_int8(const Job& j) {
+  const QuantizedInput in = quantized_inputs(j, quantize_avx2);
+  std::int64_t s = 0;
+  for (; s + 4 <= j.batch; s += 4) int8_rows_of<1, 4>(j, in, s);
+  switch (j.batch - s) {
+    case 3: int8_rows_of<1, 3>(j, in, s); break;
+    case 2: int8_rows_of<2, 2>(j, in, s); break;
+    case 1: int8_rows_of<4, 1>(j, in, s); break;
+    default: break;
+  }
+}
+
 template <WeightType T>
 T2M_AVX2 void run_avx2_typed(const Job& j) {
   std::int64_t s = 0;
@@ -221,7 +398,7 @@ void run_avx2(const Job& j) {
   switch (j.weights.type) {
     case WeightType::kF32: run_avx2_typed<WeightType::kF32>(j); break;
     case WeightType::kF16: run_avx2_typed<WeightType::kF16>(j); break;
-    case WeightType::kI8: run_avx2_typed<WeightType::kI8>(j); break;
+    case WeightType::kI8: run_avx2_int8(j); break;
   }
 }
 
@@ -233,6 +410,7 @@ bool cpu_has_avx2() {
 #else
 
 void run_avx2(const Job&) { fail("", "isa", "AVX2 code is not built for this processor"); }
+float quantize_avx2(const float* x, std::int64_t cols, std::int16_t* q) { return quantize_portable(x, cols, q); }
 bool cpu_has_avx2() { return false; }
 
 #endif
@@ -242,6 +420,13 @@ bool cpu_has_avx2() { return false; }
 Isa best_isa() {
   static const Isa isa = cpu_has_avx2() ? Isa::kAvx2 : Isa::kPortable;
   return isa;
+}
+
+void quantize_input(const float* x, std::int64_t x_stride, std::int64_t batch, std::int64_t cols, std::int16_t* q,
+                    float* scale) {
+  const bool avx2 = best_isa() == Isa::kAvx2;
+  for (std::int64_t s = 0; s < batch; ++s)
+    scale[s] = avx2 ? quantize_avx2(x + s * x_stride, cols, q + s * cols) : quantize_portable(x + s * x_stride, cols, q + s * cols);
 }
 
 void Job::run() const { run(best_isa()); }

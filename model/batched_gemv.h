@@ -6,13 +6,16 @@
 // Every (row, sample) result is summed in one fixed order, whatever the batch, the rows asked for
 // or the instruction set: 16 columns at a time into two 8-lane accumulators (fused multiply-add),
 // the lanes added pairwise (the 8 lanes of both, then halves, then pairs), the columns past the
-// last multiple of 16 one by one (fused), then the row scale (int8), then the bias. So sample k of
-// a batch equals the same input alone, bit for bit, and the AVX2 and the portable code agree bit for
-// bit too.
+// last multiple of 16 one by one (fused), then the bias. So sample k of a batch equals the same
+// input alone, bit for bit, and the AVX2 and the portable code agree bit for bit too.
 //
 // Weights: float32 (borrowed, e.g. a module's own tensor), or packed copies in IEEE half (F16C
 // converts 8 at a time, half the bytes to read) or int8 with one float scale per row (symmetric,
-// a quarter of the bytes). Torch-free.
+// a quarter of the bytes). int8 is integer arithmetic: each sample's input is rounded to int16
+// against its own peak (max |x| -> 32767), the products summed exactly in integers (vpmaddwd: 16
+// products per instruction, where converting the weights to float cost more than the multiply),
+// then scaled by row scale x input scale, then the bias. Exact sums have no order, so the same
+// promises hold. Torch-free.
 #pragma once
 
 #include <cstdint>
@@ -53,6 +56,18 @@ enum class Isa { kPortable, kAvx2 };  // kAvx2: AVX2 + FMA + F16C
 const char* isa_name(Isa isa);        // "portable", "avx2"
 Isa best_isa();                       // what this CPU runs (checked once)
 
+// int8 weights' inputs, rounded once for all the jobs of a layer: `batch` rows of `cols` int16
+// values (row s at q + s * cols) and one scale per sample (peak / 32767; 0 for a zero input, NaN
+// for a non-finite one).
+struct QuantizedInput {
+  const std::int16_t* q = nullptr;
+  const float* scale = nullptr;
+};
+// Rounds x_s = x + s * x_stride for s < batch into q and scale (batch * cols and batch values).
+// What Job::run does itself when it is given no QuantizedInput; the ISA changes nothing.
+void quantize_input(const float* x, std::int64_t x_stride, std::int64_t batch, std::int64_t cols, std::int16_t* q,
+                    float* scale);
+
 // y[s * y_stride + r] = (W x_s)[r] + b[r] for r in [row_begin, row_end), s < batch, with
 // x_s = x + s * x_stride (cols floats). Rows of one layer may be split over threads as jobs.
 struct Job {
@@ -63,6 +78,7 @@ struct Job {
   std::int64_t x_stride = 0;
   float* y = nullptr;
   std::int64_t y_stride = 0;
+  QuantizedInput xq;  // kI8 only, optional: x already rounded by quantize_input (x is then not read)
 
   // Throws t2m::Error naming `source` and the field at fault. run() does not check (the hot path).
   void validate(const std::string& source) const;

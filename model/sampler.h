@@ -32,7 +32,8 @@ inline constexpr int kMaxSamples = 64;  // per call
 //         the bundled model): exactly the fp32 result, reading half the bytes; fp32 otherwise.
 //   fp32: the official float32 arithmetic.
 //   fp16: weights rounded to IEEE half, float32 sums (F16C converts them; half the memory traffic).
-//   int8: weights as int8 with a float scale per row, float32 sums (a quarter of the traffic).
+//   int8: weights as int8 with a float scale per row (a quarter of the traffic), each layer's input
+//         rounded to int16 per sample, integer sums (model/batched_gemv.h).
 //   bf16: bfloat16 weights and layer inputs, float32 accumulation (oneDNN); fast only with bf16 hardware.
 // The reduced ones deviate from fp32 by rounding (bench/model_bench and tests/sampler_test show how much).
 enum class Precision { kAuto, kFp32, kFp16, kInt8, kBf16 };

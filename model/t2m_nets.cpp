@@ -264,6 +264,7 @@ class StepLinears {
       return;
     }
     blocks_.clear();
+    if (precision_ == StepPrecision::kInt8) round_inputs(calls, count);
     for (const LinearCall* call = calls; call != calls + count; ++call) {
       gemv::Job job;
       job.weights = call->layer->view();
@@ -272,6 +273,10 @@ class StepLinears {
       job.x_stride = call->x->stride(0);
       job.y = call->y->data_ptr<float>();
       job.y_stride = call->y->size(1);
+      if (precision_ == StepPrecision::kInt8) {
+        const std::size_t i = static_cast<std::size_t>(call - calls);
+        job.xq = {rounded_.data() + rounded_at_[i], scales_.data() + i * scale_stride_};
+      }
       for (std::int64_t r = 0; r < job.weights.rows; r += kRowBlock) {
         job.row_begin = r;
         job.row_end = std::min(r + kRowBlock, job.weights.rows);
@@ -288,6 +293,25 @@ class StepLinears {
   // thread for, and the rows stay in a core's cache while each group of samples reads them.
   static constexpr std::int64_t kRowBlock = 128;
 
+  // int8: each call's input rounded to int16 once, not once per block (gemv::quantize_input).
+  void round_inputs(const LinearCall* calls, std::size_t count) {
+    rounded_at_.resize(count);
+    std::size_t total = 0, batch = 0;
+    for (std::size_t i = 0; i < count; ++i) {
+      rounded_at_[i] = total;
+      total += static_cast<std::size_t>(calls[i].x->size(0) * calls[i].x->size(1));
+      batch = std::max(batch, static_cast<std::size_t>(calls[i].x->size(0)));
+    }
+    rounded_.resize(total);
+    scale_stride_ = batch;
+    scales_.resize(count * batch);
+    for (std::size_t i = 0; i < count; ++i) {
+      const torch::Tensor& x = *calls[i].x;
+      gemv::quantize_input(x.data_ptr<float>(), x.stride(0), x.size(0), x.size(1), rounded_.data() + rounded_at_[i],
+                           scales_.data() + i * batch);
+    }
+  }
+
   static void run_blas(const gemv::Job& j) {
     const gemv::Weights& w = j.weights;
     const auto rows = j.row_end - j.row_begin;
@@ -303,6 +327,10 @@ class StepLinears {
   StepPrecision precision_;
   bool blas_;
   std::vector<gemv::Job> blocks_;
+  std::vector<std::int16_t> rounded_;  // int8: the calls' inputs rounded, call i at rounded_at_[i]
+  std::vector<std::size_t> rounded_at_;
+  std::vector<float> scales_;          // call i's samples at i * scale_stride_ (the largest batch)
+  std::size_t scale_stride_ = 0;
 };
 
 // at::gru_cell's arithmetic (ATen's GRUCell, op for op) on gates computed outside:

@@ -26,7 +26,8 @@ NoiseFn given_noise(torch::Tensor eps);
 //   kFp32: the modules' own float32 weights (always current).
 //   kFp16: an IEEE-half copy of the per-step weights (half the bytes to read per step), float32
 //          sums. Exact for weights a float16 bundle stored (step_weights_fit_half()).
-//   kInt8: int8 weights with one float scale per row (a quarter of the bytes), float32 sums.
+//   kInt8: int8 weights with one float scale per row (a quarter of the bytes); each layer's input
+//          rounded to int16 against each sample's own peak, the products summed exactly in integers.
 //   kBf16: a bfloat16 copy; the layers' inputs are rounded to bfloat16, products accumulate in
 //          float32 (oneDNN), everything between the layers stays float32. Fast only on CPUs with
 //          bf16 instructions.

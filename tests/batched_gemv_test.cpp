@@ -1,7 +1,8 @@
 // model/batched_gemv.h: every invalid job and pack first, then products at the edges of the tiling
 // (columns around multiples of 16, rows around the tiles, batches around 4) against a float64
 // reference, and the promises the step loop rests on: a sample's result does not depend on the
-// batch or the rows asked for, and the AVX2 code equals the portable code bit for bit.
+// batch or the rows asked for, and the AVX2 code equals the portable code bit for bit. Then int8's
+// integer path: sums past int32, zero and non-finite inputs, the cost of rounding the input.
 #include "model/batched_gemv.h"
 
 #include <gtest/gtest.h>
@@ -17,6 +18,7 @@
 namespace {
 
 using t2m::gemv::Isa;
+using t2m::gemv::isa_name;
 using t2m::gemv::Job;
 using t2m::gemv::PackedWeights;
 using t2m::gemv::WeightType;
@@ -115,6 +117,17 @@ TEST(BatchedGemvValidate, EveryInvalidJobNamesItsField) {
       {"y", [](Job& j) { j.y = nullptr; }},
       {"x_stride", [](Job& j) { j.x_stride = 2; }},
       {"y_stride", [](Job& j) { j.y_stride = 1; }},
+      {"xq", [](Job& j) {
+         static const std::int16_t q[6] = {};
+         j.weights.type = WeightType::kI8;
+         j.weights.row_scale = reinterpret_cast<const float*>(q);
+         j.xq.q = q;  // without its scales
+       }},
+      {"xq", [](Job& j) {
+         static const std::int16_t q[6] = {};
+         static const float scale[2] = {};
+         j.xq = {q, scale};  // float weights
+       }},
   };
   for (const auto& c : cases) {
     Job j = valid_job(w, x, y);
@@ -220,7 +233,7 @@ TEST(BatchedGemvRun, SampleAndRowResultsDoNotDependOnTheBatchOrTheRowRange) {
 TEST(BatchedGemvRun, Avx2EqualsPortableBitForBit) {
   if (t2m::gemv::best_isa() != Isa::kAvx2) GTEST_SKIP() << "this CPU has no AVX2/FMA/F16C";
   for (WeightType type : kTypes)
-    for (std::int64_t cols : {5, 16, 48, 1152})
+    for (std::int64_t cols : {5, 16, 48, 1152, 4111})
       for (std::int64_t batch : {1, 2, 3, 4, 6}) {
         const Case c(13, cols, batch, type, static_cast<std::uint32_t>(cols + batch));
         std::vector<float> y_avx, y_portable;
@@ -229,6 +242,102 @@ TEST(BatchedGemvRun, Avx2EqualsPortableBitForBit) {
         EXPECT_EQ(std::memcmp(y_avx.data(), y_portable.data(), y_avx.size() * sizeof(float)), 0)
             << t2m::gemv::weight_type_name(type) << " cols " << cols << " batch " << batch;
       }
+}
+
+// int8 runs on integers: every weight 127 (scale 1/127 of a peak of 1) and every input at its
+// peak gives sums past int32 (cols * 127 * 32767 > 2^31 for cols > 516, and the lanes' chunk of
+// 2048 columns is crossed), which must come back exact: cols * 1.0 * peak.
+TEST(BatchedGemvInt8, SumsPastInt32AreExact) {
+  for (Isa isa : {Isa::kPortable, Isa::kAvx2}) {
+    if (isa == Isa::kAvx2 && t2m::gemv::best_isa() != Isa::kAvx2) continue;
+    for (std::int64_t cols : {517, 2048, 2049, 4111, 8192}) {
+      const std::vector<float> w(static_cast<std::size_t>(3 * cols), 1.0f);
+      const PackedWeights p = t2m::gemv::pack(w.data(), nullptr, 3, cols, WeightType::kI8, "l");
+      std::vector<float> x(static_cast<std::size_t>(2 * cols), 0.5f), y(6, 0.0f);
+      std::fill(x.begin() + cols, x.end(), -2.0f);
+      Job j;
+      j.weights = p.view();
+      j.row_end = 3;
+      j.batch = 2;
+      j.x = x.data();
+      j.x_stride = cols;
+      j.y = y.data();
+      j.y_stride = 3;
+      j.run(isa);
+      for (int r = 0; r < 3; ++r) {
+        EXPECT_FLOAT_EQ(y[static_cast<std::size_t>(r)], 0.5f * static_cast<float>(cols)) << isa_name(isa) << " cols " << cols;
+        EXPECT_FLOAT_EQ(y[static_cast<std::size_t>(3 + r)], -2.0f * static_cast<float>(cols)) << isa_name(isa) << " cols " << cols;
+      }
+    }
+  }
+}
+
+// A zero input gives the bias; an input with a NaN or an infinity gives NaN for that sample only,
+// as float arithmetic would; the rounding of the input costs at most half a step of its peak / 32767
+// per column on top of the weights' rounding.
+TEST(BatchedGemvInt8, ZeroAndNonFiniteInputsAndTheInputRounding) {
+  for (Isa isa : {Isa::kPortable, Isa::kAvx2}) {
+    if (isa == Isa::kAvx2 && t2m::gemv::best_isa() != Isa::kAvx2) continue;
+    for (float bad : {std::nanf(""), INFINITY, -INFINITY}) {
+      Case c(6, 40, 3, WeightType::kI8, 9);
+      std::fill(c.x.begin(), c.x.begin() + c.cols, 0.0f);
+      c.x[static_cast<std::size_t>(c.x_stride + 17)] = bad;
+      std::vector<float> y;
+      c.job(y).run(isa);
+      for (std::int64_t r = 0; r < c.rows; ++r) {
+        EXPECT_EQ(y[static_cast<std::size_t>(r)], c.bias[static_cast<std::size_t>(r)]) << isa_name(isa);
+        EXPECT_TRUE(std::isnan(y[static_cast<std::size_t>(c.y_stride + r)])) << isa_name(isa) << " " << bad;
+        EXPECT_NEAR(y[static_cast<std::size_t>(2 * c.y_stride + r)], c.reference(2, r), 1e-4) << isa_name(isa);
+      }
+    }
+    // The input rounding alone: weights exactly representable (k/127), so only x is rounded.
+    const std::int64_t cols = 300;
+    std::vector<float> w(static_cast<std::size_t>(cols));
+    for (std::int64_t k = 0; k < cols; ++k) w[static_cast<std::size_t>(k)] = static_cast<float>(k % 255 - 127) / 127.0f;
+    const PackedWeights p = t2m::gemv::pack(w.data(), nullptr, 1, cols, WeightType::kI8, "l");
+    const std::vector<float> x = random_values(static_cast<std::size_t>(cols), 4, 3.0f);
+    float peak = 0, y = 0;
+    double exact = 0, bound = 0;
+    for (std::int64_t k = 0; k < cols; ++k) {
+      peak = std::max(peak, std::fabs(x[static_cast<std::size_t>(k)]));
+      exact += double(w[static_cast<std::size_t>(k)]) * x[static_cast<std::size_t>(k)];
+      bound += std::fabs(w[static_cast<std::size_t>(k)]);
+    }
+    bound *= 0.5 * peak / 32767.0;
+    Job j;
+    j.weights = p.view();
+    j.row_end = 1;
+    j.batch = 1;
+    j.x = x.data();
+    j.y = &y;
+    j.run(isa);
+    EXPECT_LE(std::fabs(y - exact), bound + 1e-6 * std::fabs(exact)) << isa_name(isa);
+    EXPECT_GT(std::fabs(y - exact), 0.0) << "the input is rounded, so the result is not the float one";
+  }
+}
+
+// Rounding the input once per layer (quantize_input, as the step loop does) gives what every job
+// would round itself, bit for bit.
+TEST(BatchedGemvInt8, InputRoundedOnceEqualsRoundedPerJob) {
+  const Case c(9, 1043, 5, WeightType::kI8, 21);
+  std::vector<std::int16_t> q(static_cast<std::size_t>(c.batch * c.cols));
+  std::vector<float> scale(static_cast<std::size_t>(c.batch));
+  t2m::gemv::quantize_input(c.x.data(), c.x_stride, c.batch, c.cols, q.data(), scale.data());
+  for (Isa isa : {Isa::kPortable, Isa::kAvx2}) {
+    if (isa == Isa::kAvx2 && t2m::gemv::best_isa() != Isa::kAvx2) continue;
+    std::vector<float> y_self, y_given;
+    c.job(y_self).run(isa);
+    Job j = c.job(y_given);
+    j.xq = {q.data(), scale.data()};
+    j.validate("layer");
+    j.run(isa);
+    EXPECT_EQ(std::memcmp(y_self.data(), y_given.data(), y_self.size() * sizeof(float)), 0) << isa_name(isa);
+  }
+  for (std::int64_t s = 0; s < c.batch; ++s) {
+    float peak = 0;
+    for (std::int64_t k = 0; k < c.cols; ++k) peak = std::max(peak, std::fabs(c.x[static_cast<std::size_t>(s * c.x_stride + k)]));
+    EXPECT_EQ(scale[static_cast<std::size_t>(s)], peak / 32767.0f);
+  }
 }
 
 TEST(BatchedGemvRun, NoBiasMeansZeroBias) {
