@@ -294,11 +294,9 @@ SampleResult Sampler::sample(const SampleRequest& request) {
   const TextTensors t = text_tensors(*m.vectorizer, result.text, 1);
   std::vector<std::int64_t> m_lens;
   int steps = 0;
-  bool equal_lengths = true;
   for (const Sample& s : result.samples) {
     m_lens.push_back(s.frames);
     steps = std::max(steps, s.codes);
-    equal_lengths = equal_lengths && s.codes == result.samples.front().codes;
   }
   const std::int64_t dim_z = info.network.dim_z;
   const NoiseFn& user_noise = request.noise;
@@ -313,19 +311,19 @@ SampleResult Sampler::sample(const SampleRequest& request) {
     }
     return eps;
   };
-  // Equal lengths: the batch is decoded in one call. Otherwise each sample on its own codes, as the
-  // decoder's convolutions would see the codes a longer neighbour ran past this sample's end.
+  // Each sample is decoded on its own codes: a longer neighbour's codes would run past this sample's
+  // end into the decoder's convolutions, and with more than one thread libtorch's convolutions split
+  // a batch differently from a single sample (1-ulp differences), so sample k would depend on N.
   nets::Generation g = m.nets->generator->generate(t.word_embs, t.pos_ohot, t.cap_lens,
-                                                   torch::tensor(m_lens, torch::kInt64), noise, steps, equal_lengths);
+                                                   torch::tensor(m_lens, torch::kInt64), noise, steps, false);
 
   const int dim = info.feature_dim;
   for (int k = 0; k < n; ++k) {
     Sample& s = result.samples[k];
     const torch::Tensor decoded =
-        equal_lengths ? g.motions[k]
-                      : m.nets->generator->mov_dec(g.codes.index({torch::indexing::Slice(k, k + 1),
-                                                                  torch::indexing::Slice(0, s.codes)}))
-                            .squeeze(0);
+        m.nets->generator
+            ->mov_dec(g.codes.index({torch::indexing::Slice(k, k + 1), torch::indexing::Slice(0, s.codes)}))
+            .squeeze(0);
     const torch::Tensor motion = (decoded * m.std + m.mean).contiguous();
     s.features = FeatureMotion(s.frames, dim, static_cast<float>(info.fps));
     std::copy(motion.data_ptr<float>(), motion.data_ptr<float>() + motion.numel(), s.features.values.begin());

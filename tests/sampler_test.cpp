@@ -224,6 +224,19 @@ TEST_F(SamplerTest, SampleKDoesNotDependOnN) {
     EXPECT_EQ(three.samples[k].features.values, eight.samples[k].features.values) << k;
     EXPECT_EQ(three.samples[k].joints.positions, eight.samples[k].joints.positions) << k;
   }
+  // The same on 2 threads and in the reduced precisions (int8 rounds each sample's input against
+  // its own peak). Joints too: they are computed from each sample's features alone.
+  for (sampler::Precision p : {sampler::Precision::kFp32, sampler::Precision::kFp16, sampler::Precision::kInt8}) {
+    sampler::SamplerOptions o;
+    o.threads = 2;
+    o.precision = p;
+    Sampler reduced(bundle::load_bundle(dir_), o);
+    const auto r_one = reduced.sample(request(1, 42));
+    const auto r_eight = reduced.sample(request(8, 42));
+    EXPECT_EQ(r_one.samples[0].features.values, r_eight.samples[0].features.values) << sampler::precision_name(p);
+    EXPECT_EQ(r_one.samples[0].joints.positions, r_eight.samples[0].joints.positions) << sampler::precision_name(p);
+    if (p != sampler::Precision::kFp32) EXPECT_NE(r_one.samples[0].features.values, one.samples[0].features.values);
+  }
 }
 
 TEST_F(SamplerTest, NoiseSeamReplacesTheGenerator) {
