@@ -129,6 +129,12 @@ float finish_row(const Weights& w, std::int64_t r, float sum, const float* x) {
 constexpr std::int64_t kInputPeak = 32767;
 constexpr std::int64_t kIntChunk = 2048;
 
+// One input value rounded: nearest even of x * (32767 / peak), held within +-32767.
+inline std::int16_t round_input(float x, float inv) {
+  const float v = std::nearbyint(x * inv);
+  return static_cast<std::int16_t>(std::clamp(v, -static_cast<float>(kInputPeak), static_cast<float>(kInputPeak)));
+}
+
 // q = round(x * 32767 / peak); returns the input scale peak / 32767, 0 for a zero input and NaN
 // for a non-finite one (q is then all 0 and every output NaN, as a float product would be).
 float quantize_portable(const float* x, std::int64_t cols, std::int16_t* q) {
@@ -143,10 +149,7 @@ float quantize_portable(const float* x, std::int64_t cols, std::int16_t* q) {
     return finite ? 0.0f : std::numeric_limits<float>::quiet_NaN();
   }
   const float inv = static_cast<float>(kInputPeak) / peak;
-  for (std::int64_t k = 0; k < cols; ++k) {
-    const float v = std::nearbyint(x[k] * inv);
-    q[k] = static_cast<std::int16_t>(std::clamp(v, -static_cast<float>(kInputPeak), static_cast<float>(kInputPeak)));
-  }
+  for (std::int64_t k = 0; k < cols; ++k) q[k] = round_input(x[k], inv);
   return peak / static_cast<float>(kInputPeak);
 }
 
@@ -310,10 +313,7 @@ T2M_AVX2 float quantize_avx2(const float* x, std::int64_t cols, std::int16_t* q)
     // packs works within 128-bit lanes: restore the order with a 64-bit permute.
     _mm256_storeu_si256(reinterpret_cast<__m256i*>(q + k), _mm256_permute4x64_epi64(_mm256_packs_epi32(a, b), 0xD8));
   }
-  for (; k < cols; ++k) {
-    const float v = std::nearbyint(x[k] * inv);
-    q[k] = static_cast<std::int16_t>(std::clamp(v, -static_cast<float>(kInputPeak), static_cast<float>(kInputPeak)));
-  }
+  for (; k < cols; ++k) q[k] = round_input(x[k], inv);
   return peak / static_cast<float>(kInputPeak);
 }
 
