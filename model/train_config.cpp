@@ -91,6 +91,7 @@ Schema schema(TrainConfig& c, const std::string& source) {
   gen["schedule_end"] = int_key(c.schedule_end, source);
   gen["patience"] = int_key(c.patience, source);
   gen["max_rise"] = real_key(c.max_rise, source);
+  gen["bucket_epochs"] = int_key(c.bucket_epochs, source);
   s.sections["generator"] = gen;
   Keys ev = stage_keys(c.evaluator, source);
   ev["margin"] = real_key(c.margin, source);
@@ -153,6 +154,7 @@ void TrainConfig::validate(const std::string& source) const {
   non_negative(lambda_kld, "generator.lambda_kld");
   non_negative(mov_dec_lr_scale, "generator.mov_dec_lr_scale");
   non_negative(patience, "generator.patience");
+  non_negative(bucket_epochs, "generator.bucket_epochs");
   if (!(margin > 0.0)) fail(source, "evaluator.margin", "must be positive");
 }
 

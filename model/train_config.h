@@ -9,7 +9,7 @@
 //    "length": {"epochs", "batch_size", "lr", "grad_clip", "max_batches", "val_batches"},
 //    "generator": {"batch_size", "lr", "grad_clip", "max_batches", "val_batches", "mov_dec_lr_scale",
 //                  "lambda_kld", "tf_ratio", "schedule_start", "schedule_end", "max_sub_epochs",
-//                  "patience", "max_rise"},
+//                  "patience", "max_rise", "bucket_epochs"},
 //    "evaluator": {"epochs", "batch_size", "lr", "grad_clip", "max_batches", "val_batches", "margin"}}
 // "dataset" is applied first (it sets the kit/t2m presets), then everything else.
 #pragma once
@@ -57,6 +57,11 @@ struct TrainConfig {
   int schedule_end = 49;
   int patience = 3;          // validations without improvement before the next schedule length
   double max_rise = 0.1;     // or a validation loss this far above the best
+  // Not in the official recipe (0 = none): epochs after the curriculum in which every training clip
+  // takes part, batched with clips of about its length (train_data.h length_batches), each epoch
+  // max_batches long. The curriculum's last lengths train only the longest clips; on a dataset whose
+  // short clips are a kind of motion of their own (runs), the generator forgets that kind.
+  int bucket_epochs = 0;
 
   StageConfig evaluator{300, 8, 1e-4, 0.5, 0, 0};  // README: --batch_size 8
   double margin = 10.0;

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <limits>
 #include <numeric>
 #include <set>
 #include <sstream>
@@ -321,6 +322,35 @@ std::vector<std::vector<std::int64_t>> epoch_batches(std::int64_t count, int bat
     out.emplace_back(order.begin() + b, order.begin() + b + batch_size);
   const std::int64_t rest = count % batch_size;
   if (!drop_last && rest > 0 && count > 0) out.emplace_back(order.end() - rest, order.end());
+  return out;
+}
+
+std::vector<LengthBatch> length_batches(const DataSplit& split, int batch_size, int max_frames, std::uint64_t seed,
+                                        bool drop_last) {
+  if (batch_size < 1) fail("", "batch_size", "must be positive");
+  if (max_frames < kUnitLength) fail("", "max_frames", "must be at least one unit");
+  const int count = static_cast<int>(split.items.size());
+  std::vector<int> order(static_cast<std::size_t>(count));
+  std::iota(order.begin(), order.end(), 0);
+  Rng rng(seed);
+  std::shuffle(order.begin(), order.end(), rng);
+  if (drop_last) order.resize(order.size() - order.size() % static_cast<std::size_t>(batch_size));
+  std::uniform_int_distribution<int> jitter(0, kLengthJitter - 1);
+  std::vector<std::pair<int, int>> keyed;  // (length + jitter, item)
+  for (int i : order) keyed.emplace_back(split.items[static_cast<std::size_t>(i)].length + jitter(rng), i);
+  std::stable_sort(keyed.begin(), keyed.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  std::vector<LengthBatch> out;
+  for (std::size_t b = 0; b < keyed.size(); b += static_cast<std::size_t>(batch_size)) {
+    LengthBatch batch;
+    int shortest = std::numeric_limits<int>::max();
+    for (std::size_t k = b; k < std::min(keyed.size(), b + static_cast<std::size_t>(batch_size)); ++k) {
+      batch.items.push_back(keyed[k].second);
+      shortest = std::min(shortest, split.items[static_cast<std::size_t>(keyed[k].second)].length);
+    }
+    batch.max_length = std::min(shortest, max_frames) / kUnitLength * kUnitLength;
+    out.push_back(std::move(batch));
+  }
+  std::shuffle(out.begin(), out.end(), rng);
   return out;
 }
 

@@ -177,6 +177,21 @@ Batch window_batch(const DataSplit& split, const WindowIndex& windows, const std
 std::vector<std::vector<std::int64_t>> epoch_batches(std::int64_t count, int batch_size, std::uint64_t seed,
                                                      bool drop_last = true);
 
+// A batch of items of similar length and the crop length they share.
+struct LengthBatch {
+  std::vector<int> items;  // indices into split.items
+  int max_length = 0;      // ML: the shortest item's length floored to whole units, at most max_frames
+};
+
+// An epoch in which every item takes part at about its own length (the bucketed epochs after the
+// generator's curriculum, whose long schedule lengths leave out short clips). Seeded: a shuffle; with
+// drop_last, the count % batch_size items shuffled last sit the epoch out; the rest sorted by length
+// plus a jitter of under kLengthJitter frames (so batches differ from epoch to epoch), cut into
+// batches, and the batches shuffled.
+inline constexpr int kLengthJitter = 8;
+std::vector<LengthBatch> length_batches(const DataSplit& split, int batch_size, int max_frames, std::uint64_t seed,
+                                        bool drop_last = true);
+
 // ---- background assembly ------------------------------------------------------------------
 
 // Makes batches first..count-1 with `make` on one background thread, at most `capacity` ahead of the

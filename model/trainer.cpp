@@ -203,6 +203,7 @@ struct Progress {
   int sub_epoch = 0;
   int stop_count = 0;
   double min_val = std::numeric_limits<double>::infinity();
+  bool bucketed = false;  // the curriculum is over; sub_epoch counts the bucketed epochs
 };
 
 json progress_to_json(const Progress& p) {
@@ -217,7 +218,7 @@ json progress_to_json(const Progress& p) {
           {"finished", p.finished}, {"seconds", p.seconds},
           {"epochs", e},            {"schedule_len", p.schedule_len},
           {"sub_epoch", p.sub_epoch}, {"stop_count", p.stop_count},
-          {"min_val", finite_or_null(p.min_val)}};
+          {"min_val", finite_or_null(p.min_val)}, {"bucketed", p.bucketed}};
 }
 
 Progress progress_from_json(const json& j) {
@@ -240,6 +241,7 @@ Progress progress_from_json(const json& j) {
   p.sub_epoch = j.at("sub_epoch").get<int>();
   p.stop_count = j.at("stop_count").get<int>();
   p.min_val = num_or_inf(j.at("min_val"));
+  p.bucketed = j.value("bucketed", false);  // absent in checkpoints from before the bucketed epochs
   return p;
 }
 
@@ -428,6 +430,8 @@ class Runner {
     return best;
   }
   virtual void start(Progress&) {}
+  // No full batch of training data for epoch p.epoch (the caller has checked it is not the first).
+  virtual void out_of_data(Progress& p) { p.finished = true; }
   virtual std::string status(const Progress& p) const {
     return "epoch " + std::to_string(p.epoch + 1) + "/" + std::to_string(stage_config().epochs);
   }
@@ -698,13 +702,23 @@ class GeneratorRunner : public Runner {
   int max_length(const Progress& p) const { return p.schedule_len * kUnitLength; }
   void start(Progress& p) override {
     if (p.schedule_len == 0) p.schedule_len = ctx.config.schedule_start;
+    // A generator finished under a config with fewer bucketed epochs continues into the new ones.
+    if (p.finished && !p.bucketed) end_curriculum(p);
+    if (p.finished && p.bucketed && p.sub_epoch < ctx.config.bucket_epochs) p.finished = false;
+  }
+  void out_of_data(Progress& p) override {
+    if (p.bucketed)
+      p.finished = true;
+    else
+      end_curriculum(p);
   }
   int batches(const Progress& p) override {
-    const auto pool = items_at_least(ctx.train, max_length(p)).size();
+    const auto pool = p.bucketed ? ctx.train.items.size() : items_at_least(ctx.train, max_length(p)).size();
     return capped(static_cast<std::size_t>(plan_size(pool, stage_config().batch_size, true)),
                   stage_config().max_batches);
   }
   std::function<Batch(int)> maker(const Progress& p) override {
+    if (p.bucketed) return bucket_maker(ctx.train, 0, p.epoch, true);
     return item_maker(ctx, stage, ctx.train, items_at_least(ctx.train, max_length(p)), stage_config().batch_size,
                       CropKind::Generator, max_length(p), 0, p.epoch, true);
   }
@@ -725,14 +739,16 @@ class GeneratorRunner : public Runner {
   double validate(const Progress& p) override {
     modes(false);
     torch::NoGradGuard no_grad;
+    const int seed_epoch = p.bucketed ? kBucketValEpoch : p.epoch;
     at::Generator val_rng =
-        at::make_generator<at::CPUGeneratorImpl>(batch_seed(ctx.config, stage, kValStream, p.epoch, -2));
-    std::vector<int> pool = items_at_least(ctx.val, max_length(p));
+        at::make_generator<at::CPUGeneratorImpl>(batch_seed(ctx.config, stage, kValStream, seed_epoch, -2));
+    std::vector<int> pool = p.bucketed ? all_items(ctx.val) : items_at_least(ctx.val, max_length(p));
     const int count = capped(static_cast<std::size_t>(plan_size(pool.size(), stage_config().batch_size, false)),
                              stage_config().val_batches);
     return mean_over(count,
-                     item_maker(ctx, stage, ctx.val, pool, stage_config().batch_size, CropKind::Generator,
-                                max_length(p), kValStream, p.epoch, false),
+                     p.bucketed ? bucket_maker(ctx.val, kValStream, seed_epoch, false)
+                                : item_maker(ctx, stage, ctx.val, pool, stage_config().batch_size, CropKind::Generator,
+                                             max_length(p), kValStream, p.epoch, false),
                      [&](const Batch& b) {
                        return generator_forward(*gen, tensors_of(b), false, ctx.config.lambda_kld, val_rng)
                            .total.item<double>();
@@ -743,6 +759,12 @@ class GeneratorRunner : public Runner {
   bool end_epoch(Progress& p, double val) override {
     ++p.epoch;
     p.batch = 0;
+    if (p.bucketed) {
+      const bool best = val < p.min_val;
+      if (best) p.min_val = p.best_val = val;
+      if (++p.sub_epoch >= ctx.config.bucket_epochs) p.finished = true;
+      return best;
+    }
     bool best = false;
     bool advance = false;
     if (!std::isfinite(val)) {
@@ -765,12 +787,14 @@ class GeneratorRunner : public Runner {
       p.sub_epoch = 0;
       p.stop_count = 0;
       p.min_val = std::numeric_limits<double>::infinity();
-      if (p.schedule_len > ctx.config.schedule_end) p.finished = true;
+      if (p.schedule_len > ctx.config.schedule_end) end_curriculum(p);
     }
     if (best) p.best_val = val;
     return best;
   }
   std::string status(const Progress& p) const override {
+    if (p.bucketed)
+      return "every length, epoch " + std::to_string(p.sub_epoch + 1) + "/" + std::to_string(ctx.config.bucket_epochs);
     return "length " + std::to_string(p.schedule_len) + "/" + std::to_string(ctx.config.schedule_end) + " pass " +
            std::to_string(p.sub_epoch + 1);
   }
@@ -785,6 +809,33 @@ class GeneratorRunner : public Runner {
   }
 
   nets::T2MGenerator gen;
+
+ private:
+  // Validation of the bucketed epochs sees the same batches and noise each epoch, so their losses compare.
+  static constexpr int kBucketValEpoch = -1;
+
+  void end_curriculum(Progress& p) {
+    p.finished = ctx.config.bucket_epochs == 0;
+    if (p.finished) return;
+    p.bucketed = true;
+    p.sub_epoch = 0;
+    p.stop_count = 0;
+    p.min_val = std::numeric_limits<double>::infinity();
+  }
+  // Batches of train_data.h length_batches: each item cropped at its batch's length.
+  std::function<Batch(int)> bucket_maker(const DataSplit& split, std::uint64_t stream, int epoch, bool drop_last) {
+    auto plan = std::make_shared<std::vector<LengthBatch>>(
+        length_batches(split, stage_config().batch_size, ctx.config.schedule_end * kUnitLength,
+                       batch_seed(ctx.config, stage, stream, epoch, -1), drop_last));
+    const TrainConfig* cfg = &ctx.config;
+    const text::WordVectorizer* vec = ctx.vectorizer.get();
+    const Stage st = stage;
+    return [plan, &split, cfg, vec, st, stream, epoch](int b) {
+      const LengthBatch& batch = (*plan)[static_cast<std::size_t>(b)];
+      Rng rng(batch_seed(*cfg, st, stream, epoch, b));
+      return text_batch(split, batch.items, CropKind::Generator, batch.max_length, *vec, rng);
+    };
+  }
 };
 
 class EvaluatorRunner : public Runner {
@@ -949,10 +1000,10 @@ StageResult train_stage(Stage stage, const TrainOptions& options) {
       if (options.log)
         std::fprintf(options.log, "generator: fewer than %d training clips of >= %d frames; curriculum ends at %d codes\n",
                      runner->stage_config().batch_size, p.schedule_len * kUnitLength, p.schedule_len - 1);
-      p.finished = true;
+      runner->out_of_data(p);
       p.seconds = elapsed();
       save_all(*runner, *ctx, stage, "latest", p);
-      break;
+      continue;
     }
     std::unique_ptr<ProgressBar> bar;
     if (options.progress) bar = std::make_unique<ProgressBar>(count, "batches");
@@ -1001,7 +1052,7 @@ StageResult train_stage(Stage stage, const TrainOptions& options) {
         std::fprintf(options.log, "%s: no validation batch this epoch; using the training loss\n", stage_name(stage));
       val = train_loss;
     }
-    EpochRecord rec{p.epoch, stage == Stage::Generator ? p.schedule_len : 0, train_loss, val};
+    EpochRecord rec{p.epoch, stage == Stage::Generator && !p.bucketed ? p.schedule_len : 0, train_loss, val};
     p.epochs.push_back(rec);
     const std::string status = runner->status(p);
     p.loss_sum = 0;

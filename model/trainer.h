@@ -51,7 +51,7 @@ struct TrainOptions {
 
 struct EpochRecord {
   int epoch = 0;           // global (sub-)epoch counter
-  int schedule_len = 0;    // generator only
+  int schedule_len = 0;    // generator only (0: a bucketed epoch, every length)
   double train_loss = 0;   // mean over the epoch's batches
   double val_loss = 0;
 };

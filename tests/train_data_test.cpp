@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <map>
@@ -298,6 +299,88 @@ TEST(TrainData, BatchesAreSortedPaddedAndReproducible) {
   EXPECT_EQ(epoch_batches(10, 3, 9), plan);
   EXPECT_NE(epoch_batches(10, 3, 10), plan);
   fs::remove_all(dir);
+}
+
+// ---- length batches (the generator's bucketed epochs) ---------------------------------------
+
+namespace {
+
+DataSplit split_of_lengths(const std::vector<int>& lengths) {
+  DataSplit s;
+  for (int length : lengths) {
+    TextItem item;
+    item.length = length;
+    s.items.push_back(item);
+  }
+  return s;
+}
+
+}  // namespace
+
+TEST(TrainData, LengthBatchesRefuseBadArguments) {
+  const DataSplit s = split_of_lengths({40, 44, 48});
+  EXPECT_NE(error_of([&] { length_batches(s, 0, 196, 1); }).find("batch_size"), std::string::npos);
+  EXPECT_NE(error_of([&] { length_batches(s, 2, 3, 1); }).find("max_frames"), std::string::npos);
+  // Fewer items than a batch: no full batch, or one partial one.
+  EXPECT_TRUE(length_batches(s, 4, 196, 1).empty());
+  ASSERT_EQ(length_batches(s, 4, 196, 1, false).size(), 1u);
+  EXPECT_EQ(length_batches(s, 4, 196, 1, false)[0].max_length, 40);
+  EXPECT_TRUE(length_batches(DataSplit{}, 4, 196, 1, false).empty());
+}
+
+TEST(TrainData, LengthBatchesGroupSimilarLengthsAndCropAtTheShortest) {
+  // Short and long clips mixed, as in a dataset of runs (about 60 frames) and walks (about 150).
+  std::vector<int> lengths;
+  for (int i = 0; i < 97; ++i) lengths.push_back(i % 3 == 0 ? 41 + i % 23 : 120 + (i * 7) % 77);
+  const DataSplit s = split_of_lengths(lengths);
+  struct Case {
+    int batch_size, max_frames;
+    bool drop_last;
+  };
+  for (const Case c : {Case{8, 196, true}, Case{8, 196, false}, Case{5, 100, true}, Case{97, 196, true},
+                       Case{1, 196, true}}) {
+    const std::string label = "batch " + std::to_string(c.batch_size) + " max " + std::to_string(c.max_frames) +
+                              (c.drop_last ? " drop" : " keep");
+    const auto plan = length_batches(s, c.batch_size, c.max_frames, 7, c.drop_last);
+    const std::size_t full = lengths.size() / c.batch_size;
+    const bool partial = !c.drop_last && lengths.size() % c.batch_size != 0;
+    ASSERT_EQ(plan.size(), full + (partial ? 1 : 0)) << label;
+    std::multiset<int> seen;
+    std::vector<std::pair<int, int>> ranges;  // (shortest, longest) per batch
+    for (const LengthBatch& b : plan) {
+      ASSERT_FALSE(b.items.empty()) << label;
+      EXPECT_TRUE(b.items.size() == static_cast<std::size_t>(c.batch_size) || partial) << label;
+      int shortest = 1 << 30, longest = 0;
+      for (int i : b.items) {
+        seen.insert(i);
+        shortest = std::min(shortest, lengths[i]);
+        longest = std::max(longest, lengths[i]);
+      }
+      // ML: the shortest item floored to whole units, capped; every item is long enough for it.
+      EXPECT_EQ(b.max_length, std::min(shortest, c.max_frames) / 4 * 4) << label;
+      ranges.emplace_back(shortest, longest);
+    }
+    // Each item at most once; with drop_last only count % batch_size items sit out, else none.
+    EXPECT_EQ(seen.size(), plan.size() == full ? full * c.batch_size : lengths.size()) << label;
+    EXPECT_EQ(std::set<int>(seen.begin(), seen.end()).size(), seen.size()) << label;
+    // Sorted by length up to the jitter: of any two batches, one's longest item outlasts the other's
+    // shortest by less than the jitter.
+    for (std::size_t a = 0; a < ranges.size(); ++a)
+      for (std::size_t b = a + 1; b < ranges.size(); ++b)
+        EXPECT_LT(std::min(ranges[a].second - ranges[b].first, ranges[b].second - ranges[a].first), kLengthJitter)
+            << label;
+  }
+  // Short clips make short batches of their own (a curriculum at 30 codes would leave them out).
+  const auto plan = length_batches(s, 8, 196, 7);
+  EXPECT_TRUE(std::any_of(plan.begin(), plan.end(), [](const LengthBatch& b) { return b.max_length <= 48; }));
+  // Seeded: the same seed, the same plan; another seed, another order and other batches.
+  auto items_of = [](const std::vector<LengthBatch>& p) {
+    std::vector<std::vector<int>> out;
+    for (const LengthBatch& b : p) out.push_back(b.items);
+    return out;
+  };
+  EXPECT_EQ(items_of(length_batches(s, 8, 196, 7)), items_of(plan));
+  EXPECT_NE(items_of(length_batches(s, 8, 196, 8)), items_of(plan));
 }
 
 TEST(TrainData, BatchQueueKeepsOrderAndRethrows) {

@@ -96,6 +96,7 @@ TEST(TrainConfig, RefusesUnknownKeysAndWrongTypes) {
       {"{\"length\": {\"batch_size\": 0}}", "length.batch_size"},
       {"{\"generator\": {\"schedule_start\": 30, \"schedule_end\": 20}}", "schedule_start"},
       {"{\"autoencoder\": {\"window\": 10}}", "autoencoder.window"},
+      {"{\"generator\": {\"bucket_epochs\": -1}}", "generator.bucket_epochs"},
       {"{nope", "not valid JSON"},
   };
   for (const auto& c : cases) {
@@ -260,6 +261,64 @@ TEST(Trainer, ResumeContinuesWithTheSameLosses) {
       // Resuming a finished stage does nothing.
       EXPECT_TRUE(train_stage(s, part).step_losses.empty());
     }
+  }
+}
+
+// ---- the bucketed epochs after the curriculum ----------------------------------------------
+
+TEST(Trainer, BucketedEpochsFollowTheCurriculumAndResume) {
+  Fixture f("bucketed", 32);
+  TrainConfig curriculum_only = tiny_config();
+  TrainConfig c = curriculum_only;
+  c.bucket_epochs = 2;
+  const TrainOptions full = f.options("full", c);
+  train_stage(Stage::Autoencoder, full);
+  const StageResult all = train_stage(Stage::Generator, full);
+  ASSERT_TRUE(all.finished);
+  ASSERT_GT(all.epochs.size(), 2u);
+  const std::size_t curriculum_epochs = all.epochs.size() - 2;
+  for (std::size_t e = 0; e < all.epochs.size(); ++e) {
+    if (e < curriculum_epochs)
+      EXPECT_GE(all.epochs[e].schedule_len, c.schedule_start) << e;
+    else
+      EXPECT_EQ(all.epochs[e].schedule_len, 0) << e;  // every length
+    EXPECT_TRUE(std::isfinite(all.epochs[e].val_loss)) << e;
+  }
+
+  auto with_autoencoder = [&](const std::string& out, const TrainConfig& config) {
+    TrainOptions o = f.options(out, config);
+    fs::create_directories(o.out);
+    fs::copy(full.out / "autoencoder", o.out / "autoencoder", fs::copy_options::recursive);
+    return o;
+  };
+  auto expect_joined = [&](const StageResult& first, const StageResult& rest, const std::string& label) {
+    std::vector<double> joined = first.step_losses;
+    joined.insert(joined.end(), rest.step_losses.begin(), rest.step_losses.end());
+    ASSERT_EQ(joined.size(), all.step_losses.size()) << label;
+    for (std::size_t i = 0; i < joined.size(); ++i) EXPECT_DOUBLE_EQ(joined[i], all.step_losses[i]) << label << i;
+    ASSERT_EQ(rest.epochs.size(), all.epochs.size()) << label;
+  };
+  // A generator finished under a config without bucketed epochs continues into them on --resume,
+  // as if it had run them in one go.
+  {
+    TrainOptions o = with_autoencoder("continued", curriculum_only);
+    const StageResult first = train_stage(Stage::Generator, o);
+    ASSERT_TRUE(first.finished);
+    ASSERT_EQ(first.epochs.size(), curriculum_epochs);
+    o.config = c;
+    o.resume = true;
+    expect_joined(first, train_stage(Stage::Generator, o), "continued");
+    EXPECT_TRUE(train_stage(Stage::Generator, o).step_losses.empty());  // finished: nothing more
+  }
+  // Interrupted inside the bucketed epochs.
+  {
+    TrainOptions o = with_autoencoder("interrupted", c);
+    o.stop_after_steps = static_cast<std::int64_t>(all.step_losses.size()) - 3;
+    const StageResult first = train_stage(Stage::Generator, o);
+    ASSERT_FALSE(first.finished);
+    o.stop_after_steps = -1;
+    o.resume = true;
+    expect_joined(first, train_stage(Stage::Generator, o), "interrupted");
   }
 }
 
