@@ -4,7 +4,10 @@
 #include <ATen/Parallel.h>
 #include <dlfcn.h>
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
+#include <vector>
 
 #include "model/batched_gemv.h"
 #include "skeleton/error.h"
@@ -350,6 +353,59 @@ torch::Tensor norm_leaky(const torch::Tensor& x, const nn::LayerNormImpl& ln) {
       torch::layer_norm(x, ln.options.normalized_shape(), ln.weight, ln.bias, ln.options.eps()), kLeakySlope);
 }
 
+// The attention of one step, sample by sample: scaled dot products of the query with each word's
+// key, a softmax over the words (no padding mask, official) and the weighted sum of the values.
+// A handful of words: plain loops, not a BLAS call a step (whose idle threads then spin). Each
+// sample's sums run in one fixed order, in double.
+class WordAttention {
+ public:
+  // keys, values: (1 or batch, words, dim) float32, contiguous; one text row serves every sample.
+  WordAttention(torch::Tensor keys, torch::Tensor values)
+      : keys_(keys.contiguous()), values_(values.contiguous()), words_(keys_.size(1)), dim_(keys_.size(2)),
+        scale_(1.0 / std::sqrt(static_cast<double>(dim_))), logits_(static_cast<std::size_t>(words_)) {}
+
+  std::int64_t words() const { return words_; }
+
+  // att_vec (dim) and weights[t * weight_stride] for sample s of the query (dim).
+  void run(std::int64_t s, const float* query, float* att_vec, float* weights, std::int64_t weight_stride) {
+    const std::int64_t row = keys_.size(0) == 1 ? 0 : s;
+    const float* keys = keys_.data_ptr<float>() + row * words_ * dim_;
+    const float* values = values_.data_ptr<float>() + row * words_ * dim_;
+    double peak = -std::numeric_limits<double>::infinity();
+    for (std::int64_t t = 0; t < words_; ++t) {
+      logits_[t] = dot(keys + t * dim_, query) * scale_;
+      peak = std::max(peak, logits_[t]);
+    }
+    double total = 0.0;
+    for (double& l : logits_) total += (l = std::exp(l - peak));
+    acc_.assign(static_cast<std::size_t>(dim_), 0.0);
+    for (std::int64_t t = 0; t < words_; ++t) {
+      const double w = logits_[t] / total;
+      weights[t * weight_stride] = static_cast<float>(w);
+      const float* v = values + t * dim_;
+      for (std::int64_t k = 0; k < dim_; ++k) acc_[k] += w * v[k];
+    }
+    for (std::int64_t k = 0; k < dim_; ++k) att_vec[k] = static_cast<float>(acc_[k]);
+  }
+
+ private:
+  // Four partial sums (column k into k % 4), then added pairwise: a fixed order, four times the
+  // throughput of one chain of dependent additions.
+  double dot(const float* a, const float* b) const {
+    double part[4] = {0.0, 0.0, 0.0, 0.0};
+    std::int64_t k = 0;
+    for (; k + 4 <= dim_; k += 4)
+      for (int l = 0; l < 4; ++l) part[l] += static_cast<double>(a[k + l]) * b[k + l];
+    for (; k < dim_; ++k) part[0] += static_cast<double>(a[k]) * b[k];
+    return (part[0] + part[1]) + (part[2] + part[3]);
+  }
+
+  torch::Tensor keys_, values_;
+  std::int64_t words_, dim_;
+  double scale_;
+  std::vector<double> logits_, acc_;
+};
+
 torch::Tensor rows_for(const torch::Tensor& t, std::int64_t batch) {
   return t.size(0) == batch ? t.contiguous() : t.expand({batch, -1}).contiguous();
 }
@@ -397,11 +453,8 @@ Generation T2MGeneratorImpl::generate(const torch::Tensor& word_embs, const torc
   Generation out;
   out.mov_in0 = rows_for(initial_code(1), batch);
   auto [word_hids, sentence] = text_enc(word_embs.to(torch::kFloat32), pos_ohot.to(torch::kFloat32), cap_lens);
-  auto [key_set, values] = att_layer->project_keys(word_hids);
-  if (key_set.size(0) != batch) {
-    key_set = key_set.expand({batch, -1, -1});
-    values = values.expand({batch, -1, -1});
-  }
+  const auto [key_set, values] = att_layer->project_keys(word_hids);
+  WordAttention attention(key_set, values);
   std::vector<torch::Tensor> h_pri = seq_pri->get_init_hidden(sentence), h_dec = seq_dec->get_init_hidden(sentence);
   for (auto& h : h_pri) h = rows_for(h, batch);
   for (auto& h : h_dec) h = rows_for(h, batch);
@@ -409,7 +462,6 @@ Generation T2MGeneratorImpl::generate(const torch::Tensor& word_embs, const torc
   const torch::Tensor& pe_dec = seq_dec->positional_encoder->pe;
   if (codes_left.max().item<std::int64_t>() >= std::min(pe_pri.size(0), pe_dec.size(0)))
     fail("", "PositionalEncoding", "position outside the table of " + std::to_string(pe_pri.size(0)) + " rows");
-  const double att_scale = std::sqrt(static_cast<double>(att_layer->value_dim));
   const auto& ln_pri = *seq_pri->emb[1]->as<nn::LayerNorm>();
   const auto& ln_dec = *seq_dec->emb[1]->as<nn::LayerNorm>();
   const auto& ln_out = *seq_dec->output[1]->as<nn::LayerNorm>();
@@ -432,7 +484,7 @@ Generation T2MGeneratorImpl::generate(const torch::Tensor& word_embs, const torc
     dec_gh.push_back(buffer(w.dec_hh[l]));
   }
   out.codes = torch::empty({batch, steps, lat}, f32);
-  out.att_weights = torch::empty({batch, key_set.size(1), steps}, f32);
+  out.att_weights = torch::empty({batch, attention.words(), steps}, f32);
   out.mus_pri = torch::empty({steps * batch, dz}, f32);
   out.logvars_pri = torch::empty({steps * batch, dz}, f32);
 
@@ -445,10 +497,9 @@ Generation T2MGeneratorImpl::generate(const torch::Tensor& word_embs, const torc
 
   for (std::int64_t i = 0; i < steps; ++i) {
     linears.run(recurrent.data(), recurrent.size());
-    const torch::Tensor logits = torch::matmul(key_set, query.unsqueeze(-1)) / att_scale;
-    const torch::Tensor weights = torch::softmax(logits, 1);  // over words; no padding mask (official)
-    in_att.copy_((values * weights).sum(1));
-    out.att_weights.select(2, i).copy_(weights.squeeze(-1));
+    for (std::int64_t s = 0; s < batch; ++s)
+      attention.run(s, query.data_ptr<float>() + s * att, in_att.data_ptr<float>() + s * in.stride(0),
+                    out.att_weights.data_ptr<float>() + s * attention.words() * steps + i, steps);
     const torch::Tensor tta = torch::clamp_min(codes_left - i, 0);
 
     // Prior: every layer reads the same x (official).
