@@ -245,7 +245,7 @@ StepWeights step_weights(T2MGeneratorImpl& g, StepPrecision precision) {
 struct LinearCall {
   const StepLinear* layer;
   const torch::Tensor* x;  // (B, K) float32, each row contiguous (any row stride)
-  torch::Tensor* y;        // (B, N) float32, contiguous, preallocated
+  torch::Tensor* y;        // (B, N) float32, preallocated, each row contiguous (any row stride)
 };
 
 // Runs a group of independent linear layers. The weights are cut into blocks of rows, all blocks
@@ -275,7 +275,7 @@ class StepLinears {
       job.x = call->x->data_ptr<float>();
       job.x_stride = call->x->stride(0);
       job.y = call->y->data_ptr<float>();
-      job.y_stride = call->y->size(1);
+      job.y_stride = call->y->stride(0);
       if (precision_ == StepPrecision::kInt8) {
         const std::size_t i = static_cast<std::size_t>(call - calls);
         job.xq = {rounded_.data() + rounded_at_[i], scales_.data() + i * scale_stride_};
@@ -336,21 +336,71 @@ class StepLinears {
   std::size_t scale_stride_ = 0;
 };
 
-// at::gru_cell's arithmetic (ATen's GRUCell, op for op) on gates computed outside:
-// gi = W_ih x + b_ih, gh = W_hh h + b_hh (gh is overwritten).
-torch::Tensor gru_update(const torch::Tensor& h, const torch::Tensor& gi, torch::Tensor& gh) {
-  const auto ic = gi.unsafe_chunk(3, 1);
-  const auto hc = gh.unsafe_chunk(3, 1);
-  const auto reset_gate = hc[0].add_(ic[0]).sigmoid_();
-  const auto input_gate = hc[1].add_(ic[1]).sigmoid_();
-  const auto new_gate = ic[2].add(hc[2].mul_(reset_gate)).tanh_();
-  return (h - new_gate).mul_(input_gate).add_(new_gate);
+// Row s of a (B, width) float32 tensor whose rows are contiguous.
+float* row(const torch::Tensor& t, std::int64_t s) { return t.data_ptr<float>() + s * t.stride(0); }
+
+float sigmoid(float x) { return 1.0f / (1.0f + std::exp(-x)); }
+// tanh through one expf: glibc's tanhf (via expm1f) cost more than all the rest of a step's
+// elementwise work. Absolute error about 1e-7 (the rounding of 2 / (1 + e) next to 1).
+float tanh_by_exp(float x) { return 2.0f / (1.0f + std::exp(-2.0f * x)) - 1.0f; }
+
+// at::gru_cell's arithmetic (ATen's GRUCell, op for op) on one sample's gates computed outside:
+// gi = W_ih x + b_ih, gh = W_hh h + b_hh (3 * hidden each); h (hidden) is updated in place.
+void gru_update(const float* gi, const float* gh, std::int64_t hidden, float* h) {
+  const std::int64_t n = hidden;
+  for (std::int64_t j = 0; j < n; ++j) {
+    const float reset = sigmoid(gh[j] + gi[j]);
+    const float input = sigmoid(gh[n + j] + gi[n + j]);
+    const float fresh = tanh_by_exp(gi[2 * n + j] + gh[2 * n + j] * reset);
+    h[j] = (h[j] - fresh) * input + fresh;
+  }
 }
 
-// LayerNorm then LeakyReLU, as the emb / output Sequentials apply them.
-torch::Tensor norm_leaky(const torch::Tensor& x, const nn::LayerNormImpl& ln) {
-  return torch::leaky_relu(
-      torch::layer_norm(x, ln.options.normalized_shape(), ln.weight, ln.bias, ln.options.eps()), kLeakySlope);
+// A LayerNorm's affine parameters and eps, read as plain rows.
+struct RowNorm {
+  const float* gamma;
+  const float* beta;
+  double eps;
+};
+RowNorm row_norm(const nn::LayerNormImpl& ln) {
+  return {ln.weight.data_ptr<float>(), ln.bias.data_ptr<float>(), ln.options.eps()};
+}
+
+// LayerNorm then LeakyReLU of one sample's row, as the emb / output Sequentials apply them, then
+// the positional row pe if given (the official emb(x) + pe[tta]). Torch's arithmetic: biased
+// variance, eps inside the root, y = (x * rstd - mean * rstd) * gamma + beta. Sum and sum of
+// squares in double (no cancellation to fear at float inputs), four lanes in one fixed order so
+// the compiler can vectorise them.
+void norm_leaky(const float* x, std::int64_t n, const RowNorm& ln, const float* pe, float* y) {
+  double sum[4] = {0.0, 0.0, 0.0, 0.0}, squares[4] = {0.0, 0.0, 0.0, 0.0};
+  std::int64_t k = 0;
+  for (; k + 4 <= n; k += 4)
+    for (int l = 0; l < 4; ++l) {
+      const double v = x[k + l];
+      sum[l] += v;
+      squares[l] += v * v;
+    }
+  for (; k < n; ++k) {
+    sum[0] += x[k];
+    squares[0] += static_cast<double>(x[k]) * x[k];
+  }
+  const double count = static_cast<double>(n);
+  const double mean = ((sum[0] + sum[1]) + (sum[2] + sum[3])) / count;
+  const double variance = ((squares[0] + squares[1]) + (squares[2] + squares[3])) / count - mean * mean;
+  const double rstd = 1.0 / std::sqrt(std::max(variance, 0.0) + ln.eps);
+  const float scale = static_cast<float>(rstd), shift = static_cast<float>(-mean * rstd);
+  const float slope = static_cast<float>(kLeakySlope);
+  for (k = 0; k < n; ++k) {
+    const float v = (x[k] * scale + shift) * ln.gamma[k] + ln.beta[k];
+    y[k] = v > 0.0f ? v : v * slope;
+  }
+  if (pe != nullptr)
+    for (k = 0; k < n; ++k) y[k] += pe[k];
+}
+
+// z = eps * exp(logvar / 2) + mu for one sample (the reparameterisation of TextDecoder::forward).
+void reparameterise(const float* eps, const float* mu, const float* logvar, std::int64_t n, float* z) {
+  for (std::int64_t j = 0; j < n; ++j) z[j] = eps[j] * std::exp(logvar[j] * 0.5f) + mu[j];
 }
 
 // The attention of one step, sample by sample: scaled dot products of the query with each word's
@@ -438,8 +488,10 @@ Generation T2MGeneratorImpl::generate(const torch::Tensor& word_embs, const torc
   const auto batch = m_lens.size(0);
   if (!word_embs.defined() || word_embs.dim() != 3 || (word_embs.size(0) != batch && word_embs.size(0) != 1))
     fail("", "generate", "the text tensors must have one row per sample, or one row for all");
-  const torch::Tensor codes_left = torch::div(m_lens.to(torch::kCPU, torch::kInt64), config.unit_length, "floor");
-  if (steps < 0) steps = codes_left.max().item<std::int64_t>();
+  const torch::Tensor codes_left =
+      torch::div(m_lens.to(torch::kCPU, torch::kInt64), config.unit_length, "floor").contiguous();
+  const std::int64_t most_codes = codes_left.max().item<std::int64_t>();
+  if (steps < 0) steps = most_codes;
   if (steps < 1) fail("", "generate", "no step to run (m_lens below one unit)");
 
   const bool reduced = precision_ != StepPrecision::kFp32;
@@ -458,13 +510,13 @@ Generation T2MGeneratorImpl::generate(const torch::Tensor& word_embs, const torc
   std::vector<torch::Tensor> h_pri = seq_pri->get_init_hidden(sentence), h_dec = seq_dec->get_init_hidden(sentence);
   for (auto& h : h_pri) h = rows_for(h, batch);
   for (auto& h : h_dec) h = rows_for(h, batch);
-  const torch::Tensor& pe_pri = seq_pri->positional_encoder->pe;
-  const torch::Tensor& pe_dec = seq_dec->positional_encoder->pe;
-  if (codes_left.max().item<std::int64_t>() >= std::min(pe_pri.size(0), pe_dec.size(0)))
+  const torch::Tensor pe_pri = seq_pri->positional_encoder->pe.contiguous();
+  const torch::Tensor pe_dec = seq_dec->positional_encoder->pe.contiguous();
+  if (most_codes >= std::min(pe_pri.size(0), pe_dec.size(0)))
     fail("", "PositionalEncoding", "position outside the table of " + std::to_string(pe_pri.size(0)) + " rows");
-  const auto& ln_pri = *seq_pri->emb[1]->as<nn::LayerNorm>();
-  const auto& ln_dec = *seq_dec->emb[1]->as<nn::LayerNorm>();
-  const auto& ln_out = *seq_dec->output[1]->as<nn::LayerNorm>();
+  const RowNorm ln_pri = row_norm(*seq_pri->emb[1]->as<nn::LayerNorm>());
+  const RowNorm ln_dec = row_norm(*seq_dec->emb[1]->as<nn::LayerNorm>());
+  const RowNorm ln_out = row_norm(*seq_dec->output[1]->as<nn::LayerNorm>());
 
   // Buffers reused by every step. `in` = [mov_in | att_vec | z]: the prior reads its first two parts,
   // the generator all three (the official torch.cat inputs, without the copies).
@@ -475,8 +527,8 @@ Generation T2MGeneratorImpl::generate(const torch::Tensor& word_embs, const torc
   torch::Tensor in_mov = in.narrow(1, 0, lat), in_att = in.narrow(1, lat, att), in_z = in.narrow(1, lat + att, dz);
   in_mov.copy_(out.mov_in0);
   auto buffer = [&](const StepLinear& l) { return torch::empty({batch, l.view().rows}, f32); };
-  torch::Tensor query = buffer(w.att_q), pri_e = buffer(w.pri_emb), mu = buffer(w.pri_mu), logvar = buffer(w.pri_logvar);
-  torch::Tensor dec_e = buffer(w.dec_emb), dec_o0 = buffer(w.dec_out0), code = buffer(w.dec_out3);
+  torch::Tensor query = buffer(w.att_q), pri_e = buffer(w.pri_emb), pri_x = buffer(w.pri_emb);
+  torch::Tensor dec_e = buffer(w.dec_emb), dec_x = buffer(w.dec_emb), dec_o0 = buffer(w.dec_out0), o = buffer(w.dec_out0);
   torch::Tensor pri_gi = buffer(w.pri_ih[0]), dec_gi = buffer(w.dec_ih[0]);
   std::vector<torch::Tensor> pri_gh, dec_gh;
   for (std::int64_t l = 0; l < config.n_layers; ++l) {
@@ -495,40 +547,45 @@ Generation T2MGeneratorImpl::generate(const torch::Tensor& word_embs, const torc
     recurrent.push_back({&w.dec_hh[l], &h_dec[l], &dec_gh[l]});
   }
 
+  // Per sample: the positional row of step i, tta = m_len / unit_length - i held at 0 past the end.
+  const std::int64_t* left = codes_left.data_ptr<std::int64_t>();
+  auto pe_row = [&](const torch::Tensor& pe, std::int64_t s, std::int64_t i) {
+    return pe.data_ptr<float>() + std::max<std::int64_t>(left[s] - i, 0) * pe.size(1);
+  };
+  const std::int64_t hid_pri = h_pri[0].size(1), hid_dec = h_dec[0].size(1);
+
   for (std::int64_t i = 0; i < steps; ++i) {
     linears.run(recurrent.data(), recurrent.size());
     for (std::int64_t s = 0; s < batch; ++s)
-      attention.run(s, query.data_ptr<float>() + s * att, in_att.data_ptr<float>() + s * in.stride(0),
-                    out.att_weights.data_ptr<float>() + s * attention.words() * steps + i, steps);
-    const torch::Tensor tta = torch::clamp_min(codes_left - i, 0);
+      attention.run(s, row(query, s), row(in_att, s), row(out.att_weights, s) + i, steps);
 
     // Prior: every layer reads the same x (official).
     linears.run({{&w.pri_emb, &in_pri, &pri_e}});
-    const torch::Tensor x = norm_leaky(pri_e, ln_pri) + pe_pri.index_select(0, tta);
+    for (std::int64_t s = 0; s < batch; ++s) norm_leaky(row(pri_e, s), hid_pri, ln_pri, pe_row(pe_pri, s, i), row(pri_x, s));
     for (std::int64_t l = 0; l < config.n_layers; ++l) {
-      linears.run({{&w.pri_ih[l], &x, &pri_gi}});
-      h_pri[l] = gru_update(h_pri[l], pri_gi, pri_gh[l]);
+      linears.run({{&w.pri_ih[l], &pri_x, &pri_gi}});
+      for (std::int64_t s = 0; s < batch; ++s) gru_update(row(pri_gi, s), row(pri_gh[l], s), hid_pri, row(h_pri[l], s));
     }
+    // mu and logvar straight into this step's rows of the stacked outputs.
+    torch::Tensor mu = out.mus_pri.narrow(0, i * batch, batch), logvar = out.logvars_pri.narrow(0, i * batch, batch);
     linears.run({{&w.pri_mu, &h_pri.back(), &mu}, {&w.pri_logvar, &h_pri.back(), &logvar}});
-    const torch::Tensor eps = noise(i, {batch, dz});
+    const torch::Tensor eps = noise(i, {batch, dz}).to(torch::kFloat32).contiguous();
     if (eps.sizes() != mu.sizes()) fail("", "TextDecoder", "eps shape differs from mu");
-    in_z.copy_(eps.mul(logvar.mul(0.5).exp()).add(mu));
-    out.mus_pri.narrow(0, i * batch, batch).copy_(mu);
-    out.logvars_pri.narrow(0, i * batch, batch).copy_(logvar);
+    for (std::int64_t s = 0; s < batch; ++s) reparameterise(row(eps, s), row(mu, s), row(logvar, s), dz, row(in_z, s));
 
-    // Generator.
+    // Generator; its code goes straight into the next step's input.
     linears.run({{&w.dec_emb, &in, &dec_e}});
-    torch::Tensor h = norm_leaky(dec_e, ln_dec) + pe_dec.index_select(0, tta);
+    for (std::int64_t s = 0; s < batch; ++s) norm_leaky(row(dec_e, s), hid_dec, ln_dec, pe_row(pe_dec, s, i), row(dec_x, s));
+    const torch::Tensor* h = &dec_x;
     for (std::int64_t l = 0; l < config.n_layers; ++l) {
-      linears.run({{&w.dec_ih[l], &h, &dec_gi}});
-      h_dec[l] = gru_update(h_dec[l], dec_gi, dec_gh[l]);
-      h = h_dec[l];
+      linears.run({{&w.dec_ih[l], h, &dec_gi}});
+      for (std::int64_t s = 0; s < batch; ++s) gru_update(row(dec_gi, s), row(dec_gh[l], s), hid_dec, row(h_dec[l], s));
+      h = &h_dec[l];
     }
-    linears.run({{&w.dec_out0, &h, &dec_o0}});
-    const torch::Tensor o = norm_leaky(dec_o0, ln_out);
-    linears.run({{&w.dec_out3, &o, &code}});
-    out.codes.select(1, i).copy_(code);
-    in_mov.copy_(code);
+    linears.run({{&w.dec_out0, h, &dec_o0}});
+    for (std::int64_t s = 0; s < batch; ++s) norm_leaky(row(dec_o0, s), hid_dec, ln_out, nullptr, row(o, s));
+    linears.run({{&w.dec_out3, &o, &in_mov}});
+    for (std::int64_t s = 0; s < batch; ++s) std::copy(row(in_mov, s), row(in_mov, s) + lat, row(out.codes, s) + i * lat);
   }
   if (decode) out.motions = mov_dec(out.codes);
   return out;
