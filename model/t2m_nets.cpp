@@ -67,7 +67,9 @@ class SingleThreadedBlas {
 }  // namespace
 
 void set_num_threads(int threads) {
-  torch::set_num_threads(threads);
+  // torch::set_num_threads rebuilds libtorch's pthreadpool at every call, even for the same count,
+  // and the new workers spin for milliseconds on the cores the next sampling needs: only on a change.
+  if (torch::get_num_threads() != threads) torch::set_num_threads(threads);
   if (blas_set_threads()) blas_set_threads()(threads);
 }
 
