@@ -3,6 +3,7 @@
 #include <ATen/CPUGeneratorImpl.h>
 #include <ATen/Parallel.h>
 #include <dlfcn.h>
+#include <omp.h>
 
 #include <algorithm>
 #include <cmath>
@@ -243,77 +244,136 @@ StepWeights step_weights(T2MGeneratorImpl& g, StepPrecision precision) {
   return w;
 }
 
+// Rows of a (B, width) float32 matrix, row s at data + s * stride (each row contiguous).
+struct Rows {
+  float* data;
+  std::int64_t stride;
+  float* row(std::int64_t s) const { return data + s * stride; }
+};
+Rows rows(const torch::Tensor& t) { return {t.data_ptr<float>(), t.stride(0)}; }
+
 // y (B, N) = x (B, K) W^T + b.
 struct LinearCall {
   const StepLinear* layer;
-  const torch::Tensor* x;  // (B, K) float32, each row contiguous (any row stride)
-  torch::Tensor* y;        // (B, N) float32, preallocated, each row contiguous (any row stride)
+  Rows x, y;
 };
 
-// Runs a group of independent linear layers. The weights are cut into blocks of rows, all blocks
-// of the group shared out over the threads in one parallel region; each block reads its rows once
-// for the whole batch (model/batched_gemv.h). A row's result does not depend on the batch, the block
-// cut or the thread count. bf16 goes through torch (oneDNN) instead, and fp32 on a CPU without
-// AVX2 through BLAS gemv, one sample at a time.
+// Runs groups of independent linear layers for the step loop, called by every thread of the
+// step's OpenMP region with the same layers (the inputs may be each thread's own copy of the same
+// values). The weights are cut into blocks of rows, shared out over the threads (`omp for`, which
+// ends on a barrier); each block reads its rows once for the whole batch (model/batched_gemv.h). A
+// row's result does not depend on the batch, the block cut or the thread count. bf16 goes through
+// torch (oneDNN) instead, outside any region, and fp32 on a CPU without AVX2 through BLAS gemv,
+// one sample at a time.
 class StepLinears {
  public:
-  explicit StepLinears(StepPrecision precision)
+  StepLinears(StepPrecision precision, std::int64_t batch, int threads)
       : precision_(precision),
-        blas_(precision == StepPrecision::kFp32 && gemv::best_isa() == gemv::Isa::kPortable) {}
+        blas_(precision == StepPrecision::kFp32 && gemv::best_isa() == gemv::Isa::kPortable),
+        batch_(batch),
+        rounded_(static_cast<std::size_t>(threads)) {}
 
   void run(std::initializer_list<LinearCall> calls) { run(calls.begin(), calls.size()); }
   void run(const LinearCall* calls, std::size_t count) {
+    if (precision_ == StepPrecision::kBf16) return run_torch(calls, count);
+    round_inputs(calls, count);
+    std::int64_t total = 0;
+    for (std::size_t c = 0; c < count; ++c) total += blocks_of(calls[c].layer->view().rows, kRowBlock);
+#pragma omp for schedule(dynamic)
+    for (std::int64_t k = 0; k < total; ++k) {
+      std::size_t c = 0;
+      std::int64_t first = k;  // block k is block `first` of call c
+      for (; first >= blocks_of(calls[c].layer->view().rows, kRowBlock); ++c)
+        first -= blocks_of(calls[c].layer->view().rows, kRowBlock);
+      run_rows(calls[c], c, first * kRowBlock, std::min((first + 1) * kRowBlock, calls[c].layer->view().rows));
+    }
+  }
+
+  // Layers whose rows are consumed `width` at a time (the GRU's r, z, n gates; mu and logvar): the
+  // block [a, b) of the width is rows p * width + [a, b) of every call and part p, then `after(a, b)`
+  // on the same thread, so it reads only rows this thread wrote (no barrier between).
+  template <typename After>
+  void run_aligned(std::initializer_list<LinearCall> calls, std::int64_t width, After&& after) {
     if (precision_ == StepPrecision::kBf16) {
-      for (const LinearCall* c = calls; c != calls + count; ++c)
-        c->y->copy_(torch::linear(c->x->to(torch::kBFloat16), c->layer->weight16)).add_(c->layer->bias);
-      return;
+      run_torch(calls.begin(), calls.size());
+      return after(std::int64_t{0}, width);
     }
-    blocks_.clear();
-    if (precision_ == StepPrecision::kInt8) round_inputs(calls, count);
-    for (const LinearCall* call = calls; call != calls + count; ++call) {
-      gemv::Job job;
-      job.weights = call->layer->view();
-      job.batch = call->x->size(0);
-      job.x = call->x->data_ptr<float>();
-      job.x_stride = call->x->stride(0);
-      job.y = call->y->data_ptr<float>();
-      job.y_stride = call->y->stride(0);
-      if (precision_ == StepPrecision::kInt8) {
-        const std::size_t i = static_cast<std::size_t>(call - calls);
-        job.xq = {rounded_.data() + rounded_at_[i], scales_.data() + i * scale_stride_};
+    round_inputs(calls.begin(), calls.size());
+    const std::int64_t total = blocks_of(width, kAlignedBlock);
+#pragma omp for schedule(dynamic)
+    for (std::int64_t k = 0; k < total; ++k) {
+      const std::int64_t a = k * kAlignedBlock, b = std::min(a + kAlignedBlock, width);
+      std::size_t c = 0;
+      for (const LinearCall& call : calls) {
+        for (std::int64_t part = 0; part < call.layer->view().rows; part += width)
+          run_rows(call, c, part + a, part + b);
+        ++c;
       }
-      for (std::int64_t r = 0; r < job.weights.rows; r += kRowBlock) {
-        job.row_begin = r;
-        job.row_end = std::min(r + kRowBlock, job.weights.rows);
-        blocks_.push_back(job);
-      }
+      after(a, b);
     }
-    at::parallel_for(0, static_cast<std::int64_t>(blocks_.size()), 1, [&](std::int64_t begin, std::int64_t end) {
-      for (std::int64_t k = begin; k < end; ++k) blas_ ? run_blas(blocks_[k]) : blocks_[k].run();
-    });
   }
 
  private:
-  // 128 rows of a 1024-wide float32 layer are 512 KB: one share of work big enough to start a
-  // thread for, and the rows stay in a core's cache while each group of samples reads them.
+  // 128 rows of a 1024-wide float32 layer are 512 KB: one share of work big enough to hand to a
+  // thread, and the rows stay in a core's cache while each group of samples reads them.
   static constexpr std::int64_t kRowBlock = 128;
+  // Aligned blocks take these rows from each of several parts (3 gates: 96 rows).
+  static constexpr std::int64_t kAlignedBlock = 32;
 
-  // int8: each call's input rounded to int16 once, not once per block (gemv::quantize_input).
+  static std::int64_t blocks_of(std::int64_t rows, std::int64_t block) { return (rows + block - 1) / block; }
+
+  // This thread's int8 inputs: call c's samples rounded at q[at[c]], scales at scale[c * batch].
+  struct Rounded {
+    std::vector<std::int16_t> q;
+    std::vector<std::size_t> at;
+    std::vector<float> scale;
+  };
+
+  // int8: each thread rounds the group's inputs itself (a few microseconds) rather than waiting at
+  // a barrier for one copy; every thread gets the same values (gemv::quantize_input).
   void round_inputs(const LinearCall* calls, std::size_t count) {
-    rounded_at_.resize(count);
-    std::size_t total = 0, batch = 0;
-    for (std::size_t i = 0; i < count; ++i) {
-      rounded_at_[i] = total;
-      total += static_cast<std::size_t>(calls[i].x->size(0) * calls[i].x->size(1));
-      batch = std::max(batch, static_cast<std::size_t>(calls[i].x->size(0)));
+    if (precision_ != StepPrecision::kInt8) return;
+    Rounded& r = rounded_[static_cast<std::size_t>(omp_get_thread_num())];
+    const auto batch = static_cast<std::size_t>(batch_);
+    r.at.resize(count);
+    std::size_t total = 0;
+    for (std::size_t c = 0; c < count; ++c) {
+      r.at[c] = total;
+      total += batch * static_cast<std::size_t>(calls[c].layer->view().cols);
     }
-    rounded_.resize(total);
-    scale_stride_ = batch;
-    scales_.resize(count * batch);
-    for (std::size_t i = 0; i < count; ++i) {
-      const torch::Tensor& x = *calls[i].x;
-      gemv::quantize_input(x.data_ptr<float>(), x.stride(0), x.size(0), x.size(1), rounded_.data() + rounded_at_[i],
-                           scales_.data() + i * batch);
+    r.q.resize(total);
+    r.scale.resize(count * batch);
+    for (std::size_t c = 0; c < count; ++c)
+      gemv::quantize_input(calls[c].x.data, calls[c].x.stride, batch_, calls[c].layer->view().cols,
+                           r.q.data() + r.at[c], r.scale.data() + c * batch);
+  }
+
+  // Rows [begin, end) of call c (the c-th of its group, for its rounded input).
+  void run_rows(const LinearCall& call, std::size_t c, std::int64_t begin, std::int64_t end) {
+    gemv::Job job;
+    job.weights = call.layer->view();
+    job.row_begin = begin;
+    job.row_end = end;
+    job.batch = batch_;
+    job.x = call.x.data;
+    job.x_stride = call.x.stride;
+    job.y = call.y.data;
+    job.y_stride = call.y.stride;
+    if (precision_ == StepPrecision::kInt8) {
+      const Rounded& r = rounded_[static_cast<std::size_t>(omp_get_thread_num())];
+      job.xq = {r.q.data() + r.at[c], r.scale.data() + c * static_cast<std::size_t>(batch_)};
+    }
+    blas_ ? run_blas(job) : job.run();
+  }
+
+  void run_torch(const LinearCall* calls, std::size_t count) const {
+    const auto f32 = torch::TensorOptions().dtype(torch::kFloat32);
+    for (const LinearCall* c = calls; c != calls + count; ++c) {
+      const StepLinear& l = *c->layer;
+      const torch::Tensor x = torch::from_blob(c->x.data, {batch_, l.weight16.size(1)}, {c->x.stride, 1}, f32);
+      torch::from_blob(c->y.data, {batch_, l.weight16.size(0)}, {c->y.stride, 1}, f32)
+          .copy_(torch::linear(x.to(torch::kBFloat16), l.weight16))
+          .add_(l.bias);
     }
   }
 
@@ -331,26 +391,21 @@ class StepLinears {
 
   StepPrecision precision_;
   bool blas_;
-  std::vector<gemv::Job> blocks_;
-  std::vector<std::int16_t> rounded_;  // int8: the calls' inputs rounded, call i at rounded_at_[i]
-  std::vector<std::size_t> rounded_at_;
-  std::vector<float> scales_;          // call i's samples at i * scale_stride_ (the largest batch)
-  std::size_t scale_stride_ = 0;
+  std::int64_t batch_;
+  std::vector<Rounded> rounded_;  // per thread of the region
 };
-
-// Row s of a (B, width) float32 tensor whose rows are contiguous.
-float* row(const torch::Tensor& t, std::int64_t s) { return t.data_ptr<float>() + s * t.stride(0); }
 
 float sigmoid(float x) { return 1.0f / (1.0f + std::exp(-x)); }
 // tanh through one expf: glibc's tanhf (via expm1f) cost more than all the rest of a step's
 // elementwise work. Absolute error about 1e-7 (the rounding of 2 / (1 + e) next to 1).
 float tanh_by_exp(float x) { return 2.0f / (1.0f + std::exp(-2.0f * x)) - 1.0f; }
 
-// at::gru_cell's arithmetic (ATen's GRUCell, op for op) on one sample's gates computed outside:
-// gi = W_ih x + b_ih, gh = W_hh h + b_hh (3 * hidden each); h (hidden) is updated in place.
-void gru_update(const float* gi, const float* gh, std::int64_t hidden, float* h) {
+// at::gru_cell's arithmetic (ATen's GRUCell, op for op but for tanh) on one sample's gates computed outside:
+// gi = W_ih x + b_ih, gh = W_hh h + b_hh (3 * hidden each); h[begin, end) is updated in place.
+void gru_update(const float* gi, const float* gh, std::int64_t hidden, std::int64_t begin, std::int64_t end,
+                float* h) {
   const std::int64_t n = hidden;
-  for (std::int64_t j = 0; j < n; ++j) {
+  for (std::int64_t j = begin; j < end; ++j) {
     const float reset = sigmoid(gh[j] + gi[j]);
     const float input = sigmoid(gh[n + j] + gi[n + j]);
     const float fresh = tanh_by_exp(gi[2 * n + j] + gh[2 * n + j] * reset);
@@ -408,13 +463,13 @@ void reparameterise(const float* eps, const float* mu, const float* logvar, std:
 // The attention of one step, sample by sample: scaled dot products of the query with each word's
 // key, a softmax over the words (no padding mask, official) and the weighted sum of the values.
 // A handful of words: plain loops, not a BLAS call a step (whose idle threads then spin). Each
-// sample's sums run in one fixed order, in double.
+// sample's sums run in one fixed order, in double. Threads of a region may run samples at once.
 class WordAttention {
  public:
   // keys, values: (1 or batch, words, dim) float32, contiguous; one text row serves every sample.
-  WordAttention(torch::Tensor keys, torch::Tensor values)
+  WordAttention(torch::Tensor keys, torch::Tensor values, int threads)
       : keys_(keys.contiguous()), values_(values.contiguous()), words_(keys_.size(1)), dim_(keys_.size(2)),
-        scale_(1.0 / std::sqrt(static_cast<double>(dim_))), logits_(static_cast<std::size_t>(words_)) {}
+        scale_(1.0 / std::sqrt(static_cast<double>(dim_))), scratch_(static_cast<std::size_t>(threads)) {}
 
   std::int64_t words() const { return words_; }
 
@@ -423,21 +478,23 @@ class WordAttention {
     const std::int64_t row = keys_.size(0) == 1 ? 0 : s;
     const float* keys = keys_.data_ptr<float>() + row * words_ * dim_;
     const float* values = values_.data_ptr<float>() + row * words_ * dim_;
+    Scratch& mine = scratch_[static_cast<std::size_t>(omp_get_thread_num())];
+    mine.logits.resize(static_cast<std::size_t>(words_));
     double peak = -std::numeric_limits<double>::infinity();
     for (std::int64_t t = 0; t < words_; ++t) {
-      logits_[t] = dot(keys + t * dim_, query) * scale_;
-      peak = std::max(peak, logits_[t]);
+      mine.logits[t] = dot(keys + t * dim_, query) * scale_;
+      peak = std::max(peak, mine.logits[t]);
     }
     double total = 0.0;
-    for (double& l : logits_) total += (l = std::exp(l - peak));
-    acc_.assign(static_cast<std::size_t>(dim_), 0.0);
+    for (double& l : mine.logits) total += (l = std::exp(l - peak));
+    mine.sums.assign(static_cast<std::size_t>(dim_), 0.0);
     for (std::int64_t t = 0; t < words_; ++t) {
-      const double w = logits_[t] / total;
+      const double w = mine.logits[t] / total;
       weights[t * weight_stride] = static_cast<float>(w);
       const float* v = values + t * dim_;
-      for (std::int64_t k = 0; k < dim_; ++k) acc_[k] += w * v[k];
+      for (std::int64_t k = 0; k < dim_; ++k) mine.sums[k] += w * v[k];
     }
-    for (std::int64_t k = 0; k < dim_; ++k) att_vec[k] = static_cast<float>(acc_[k]);
+    for (std::int64_t k = 0; k < dim_; ++k) att_vec[k] = static_cast<float>(mine.sums[k]);
   }
 
  private:
@@ -452,10 +509,14 @@ class WordAttention {
     return (part[0] + part[1]) + (part[2] + part[3]);
   }
 
+  struct Scratch {
+    std::vector<double> logits, sums;
+  };
+
   torch::Tensor keys_, values_;
   std::int64_t words_, dim_;
   double scale_;
-  std::vector<double> logits_, acc_;
+  std::vector<Scratch> scratch_;  // per thread of the region
 };
 
 torch::Tensor rows_for(const torch::Tensor& t, std::int64_t batch) {
@@ -500,7 +561,8 @@ Generation T2MGeneratorImpl::generate(const torch::Tensor& word_embs, const torc
   const StepWeights fp32_weights = reduced ? StepWeights{} : step_weights(*this, StepPrecision::kFp32);
   const StepWeights& w = reduced ? *reduced_ : fp32_weights;
   const SingleThreadedBlas one_thread_blas;
-  StepLinears linears(precision_);
+  const int threads = at::get_num_threads();
+  StepLinears linears(precision_, batch, threads);
 
   // What does not change over the steps: c0, the words' encoding and their attention keys and
   // values, the initial states (computed for one text row, shared by the samples).
@@ -508,7 +570,7 @@ Generation T2MGeneratorImpl::generate(const torch::Tensor& word_embs, const torc
   out.mov_in0 = rows_for(initial_code(1), batch);
   auto [word_hids, sentence] = text_enc(word_embs.to(torch::kFloat32), pos_ohot.to(torch::kFloat32), cap_lens);
   const auto [key_set, values] = att_layer->project_keys(word_hids);
-  WordAttention attention(key_set, values);
+  WordAttention attention(key_set, values, threads);
   std::vector<torch::Tensor> h_pri = seq_pri->get_init_hidden(sentence), h_dec = seq_dec->get_init_hidden(sentence);
   for (auto& h : h_pri) h = rows_for(h, batch);
   for (auto& h : h_dec) h = rows_for(h, batch);
@@ -524,70 +586,106 @@ Generation T2MGeneratorImpl::generate(const torch::Tensor& word_embs, const torc
   // the generator all three (the official torch.cat inputs, without the copies).
   const auto lat = config.dim_movement_latent, att = att_layer->value_dim, dz = config.dim_z;
   const auto f32 = torch::TensorOptions().dtype(torch::kFloat32);
-  torch::Tensor in = torch::empty({batch, lat + att + dz}, f32);
-  const torch::Tensor in_pri = in.narrow(1, 0, lat + att);
-  torch::Tensor in_mov = in.narrow(1, 0, lat), in_att = in.narrow(1, lat, att), in_z = in.narrow(1, lat + att, dz);
-  in_mov.copy_(out.mov_in0);
-  auto buffer = [&](const StepLinear& l) { return torch::empty({batch, l.view().rows}, f32); };
-  torch::Tensor query = buffer(w.att_q), pri_e = buffer(w.pri_emb), pri_x = buffer(w.pri_emb);
-  torch::Tensor dec_e = buffer(w.dec_emb), dec_x = buffer(w.dec_emb), dec_o0 = buffer(w.dec_out0), o = buffer(w.dec_out0);
-  torch::Tensor pri_gi = buffer(w.pri_ih[0]), dec_gi = buffer(w.dec_ih[0]);
-  std::vector<torch::Tensor> pri_gh, dec_gh;
+  const torch::Tensor in = torch::empty({batch, lat + att + dz}, f32);
+  in.narrow(1, 0, lat).copy_(out.mov_in0);
+  const Rows in_pri = rows(in), in_dec = rows(in), in_mov = rows(in), in_att = rows(in.narrow(1, lat, att));
+  const Rows in_z = rows(in.narrow(1, lat + att, dz));
+  std::vector<torch::Tensor> storage;  // what the Rows below point into
+  auto buffer = [&](const StepLinear& l) {
+    storage.push_back(torch::empty({batch, l.view().rows}, f32));
+    return rows(storage.back());
+  };
+  const Rows query = buffer(w.att_q), pri_e = buffer(w.pri_emb), dec_e = buffer(w.dec_emb), dec_o0 = buffer(w.dec_out0);
+  const Rows pri_gi = buffer(w.pri_ih[0]), dec_gi = buffer(w.dec_ih[0]);
+  std::vector<Rows> pri_gh, dec_gh;
   for (std::int64_t l = 0; l < config.n_layers; ++l) {
     pri_gh.push_back(buffer(w.pri_hh[l]));
     dec_gh.push_back(buffer(w.dec_hh[l]));
   }
+  // The layer norms' outputs, each thread's own: every thread normalises all the samples itself
+  // (a few microseconds) instead of waiting at a barrier for one copy.
+  struct Normalised {
+    Rows pri_x, dec_x, o;
+  };
+  std::vector<Normalised> normalised;
+  for (int t = 0; t < threads; ++t) normalised.push_back({buffer(w.pri_emb), buffer(w.dec_emb), buffer(w.dec_out0)});
   out.codes = torch::empty({batch, steps, lat}, f32);
   out.att_weights = torch::empty({batch, attention.words(), steps}, f32);
   out.mus_pri = torch::empty({steps * batch, dz}, f32);
   out.logvars_pri = torch::empty({steps * batch, dz}, f32);
 
   // The attention query and the recurrent halves of every GRU read only the previous states: one group.
-  std::vector<LinearCall> recurrent{{&w.att_q, &h_dec.back(), &query}};
+  std::vector<Rows> hs_pri, hs_dec;
+  for (const torch::Tensor& h : h_pri) hs_pri.push_back(rows(h));
+  for (const torch::Tensor& h : h_dec) hs_dec.push_back(rows(h));
+  std::vector<LinearCall> recurrent{{&w.att_q, hs_dec.back(), query}};
   for (std::int64_t l = 0; l < config.n_layers; ++l) {
-    recurrent.push_back({&w.pri_hh[l], &h_pri[l], &pri_gh[l]});
-    recurrent.push_back({&w.dec_hh[l], &h_dec[l], &dec_gh[l]});
+    recurrent.push_back({&w.pri_hh[l], hs_pri[l], pri_gh[l]});
+    recurrent.push_back({&w.dec_hh[l], hs_dec[l], dec_gh[l]});
   }
 
   // Per sample: the positional row of step i, tta = m_len / unit_length - i held at 0 past the end.
   const std::int64_t* left = codes_left.data_ptr<std::int64_t>();
-  auto pe_row = [&](const torch::Tensor& pe, std::int64_t s, std::int64_t i) {
-    return pe.data_ptr<float>() + std::max<std::int64_t>(left[s] - i, 0) * pe.size(1);
-  };
+  const Rows pe_pri_rows = rows(pe_pri), pe_dec_rows = rows(pe_dec);
+  auto tta = [&](std::int64_t s, std::int64_t i) { return std::max<std::int64_t>(left[s] - i, 0); };
   const std::int64_t hid_pri = h_pri[0].size(1), hid_dec = h_dec[0].size(1);
+  const Rows weights = rows(out.att_weights);
 
-  for (std::int64_t i = 0; i < steps; ++i) {
+  // One step, run by every thread of its region: the layers' row blocks shared out, each stage
+  // ending on the barrier of its `omp for`; what is cheap is done by each thread for all samples.
+  auto step = [&](std::int64_t i, Rows eps) {
+    const Normalised& mine = normalised[static_cast<std::size_t>(omp_get_thread_num())];
     linears.run(recurrent.data(), recurrent.size());
-    for (std::int64_t s = 0; s < batch; ++s)
-      attention.run(s, row(query, s), row(in_att, s), row(out.att_weights, s) + i, steps);
+#pragma omp for schedule(static)
+    for (std::int64_t s = 0; s < batch; ++s) attention.run(s, query.row(s), in_att.row(s), weights.row(s) + i, steps);
 
     // Prior: every layer reads the same x (official).
-    linears.run({{&w.pri_emb, &in_pri, &pri_e}});
-    for (std::int64_t s = 0; s < batch; ++s) norm_leaky(row(pri_e, s), hid_pri, ln_pri, pe_row(pe_pri, s, i), row(pri_x, s));
+    linears.run({{&w.pri_emb, in_pri, pri_e}});
+    for (std::int64_t s = 0; s < batch; ++s)
+      norm_leaky(pri_e.row(s), hid_pri, ln_pri, pe_pri_rows.row(tta(s, i)), mine.pri_x.row(s));
     for (std::int64_t l = 0; l < config.n_layers; ++l) {
-      linears.run({{&w.pri_ih[l], &pri_x, &pri_gi}});
-      for (std::int64_t s = 0; s < batch; ++s) gru_update(row(pri_gi, s), row(pri_gh[l], s), hid_pri, row(h_pri[l], s));
+      const Rows gh = pri_gh[l], h = hs_pri[l];
+      linears.run_aligned({{&w.pri_ih[l], mine.pri_x, pri_gi}}, hid_pri, [&](std::int64_t a, std::int64_t b) {
+        for (std::int64_t s = 0; s < batch; ++s) gru_update(pri_gi.row(s), gh.row(s), hid_pri, a, b, h.row(s));
+      });
     }
-    // mu and logvar straight into this step's rows of the stacked outputs.
-    torch::Tensor mu = out.mus_pri.narrow(0, i * batch, batch), logvar = out.logvars_pri.narrow(0, i * batch, batch);
-    linears.run({{&w.pri_mu, &h_pri.back(), &mu}, {&w.pri_logvar, &h_pri.back(), &logvar}});
-    const torch::Tensor eps = noise(i, {batch, dz}).to(torch::kFloat32).contiguous();
-    if (eps.sizes() != mu.sizes()) fail("", "TextDecoder", "eps shape differs from mu");
-    for (std::int64_t s = 0; s < batch; ++s) reparameterise(row(eps, s), row(mu, s), row(logvar, s), dz, row(in_z, s));
+    // mu and logvar straight into this step's rows of the stacked outputs, then z.
+    const Rows mu{rows(out.mus_pri).row(i * batch), dz}, logvar{rows(out.logvars_pri).row(i * batch), dz};
+    linears.run_aligned({{&w.pri_mu, hs_pri.back(), mu}, {&w.pri_logvar, hs_pri.back(), logvar}}, dz,
+                        [&](std::int64_t a, std::int64_t b) {
+                          for (std::int64_t s = 0; s < batch; ++s)
+                            reparameterise(eps.row(s) + a, mu.row(s) + a, logvar.row(s) + a, b - a, in_z.row(s) + a);
+                        });
 
     // Generator; its code goes straight into the next step's input.
-    linears.run({{&w.dec_emb, &in, &dec_e}});
-    for (std::int64_t s = 0; s < batch; ++s) norm_leaky(row(dec_e, s), hid_dec, ln_dec, pe_row(pe_dec, s, i), row(dec_x, s));
-    const torch::Tensor* h = &dec_x;
+    linears.run({{&w.dec_emb, in_dec, dec_e}});
+    for (std::int64_t s = 0; s < batch; ++s)
+      norm_leaky(dec_e.row(s), hid_dec, ln_dec, pe_dec_rows.row(tta(s, i)), mine.dec_x.row(s));
+    Rows x = mine.dec_x;
     for (std::int64_t l = 0; l < config.n_layers; ++l) {
-      linears.run({{&w.dec_ih[l], h, &dec_gi}});
-      for (std::int64_t s = 0; s < batch; ++s) gru_update(row(dec_gi, s), row(dec_gh[l], s), hid_dec, row(h_dec[l], s));
-      h = &h_dec[l];
+      const Rows gh = dec_gh[l], h = hs_dec[l];
+      linears.run_aligned({{&w.dec_ih[l], x, dec_gi}}, hid_dec, [&](std::int64_t a, std::int64_t b) {
+        for (std::int64_t s = 0; s < batch; ++s) gru_update(dec_gi.row(s), gh.row(s), hid_dec, a, b, h.row(s));
+      });
+      x = h;
     }
-    linears.run({{&w.dec_out0, h, &dec_o0}});
-    for (std::int64_t s = 0; s < batch; ++s) norm_leaky(row(dec_o0, s), hid_dec, ln_out, nullptr, row(o, s));
-    linears.run({{&w.dec_out3, &o, &in_mov}});
-    for (std::int64_t s = 0; s < batch; ++s) std::copy(row(in_mov, s), row(in_mov, s) + lat, row(out.codes, s) + i * lat);
+    linears.run({{&w.dec_out0, x, dec_o0}});
+    for (std::int64_t s = 0; s < batch; ++s) norm_leaky(dec_o0.row(s), hid_dec, ln_out, nullptr, mine.o.row(s));
+    linears.run({{&w.dec_out3, mine.o, in_mov}});
+  };
+
+  const Rows codes = rows(out.codes);
+  for (std::int64_t i = 0; i < steps; ++i) {
+    // The noise is drawn before the step's region: the NoiseFn may call torch or user code.
+    const torch::Tensor eps = noise(i, {batch, dz}).to(torch::kFloat32).contiguous();
+    if (eps.sizes() != torch::IntArrayRef{batch, dz}) fail("", "TextDecoder", "eps shape differs from mu");
+    if (precision_ == StepPrecision::kBf16) {
+      step(i, rows(eps));  // torch's own threads in each linear
+    } else {
+#pragma omp parallel num_threads(threads)
+      step(i, rows(eps));
+    }
+    for (std::int64_t s = 0; s < batch; ++s) std::copy(in_mov.row(s), in_mov.row(s) + lat, codes.row(s) + i * lat);
   }
   if (decode) out.motions = mov_dec(out.codes);
   return out;
