@@ -3,8 +3,12 @@
 #include <ATen/CPUGeneratorImpl.h>
 #include <ATen/Parallel.h>
 #include <dlfcn.h>
+#include <omp.h>
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
+#include <vector>
 
 #include "model/batched_gemv.h"
 #include "skeleton/error.h"
@@ -64,7 +68,9 @@ class SingleThreadedBlas {
 }  // namespace
 
 void set_num_threads(int threads) {
-  torch::set_num_threads(threads);
+  // torch::set_num_threads rebuilds libtorch's pthreadpool at every call, even for the same count,
+  // and the new workers spin for milliseconds on the cores the next sampling needs: only on a change.
+  if (torch::get_num_threads() != threads) torch::set_num_threads(threads);
   if (blas_set_threads()) blas_set_threads()(threads);
 }
 
@@ -238,77 +244,136 @@ StepWeights step_weights(T2MGeneratorImpl& g, StepPrecision precision) {
   return w;
 }
 
+// Rows of a (B, width) float32 matrix, row s at data + s * stride (each row contiguous).
+struct Rows {
+  float* data;
+  std::int64_t stride;
+  float* row(std::int64_t s) const { return data + s * stride; }
+};
+Rows rows(const torch::Tensor& t) { return {t.data_ptr<float>(), t.stride(0)}; }
+
 // y (B, N) = x (B, K) W^T + b.
 struct LinearCall {
   const StepLinear* layer;
-  const torch::Tensor* x;  // (B, K) float32, each row contiguous (any row stride)
-  torch::Tensor* y;        // (B, N) float32, contiguous, preallocated
+  Rows x, y;
 };
 
-// Runs a group of independent linear layers. The weights are cut into blocks of rows, all blocks
-// of the group shared out over the threads in one parallel region; each block reads its rows once
-// for the whole batch (model/batched_gemv.h). A row's result does not depend on the batch, the block
-// cut or the thread count. bf16 goes through torch (oneDNN) instead, and fp32 on a CPU without
-// AVX2 through BLAS gemv, one sample at a time.
+// Runs groups of independent linear layers for the step loop, called by every thread of the
+// step's OpenMP region with the same layers (the inputs may be each thread's own copy of the same
+// values). The weights are cut into blocks of rows, shared out over the threads (`omp for`, which
+// ends on a barrier); each block reads its rows once for the whole batch (model/batched_gemv.h). A
+// row's result does not depend on the batch, the block cut or the thread count. bf16 goes through
+// torch (oneDNN) instead, outside any region, and fp32 on a CPU without AVX2 through BLAS gemv,
+// one sample at a time.
 class StepLinears {
  public:
-  explicit StepLinears(StepPrecision precision)
+  StepLinears(StepPrecision precision, std::int64_t batch, int threads)
       : precision_(precision),
-        blas_(precision == StepPrecision::kFp32 && gemv::best_isa() == gemv::Isa::kPortable) {}
+        blas_(precision == StepPrecision::kFp32 && gemv::best_isa() == gemv::Isa::kPortable),
+        batch_(batch),
+        rounded_(static_cast<std::size_t>(threads)) {}
 
   void run(std::initializer_list<LinearCall> calls) { run(calls.begin(), calls.size()); }
   void run(const LinearCall* calls, std::size_t count) {
+    if (precision_ == StepPrecision::kBf16) return run_torch(calls, count);
+    round_inputs(calls, count);
+    std::int64_t total = 0;
+    for (std::size_t c = 0; c < count; ++c) total += blocks_of(calls[c].layer->view().rows, kRowBlock);
+#pragma omp for schedule(dynamic)
+    for (std::int64_t k = 0; k < total; ++k) {
+      std::size_t c = 0;
+      std::int64_t first = k;  // block k is block `first` of call c
+      for (; first >= blocks_of(calls[c].layer->view().rows, kRowBlock); ++c)
+        first -= blocks_of(calls[c].layer->view().rows, kRowBlock);
+      run_rows(calls[c], c, first * kRowBlock, std::min((first + 1) * kRowBlock, calls[c].layer->view().rows));
+    }
+  }
+
+  // Layers whose rows are consumed `width` at a time (the GRU's r, z, n gates; mu and logvar): the
+  // block [a, b) of the width is rows p * width + [a, b) of every call and part p, then `after(a, b)`
+  // on the same thread, so it reads only rows this thread wrote (no barrier between).
+  template <typename After>
+  void run_aligned(std::initializer_list<LinearCall> calls, std::int64_t width, After&& after) {
     if (precision_ == StepPrecision::kBf16) {
-      for (const LinearCall* c = calls; c != calls + count; ++c)
-        c->y->copy_(torch::linear(c->x->to(torch::kBFloat16), c->layer->weight16)).add_(c->layer->bias);
-      return;
+      run_torch(calls.begin(), calls.size());
+      return after(std::int64_t{0}, width);
     }
-    blocks_.clear();
-    if (precision_ == StepPrecision::kInt8) round_inputs(calls, count);
-    for (const LinearCall* call = calls; call != calls + count; ++call) {
-      gemv::Job job;
-      job.weights = call->layer->view();
-      job.batch = call->x->size(0);
-      job.x = call->x->data_ptr<float>();
-      job.x_stride = call->x->stride(0);
-      job.y = call->y->data_ptr<float>();
-      job.y_stride = call->y->size(1);
-      if (precision_ == StepPrecision::kInt8) {
-        const std::size_t i = static_cast<std::size_t>(call - calls);
-        job.xq = {rounded_.data() + rounded_at_[i], scales_.data() + i * scale_stride_};
+    round_inputs(calls.begin(), calls.size());
+    const std::int64_t total = blocks_of(width, kAlignedBlock);
+#pragma omp for schedule(dynamic)
+    for (std::int64_t k = 0; k < total; ++k) {
+      const std::int64_t a = k * kAlignedBlock, b = std::min(a + kAlignedBlock, width);
+      std::size_t c = 0;
+      for (const LinearCall& call : calls) {
+        for (std::int64_t part = 0; part < call.layer->view().rows; part += width)
+          run_rows(call, c, part + a, part + b);
+        ++c;
       }
-      for (std::int64_t r = 0; r < job.weights.rows; r += kRowBlock) {
-        job.row_begin = r;
-        job.row_end = std::min(r + kRowBlock, job.weights.rows);
-        blocks_.push_back(job);
-      }
+      after(a, b);
     }
-    at::parallel_for(0, static_cast<std::int64_t>(blocks_.size()), 1, [&](std::int64_t begin, std::int64_t end) {
-      for (std::int64_t k = begin; k < end; ++k) blas_ ? run_blas(blocks_[k]) : blocks_[k].run();
-    });
   }
 
  private:
-  // 128 rows of a 1024-wide float32 layer are 512 KB: one share of work big enough to start a
-  // thread for, and the rows stay in a core's cache while each group of samples reads them.
+  // 128 rows of a 1024-wide float32 layer are 512 KB: one share of work big enough to hand to a
+  // thread, and the rows stay in a core's cache while each group of samples reads them.
   static constexpr std::int64_t kRowBlock = 128;
+  // Aligned blocks take these rows from each of several parts (3 gates: 96 rows).
+  static constexpr std::int64_t kAlignedBlock = 32;
 
-  // int8: each call's input rounded to int16 once, not once per block (gemv::quantize_input).
+  static std::int64_t blocks_of(std::int64_t rows, std::int64_t block) { return (rows + block - 1) / block; }
+
+  // This thread's int8 inputs: call c's samples rounded at q[at[c]], scales at scale[c * batch].
+  struct Rounded {
+    std::vector<std::int16_t> q;
+    std::vector<std::size_t> at;
+    std::vector<float> scale;
+  };
+
+  // int8: each thread rounds the group's inputs itself (a few microseconds) rather than waiting at
+  // a barrier for one copy; every thread gets the same values (gemv::quantize_input).
   void round_inputs(const LinearCall* calls, std::size_t count) {
-    rounded_at_.resize(count);
-    std::size_t total = 0, batch = 0;
-    for (std::size_t i = 0; i < count; ++i) {
-      rounded_at_[i] = total;
-      total += static_cast<std::size_t>(calls[i].x->size(0) * calls[i].x->size(1));
-      batch = std::max(batch, static_cast<std::size_t>(calls[i].x->size(0)));
+    if (precision_ != StepPrecision::kInt8) return;
+    Rounded& r = rounded_[static_cast<std::size_t>(omp_get_thread_num())];
+    const auto batch = static_cast<std::size_t>(batch_);
+    r.at.resize(count);
+    std::size_t total = 0;
+    for (std::size_t c = 0; c < count; ++c) {
+      r.at[c] = total;
+      total += batch * static_cast<std::size_t>(calls[c].layer->view().cols);
     }
-    rounded_.resize(total);
-    scale_stride_ = batch;
-    scales_.resize(count * batch);
-    for (std::size_t i = 0; i < count; ++i) {
-      const torch::Tensor& x = *calls[i].x;
-      gemv::quantize_input(x.data_ptr<float>(), x.stride(0), x.size(0), x.size(1), rounded_.data() + rounded_at_[i],
-                           scales_.data() + i * batch);
+    r.q.resize(total);
+    r.scale.resize(count * batch);
+    for (std::size_t c = 0; c < count; ++c)
+      gemv::quantize_input(calls[c].x.data, calls[c].x.stride, batch_, calls[c].layer->view().cols,
+                           r.q.data() + r.at[c], r.scale.data() + c * batch);
+  }
+
+  // Rows [begin, end) of call c (the c-th of its group, for its rounded input).
+  void run_rows(const LinearCall& call, std::size_t c, std::int64_t begin, std::int64_t end) {
+    gemv::Job job;
+    job.weights = call.layer->view();
+    job.row_begin = begin;
+    job.row_end = end;
+    job.batch = batch_;
+    job.x = call.x.data;
+    job.x_stride = call.x.stride;
+    job.y = call.y.data;
+    job.y_stride = call.y.stride;
+    if (precision_ == StepPrecision::kInt8) {
+      const Rounded& r = rounded_[static_cast<std::size_t>(omp_get_thread_num())];
+      job.xq = {r.q.data() + r.at[c], r.scale.data() + c * static_cast<std::size_t>(batch_)};
+    }
+    blas_ ? run_blas(job) : job.run();
+  }
+
+  void run_torch(const LinearCall* calls, std::size_t count) const {
+    const auto f32 = torch::TensorOptions().dtype(torch::kFloat32);
+    for (const LinearCall* c = calls; c != calls + count; ++c) {
+      const StepLinear& l = *c->layer;
+      const torch::Tensor x = torch::from_blob(c->x.data, {batch_, l.weight16.size(1)}, {c->x.stride, 1}, f32);
+      torch::from_blob(c->y.data, {batch_, l.weight16.size(0)}, {c->y.stride, 1}, f32)
+          .copy_(torch::linear(x.to(torch::kBFloat16), l.weight16))
+          .add_(l.bias);
     }
   }
 
@@ -326,29 +391,133 @@ class StepLinears {
 
   StepPrecision precision_;
   bool blas_;
-  std::vector<gemv::Job> blocks_;
-  std::vector<std::int16_t> rounded_;  // int8: the calls' inputs rounded, call i at rounded_at_[i]
-  std::vector<std::size_t> rounded_at_;
-  std::vector<float> scales_;          // call i's samples at i * scale_stride_ (the largest batch)
-  std::size_t scale_stride_ = 0;
+  std::int64_t batch_;
+  std::vector<Rounded> rounded_;  // per thread of the region
 };
 
-// at::gru_cell's arithmetic (ATen's GRUCell, op for op) on gates computed outside:
-// gi = W_ih x + b_ih, gh = W_hh h + b_hh (gh is overwritten).
-torch::Tensor gru_update(const torch::Tensor& h, const torch::Tensor& gi, torch::Tensor& gh) {
-  const auto ic = gi.unsafe_chunk(3, 1);
-  const auto hc = gh.unsafe_chunk(3, 1);
-  const auto reset_gate = hc[0].add_(ic[0]).sigmoid_();
-  const auto input_gate = hc[1].add_(ic[1]).sigmoid_();
-  const auto new_gate = ic[2].add(hc[2].mul_(reset_gate)).tanh_();
-  return (h - new_gate).mul_(input_gate).add_(new_gate);
+float sigmoid(float x) { return 1.0f / (1.0f + std::exp(-x)); }
+// tanh through one expf: glibc's tanhf (via expm1f) cost more than all the rest of a step's
+// elementwise work. Absolute error about 1e-7 (the rounding of 2 / (1 + e) next to 1).
+float tanh_by_exp(float x) { return 2.0f / (1.0f + std::exp(-2.0f * x)) - 1.0f; }
+
+// at::gru_cell's arithmetic (ATen's GRUCell, op for op but for tanh) on one sample's gates computed outside:
+// gi = W_ih x + b_ih, gh = W_hh h + b_hh (3 * hidden each); h[begin, end) is updated in place.
+void gru_update(const float* gi, const float* gh, std::int64_t hidden, std::int64_t begin, std::int64_t end,
+                float* h) {
+  const std::int64_t n = hidden;
+  for (std::int64_t j = begin; j < end; ++j) {
+    const float reset = sigmoid(gh[j] + gi[j]);
+    const float input = sigmoid(gh[n + j] + gi[n + j]);
+    const float fresh = tanh_by_exp(gi[2 * n + j] + gh[2 * n + j] * reset);
+    h[j] = (h[j] - fresh) * input + fresh;
+  }
 }
 
-// LayerNorm then LeakyReLU, as the emb / output Sequentials apply them.
-torch::Tensor norm_leaky(const torch::Tensor& x, const nn::LayerNormImpl& ln) {
-  return torch::leaky_relu(
-      torch::layer_norm(x, ln.options.normalized_shape(), ln.weight, ln.bias, ln.options.eps()), kLeakySlope);
+// A LayerNorm's affine parameters and eps, read as plain rows.
+struct RowNorm {
+  const float* gamma;
+  const float* beta;
+  double eps;
+};
+RowNorm row_norm(const nn::LayerNormImpl& ln) {
+  return {ln.weight.data_ptr<float>(), ln.bias.data_ptr<float>(), ln.options.eps()};
 }
+
+// LayerNorm then LeakyReLU of one sample's row, as the emb / output Sequentials apply them, then
+// the positional row pe if given (the official emb(x) + pe[tta]). Torch's arithmetic: biased
+// variance, eps inside the root, y = (x * rstd - mean * rstd) * gamma + beta. Sum and sum of
+// squares in double (no cancellation to fear at float inputs), four lanes in one fixed order so
+// the compiler can vectorise them.
+void norm_leaky(const float* x, std::int64_t n, const RowNorm& ln, const float* pe, float* y) {
+  double sum[4] = {0.0, 0.0, 0.0, 0.0}, squares[4] = {0.0, 0.0, 0.0, 0.0};
+  std::int64_t k = 0;
+  for (; k + 4 <= n; k += 4)
+    for (int l = 0; l < 4; ++l) {
+      const double v = x[k + l];
+      sum[l] += v;
+      squares[l] += v * v;
+    }
+  for (; k < n; ++k) {
+    sum[0] += x[k];
+    squares[0] += static_cast<double>(x[k]) * x[k];
+  }
+  const double count = static_cast<double>(n);
+  const double mean = ((sum[0] + sum[1]) + (sum[2] + sum[3])) / count;
+  const double variance = ((squares[0] + squares[1]) + (squares[2] + squares[3])) / count - mean * mean;
+  const double rstd = 1.0 / std::sqrt(std::max(variance, 0.0) + ln.eps);
+  const float scale = static_cast<float>(rstd), shift = static_cast<float>(-mean * rstd);
+  const float slope = static_cast<float>(kLeakySlope);
+  for (k = 0; k < n; ++k) {
+    const float v = (x[k] * scale + shift) * ln.gamma[k] + ln.beta[k];
+    y[k] = v > 0.0f ? v : v * slope;
+  }
+  if (pe != nullptr)
+    for (k = 0; k < n; ++k) y[k] += pe[k];
+}
+
+// z = eps * exp(logvar / 2) + mu for one sample (the reparameterisation of TextDecoder::forward).
+void reparameterise(const float* eps, const float* mu, const float* logvar, std::int64_t n, float* z) {
+  for (std::int64_t j = 0; j < n; ++j) z[j] = eps[j] * std::exp(logvar[j] * 0.5f) + mu[j];
+}
+
+// The attention of one step, sample by sample: scaled dot products of the query with each word's
+// key, a softmax over the words (no padding mask, official) and the weighted sum of the values.
+// A handful of words: plain loops, not a BLAS call a step (whose idle threads then spin). Each
+// sample's sums run in one fixed order, in double. Threads of a region may run samples at once.
+class WordAttention {
+ public:
+  // keys, values: (1 or batch, words, dim) float32, contiguous; one text row serves every sample.
+  WordAttention(torch::Tensor keys, torch::Tensor values, int threads)
+      : keys_(keys.contiguous()), values_(values.contiguous()), words_(keys_.size(1)), dim_(keys_.size(2)),
+        scale_(1.0 / std::sqrt(static_cast<double>(dim_))), scratch_(static_cast<std::size_t>(threads)) {}
+
+  std::int64_t words() const { return words_; }
+
+  // att_vec (dim) and weights[t * weight_stride] for sample s of the query (dim).
+  void run(std::int64_t s, const float* query, float* att_vec, float* weights, std::int64_t weight_stride) {
+    const std::int64_t row = keys_.size(0) == 1 ? 0 : s;
+    const float* keys = keys_.data_ptr<float>() + row * words_ * dim_;
+    const float* values = values_.data_ptr<float>() + row * words_ * dim_;
+    Scratch& mine = scratch_[static_cast<std::size_t>(omp_get_thread_num())];
+    mine.logits.resize(static_cast<std::size_t>(words_));
+    double peak = -std::numeric_limits<double>::infinity();
+    for (std::int64_t t = 0; t < words_; ++t) {
+      mine.logits[t] = dot(keys + t * dim_, query) * scale_;
+      peak = std::max(peak, mine.logits[t]);
+    }
+    double total = 0.0;
+    for (double& l : mine.logits) total += (l = std::exp(l - peak));
+    mine.sums.assign(static_cast<std::size_t>(dim_), 0.0);
+    for (std::int64_t t = 0; t < words_; ++t) {
+      const double w = mine.logits[t] / total;
+      weights[t * weight_stride] = static_cast<float>(w);
+      const float* v = values + t * dim_;
+      for (std::int64_t k = 0; k < dim_; ++k) mine.sums[k] += w * v[k];
+    }
+    for (std::int64_t k = 0; k < dim_; ++k) att_vec[k] = static_cast<float>(mine.sums[k]);
+  }
+
+ private:
+  // Four partial sums (column k into k % 4), then added pairwise: a fixed order, four times the
+  // throughput of one chain of dependent additions.
+  double dot(const float* a, const float* b) const {
+    double part[4] = {0.0, 0.0, 0.0, 0.0};
+    std::int64_t k = 0;
+    for (; k + 4 <= dim_; k += 4)
+      for (int l = 0; l < 4; ++l) part[l] += static_cast<double>(a[k + l]) * b[k + l];
+    for (; k < dim_; ++k) part[0] += static_cast<double>(a[k]) * b[k];
+    return (part[0] + part[1]) + (part[2] + part[3]);
+  }
+
+  struct Scratch {
+    std::vector<double> logits, sums;
+  };
+
+  torch::Tensor keys_, values_;
+  std::int64_t words_, dim_;
+  double scale_;
+  std::vector<Scratch> scratch_;  // per thread of the region
+};
 
 torch::Tensor rows_for(const torch::Tensor& t, std::int64_t batch) {
   return t.size(0) == batch ? t.contiguous() : t.expand({batch, -1}).contiguous();
@@ -382,102 +551,141 @@ Generation T2MGeneratorImpl::generate(const torch::Tensor& word_embs, const torc
   const auto batch = m_lens.size(0);
   if (!word_embs.defined() || word_embs.dim() != 3 || (word_embs.size(0) != batch && word_embs.size(0) != 1))
     fail("", "generate", "the text tensors must have one row per sample, or one row for all");
-  const torch::Tensor codes_left = torch::div(m_lens.to(torch::kCPU, torch::kInt64), config.unit_length, "floor");
-  if (steps < 0) steps = codes_left.max().item<std::int64_t>();
+  const torch::Tensor codes_left =
+      torch::div(m_lens.to(torch::kCPU, torch::kInt64), config.unit_length, "floor").contiguous();
+  const std::int64_t most_codes = codes_left.max().item<std::int64_t>();
+  if (steps < 0) steps = most_codes;
   if (steps < 1) fail("", "generate", "no step to run (m_lens below one unit)");
 
   const bool reduced = precision_ != StepPrecision::kFp32;
   const StepWeights fp32_weights = reduced ? StepWeights{} : step_weights(*this, StepPrecision::kFp32);
   const StepWeights& w = reduced ? *reduced_ : fp32_weights;
   const SingleThreadedBlas one_thread_blas;
-  StepLinears linears(precision_);
+  const int threads = at::get_num_threads();
+  StepLinears linears(precision_, batch, threads);
 
   // What does not change over the steps: c0, the words' encoding and their attention keys and
   // values, the initial states (computed for one text row, shared by the samples).
   Generation out;
   out.mov_in0 = rows_for(initial_code(1), batch);
   auto [word_hids, sentence] = text_enc(word_embs.to(torch::kFloat32), pos_ohot.to(torch::kFloat32), cap_lens);
-  auto [key_set, values] = att_layer->project_keys(word_hids);
-  if (key_set.size(0) != batch) {
-    key_set = key_set.expand({batch, -1, -1});
-    values = values.expand({batch, -1, -1});
-  }
+  const auto [key_set, values] = att_layer->project_keys(word_hids);
+  WordAttention attention(key_set, values, threads);
   std::vector<torch::Tensor> h_pri = seq_pri->get_init_hidden(sentence), h_dec = seq_dec->get_init_hidden(sentence);
   for (auto& h : h_pri) h = rows_for(h, batch);
   for (auto& h : h_dec) h = rows_for(h, batch);
-  const torch::Tensor& pe_pri = seq_pri->positional_encoder->pe;
-  const torch::Tensor& pe_dec = seq_dec->positional_encoder->pe;
-  if (codes_left.max().item<std::int64_t>() >= std::min(pe_pri.size(0), pe_dec.size(0)))
+  const torch::Tensor pe_pri = seq_pri->positional_encoder->pe.contiguous();
+  const torch::Tensor pe_dec = seq_dec->positional_encoder->pe.contiguous();
+  if (most_codes >= std::min(pe_pri.size(0), pe_dec.size(0)))
     fail("", "PositionalEncoding", "position outside the table of " + std::to_string(pe_pri.size(0)) + " rows");
-  const double att_scale = std::sqrt(static_cast<double>(att_layer->value_dim));
-  const auto& ln_pri = *seq_pri->emb[1]->as<nn::LayerNorm>();
-  const auto& ln_dec = *seq_dec->emb[1]->as<nn::LayerNorm>();
-  const auto& ln_out = *seq_dec->output[1]->as<nn::LayerNorm>();
+  const RowNorm ln_pri = row_norm(*seq_pri->emb[1]->as<nn::LayerNorm>());
+  const RowNorm ln_dec = row_norm(*seq_dec->emb[1]->as<nn::LayerNorm>());
+  const RowNorm ln_out = row_norm(*seq_dec->output[1]->as<nn::LayerNorm>());
 
   // Buffers reused by every step. `in` = [mov_in | att_vec | z]: the prior reads its first two parts,
   // the generator all three (the official torch.cat inputs, without the copies).
   const auto lat = config.dim_movement_latent, att = att_layer->value_dim, dz = config.dim_z;
   const auto f32 = torch::TensorOptions().dtype(torch::kFloat32);
-  torch::Tensor in = torch::empty({batch, lat + att + dz}, f32);
-  const torch::Tensor in_pri = in.narrow(1, 0, lat + att);
-  torch::Tensor in_mov = in.narrow(1, 0, lat), in_att = in.narrow(1, lat, att), in_z = in.narrow(1, lat + att, dz);
-  in_mov.copy_(out.mov_in0);
-  auto buffer = [&](const StepLinear& l) { return torch::empty({batch, l.view().rows}, f32); };
-  torch::Tensor query = buffer(w.att_q), pri_e = buffer(w.pri_emb), mu = buffer(w.pri_mu), logvar = buffer(w.pri_logvar);
-  torch::Tensor dec_e = buffer(w.dec_emb), dec_o0 = buffer(w.dec_out0), code = buffer(w.dec_out3);
-  torch::Tensor pri_gi = buffer(w.pri_ih[0]), dec_gi = buffer(w.dec_ih[0]);
-  std::vector<torch::Tensor> pri_gh, dec_gh;
+  const torch::Tensor in = torch::empty({batch, lat + att + dz}, f32);
+  in.narrow(1, 0, lat).copy_(out.mov_in0);
+  const Rows in_pri = rows(in), in_dec = rows(in), in_mov = rows(in), in_att = rows(in.narrow(1, lat, att));
+  const Rows in_z = rows(in.narrow(1, lat + att, dz));
+  std::vector<torch::Tensor> storage;  // what the Rows below point into
+  auto buffer = [&](const StepLinear& l) {
+    storage.push_back(torch::empty({batch, l.view().rows}, f32));
+    return rows(storage.back());
+  };
+  const Rows query = buffer(w.att_q), pri_e = buffer(w.pri_emb), dec_e = buffer(w.dec_emb), dec_o0 = buffer(w.dec_out0);
+  const Rows pri_gi = buffer(w.pri_ih[0]), dec_gi = buffer(w.dec_ih[0]);
+  std::vector<Rows> pri_gh, dec_gh;
   for (std::int64_t l = 0; l < config.n_layers; ++l) {
     pri_gh.push_back(buffer(w.pri_hh[l]));
     dec_gh.push_back(buffer(w.dec_hh[l]));
   }
+  // The layer norms' outputs, each thread's own: every thread normalises all the samples itself
+  // (a few microseconds) instead of waiting at a barrier for one copy.
+  struct Normalised {
+    Rows pri_x, dec_x, o;
+  };
+  std::vector<Normalised> normalised;
+  for (int t = 0; t < threads; ++t) normalised.push_back({buffer(w.pri_emb), buffer(w.dec_emb), buffer(w.dec_out0)});
   out.codes = torch::empty({batch, steps, lat}, f32);
-  out.att_weights = torch::empty({batch, key_set.size(1), steps}, f32);
+  out.att_weights = torch::empty({batch, attention.words(), steps}, f32);
   out.mus_pri = torch::empty({steps * batch, dz}, f32);
   out.logvars_pri = torch::empty({steps * batch, dz}, f32);
 
   // The attention query and the recurrent halves of every GRU read only the previous states: one group.
-  std::vector<LinearCall> recurrent{{&w.att_q, &h_dec.back(), &query}};
+  std::vector<Rows> hs_pri, hs_dec;
+  for (const torch::Tensor& h : h_pri) hs_pri.push_back(rows(h));
+  for (const torch::Tensor& h : h_dec) hs_dec.push_back(rows(h));
+  std::vector<LinearCall> recurrent{{&w.att_q, hs_dec.back(), query}};
   for (std::int64_t l = 0; l < config.n_layers; ++l) {
-    recurrent.push_back({&w.pri_hh[l], &h_pri[l], &pri_gh[l]});
-    recurrent.push_back({&w.dec_hh[l], &h_dec[l], &dec_gh[l]});
+    recurrent.push_back({&w.pri_hh[l], hs_pri[l], pri_gh[l]});
+    recurrent.push_back({&w.dec_hh[l], hs_dec[l], dec_gh[l]});
   }
 
-  for (std::int64_t i = 0; i < steps; ++i) {
+  // Per sample: the positional row of step i, tta = m_len / unit_length - i held at 0 past the end.
+  const std::int64_t* left = codes_left.data_ptr<std::int64_t>();
+  const Rows pe_pri_rows = rows(pe_pri), pe_dec_rows = rows(pe_dec);
+  auto tta = [&](std::int64_t s, std::int64_t i) { return std::max<std::int64_t>(left[s] - i, 0); };
+  const std::int64_t hid_pri = h_pri[0].size(1), hid_dec = h_dec[0].size(1);
+  const Rows weights = rows(out.att_weights);
+
+  // One step, run by every thread of its region: the layers' row blocks shared out, each stage
+  // ending on the barrier of its `omp for`; what is cheap is done by each thread for all samples.
+  auto step = [&](std::int64_t i, Rows eps) {
+    const Normalised& mine = normalised[static_cast<std::size_t>(omp_get_thread_num())];
     linears.run(recurrent.data(), recurrent.size());
-    const torch::Tensor logits = torch::matmul(key_set, query.unsqueeze(-1)) / att_scale;
-    const torch::Tensor weights = torch::softmax(logits, 1);  // over words; no padding mask (official)
-    in_att.copy_((values * weights).sum(1));
-    out.att_weights.select(2, i).copy_(weights.squeeze(-1));
-    const torch::Tensor tta = torch::clamp_min(codes_left - i, 0);
+#pragma omp for schedule(static)
+    for (std::int64_t s = 0; s < batch; ++s) attention.run(s, query.row(s), in_att.row(s), weights.row(s) + i, steps);
 
     // Prior: every layer reads the same x (official).
-    linears.run({{&w.pri_emb, &in_pri, &pri_e}});
-    const torch::Tensor x = norm_leaky(pri_e, ln_pri) + pe_pri.index_select(0, tta);
+    linears.run({{&w.pri_emb, in_pri, pri_e}});
+    for (std::int64_t s = 0; s < batch; ++s)
+      norm_leaky(pri_e.row(s), hid_pri, ln_pri, pe_pri_rows.row(tta(s, i)), mine.pri_x.row(s));
     for (std::int64_t l = 0; l < config.n_layers; ++l) {
-      linears.run({{&w.pri_ih[l], &x, &pri_gi}});
-      h_pri[l] = gru_update(h_pri[l], pri_gi, pri_gh[l]);
+      const Rows gh = pri_gh[l], h = hs_pri[l];
+      linears.run_aligned({{&w.pri_ih[l], mine.pri_x, pri_gi}}, hid_pri, [&](std::int64_t a, std::int64_t b) {
+        for (std::int64_t s = 0; s < batch; ++s) gru_update(pri_gi.row(s), gh.row(s), hid_pri, a, b, h.row(s));
+      });
     }
-    linears.run({{&w.pri_mu, &h_pri.back(), &mu}, {&w.pri_logvar, &h_pri.back(), &logvar}});
-    const torch::Tensor eps = noise(i, {batch, dz});
-    if (eps.sizes() != mu.sizes()) fail("", "TextDecoder", "eps shape differs from mu");
-    in_z.copy_(eps.mul(logvar.mul(0.5).exp()).add(mu));
-    out.mus_pri.narrow(0, i * batch, batch).copy_(mu);
-    out.logvars_pri.narrow(0, i * batch, batch).copy_(logvar);
+    // mu and logvar straight into this step's rows of the stacked outputs, then z.
+    const Rows mu{rows(out.mus_pri).row(i * batch), dz}, logvar{rows(out.logvars_pri).row(i * batch), dz};
+    linears.run_aligned({{&w.pri_mu, hs_pri.back(), mu}, {&w.pri_logvar, hs_pri.back(), logvar}}, dz,
+                        [&](std::int64_t a, std::int64_t b) {
+                          for (std::int64_t s = 0; s < batch; ++s)
+                            reparameterise(eps.row(s) + a, mu.row(s) + a, logvar.row(s) + a, b - a, in_z.row(s) + a);
+                        });
 
-    // Generator.
-    linears.run({{&w.dec_emb, &in, &dec_e}});
-    torch::Tensor h = norm_leaky(dec_e, ln_dec) + pe_dec.index_select(0, tta);
+    // Generator; its code goes straight into the next step's input.
+    linears.run({{&w.dec_emb, in_dec, dec_e}});
+    for (std::int64_t s = 0; s < batch; ++s)
+      norm_leaky(dec_e.row(s), hid_dec, ln_dec, pe_dec_rows.row(tta(s, i)), mine.dec_x.row(s));
+    Rows x = mine.dec_x;
     for (std::int64_t l = 0; l < config.n_layers; ++l) {
-      linears.run({{&w.dec_ih[l], &h, &dec_gi}});
-      h_dec[l] = gru_update(h_dec[l], dec_gi, dec_gh[l]);
-      h = h_dec[l];
+      const Rows gh = dec_gh[l], h = hs_dec[l];
+      linears.run_aligned({{&w.dec_ih[l], x, dec_gi}}, hid_dec, [&](std::int64_t a, std::int64_t b) {
+        for (std::int64_t s = 0; s < batch; ++s) gru_update(dec_gi.row(s), gh.row(s), hid_dec, a, b, h.row(s));
+      });
+      x = h;
     }
-    linears.run({{&w.dec_out0, &h, &dec_o0}});
-    const torch::Tensor o = norm_leaky(dec_o0, ln_out);
-    linears.run({{&w.dec_out3, &o, &code}});
-    out.codes.select(1, i).copy_(code);
-    in_mov.copy_(code);
+    linears.run({{&w.dec_out0, x, dec_o0}});
+    for (std::int64_t s = 0; s < batch; ++s) norm_leaky(dec_o0.row(s), hid_dec, ln_out, nullptr, mine.o.row(s));
+    linears.run({{&w.dec_out3, mine.o, in_mov}});
+  };
+
+  const Rows codes = rows(out.codes);
+  for (std::int64_t i = 0; i < steps; ++i) {
+    // The noise is drawn before the step's region: the NoiseFn may call torch or user code.
+    const torch::Tensor eps = noise(i, {batch, dz}).to(torch::kFloat32).contiguous();
+    if (eps.sizes() != torch::IntArrayRef{batch, dz}) fail("", "TextDecoder", "eps shape differs from mu");
+    if (precision_ == StepPrecision::kBf16) {
+      step(i, rows(eps));  // torch's own threads in each linear
+    } else {
+#pragma omp parallel num_threads(threads)
+      step(i, rows(eps));
+    }
+    for (std::int64_t s = 0; s < batch; ++s) std::copy(in_mov.row(s), in_mov.row(s) + lat, codes.row(s) + i * lat);
   }
   if (decode) out.motions = mov_dec(out.codes);
   return out;
