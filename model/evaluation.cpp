@@ -192,7 +192,7 @@ struct GeneratorSource::Impl {
   std::vector<Motion> make(const std::vector<MotionRequest>& requests) {
     std::vector<Motion> out(requests.size());
     if (requests.empty()) return out;
-    torch::set_num_threads(options.threads);
+    nets::set_num_threads(options.threads);
     torch::NoGradGuard no_grad;
     std::vector<at::Generator> gens;
     gens.reserve(requests.size());
@@ -262,7 +262,7 @@ GeneratorSource::GeneratorSource(const bundle::Bundle& b, const GeneratorOptions
     require_component(b, bundle::Component::LengthEstimator,
                       "lengths cannot be sampled; evaluate with the real lengths (--real-length)");
   m.max_codes = train::kMaxMotionLength / b.info.unit_length;
-  torch::set_num_threads(options.threads);
+  nets::set_num_threads(options.threads);
   torch::NoGradGuard no_grad;
   const nets::NetConfig& config = b.info.network;
   const std::string source = (b.dir / bundle::kWeightsFile).string();
@@ -423,7 +423,7 @@ Evaluator::Evaluator(const bundle::Bundle& b, const fs::path& data_dir, const Ev
     m.vectors.add(b.vocabulary.words[i], b.vocabulary.vectors.data() + i * m.vectors.dim, m.vectors.dim);
   m.vectorizer = std::make_unique<text::WordVectorizer>(m.vectors);
 
-  torch::set_num_threads(settings.threads);
+  nets::set_num_threads(settings.threads);
   torch::NoGradGuard no_grad;
   m.nets = nets::EvaluatorNets(config);
   nets::load_state(nets::state_entries(*m.nets), component_tensors(b, bundle::Component::Evaluator),
@@ -445,7 +445,7 @@ EvalResult Evaluator::run(const std::vector<NamedSource>& sources, const std::st
   const EvalSettings& s = m.settings;
   for (const NamedSource& src : sources)
     if (!src.source) fail("", src.name, "no motion source");
-  torch::set_num_threads(s.threads);
+  nets::set_num_threads(s.threads);
   torch::NoGradGuard no_grad;
 
   std::vector<Impl::Plan> plans;

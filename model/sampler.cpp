@@ -311,20 +311,20 @@ SampleResult Sampler::sample(const SampleRequest& request) {
     }
     return eps;
   };
-  // Each sample is decoded on its own codes: a longer neighbour's codes would run past this sample's
-  // end into the decoder's convolutions, and with more than one thread libtorch's convolutions split
-  // a batch differently from a single sample (1-ulp differences), so sample k would depend on N.
+  // Each sample is decoded on its own codes, on one thread (decode_each): a longer neighbour's codes
+  // would run past this sample's end into the decoder's convolutions, and libtorch splits a
+  // convolution over threads differently for a batch than for one sample (1-ulp differences), so
+  // sample k would depend on N.
   nets::Generation g = m.nets->generator->generate(t.word_embs, t.pos_ohot, t.cap_lens,
                                                    torch::tensor(m_lens, torch::kInt64), noise, steps, false);
+  std::vector<std::int64_t> code_counts;
+  for (const Sample& s : result.samples) code_counts.push_back(s.codes);
+  const std::vector<torch::Tensor> decoded = m.nets->generator->decode_each(g.codes, code_counts);
 
   const int dim = info.feature_dim;
   for (int k = 0; k < n; ++k) {
     Sample& s = result.samples[k];
-    const torch::Tensor decoded =
-        m.nets->generator
-            ->mov_dec(g.codes.index({torch::indexing::Slice(k, k + 1), torch::indexing::Slice(0, s.codes)}))
-            .squeeze(0);
-    const torch::Tensor motion = (decoded * m.std + m.mean).contiguous();
+    const torch::Tensor motion = (decoded[k] * m.std + m.mean).contiguous();
     s.features = FeatureMotion(s.frames, dim, static_cast<float>(info.fps));
     std::copy(motion.data_ptr<float>(), motion.data_ptr<float>() + motion.numel(), s.features.values.begin());
     RecoverFromRicJob job;

@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <exception>
 #include <limits>
 #include <vector>
 
@@ -540,6 +541,35 @@ bool T2MGeneratorImpl::step_weights_fit_half() {
       fits = fits && t->to(torch::kHalf).to(torch::kFloat32).equal(*t);
   });
   return fits;
+}
+
+std::vector<torch::Tensor> T2MGeneratorImpl::decode_each(const torch::Tensor& codes,
+                                                         const std::vector<std::int64_t>& lengths) {
+  if (!codes.defined() || codes.dim() != 3 || codes.size(0) != static_cast<std::int64_t>(lengths.size()))
+    fail("", "decode_each", "codes must be (B, T, latent) with one length per sample");
+  for (std::int64_t k : lengths)
+    if (k < 1 || k > codes.size(1)) fail("", "decode_each", "a length outside 1.." + std::to_string(codes.size(1)));
+  const auto n = static_cast<std::int64_t>(lengths.size());
+  std::vector<torch::Tensor> out(lengths.size());
+  std::exception_ptr error;
+  const SingleThreadedBlas one_thread_blas;
+  // A team of every thread even for one sample: inside an active region libtorch's and oneDNN's own
+  // loops run on the calling thread, so each sample's arithmetic is always the single-thread one.
+#pragma omp parallel num_threads(at::get_num_threads())
+  {
+    torch::NoGradGuard no_grad;  // grad mode is per thread
+#pragma omp for schedule(dynamic)
+    for (std::int64_t k = 0; k < n; ++k) {
+      try {
+        out[k] = mov_dec(codes.narrow(0, k, 1).narrow(1, 0, lengths[k])).squeeze(0);
+      } catch (...) {
+#pragma omp critical
+        error = std::current_exception();
+      }
+    }
+  }
+  if (error) std::rethrow_exception(error);
+  return out;
 }
 
 Generation T2MGeneratorImpl::generate(const torch::Tensor& word_embs, const torch::Tensor& pos_ohot,

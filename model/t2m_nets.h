@@ -70,6 +70,12 @@ class T2MGeneratorImpl : public torch::nn::Module {
   Generation generate(const torch::Tensor& word_embs, const torch::Tensor& pos_ohot,
                       const torch::Tensor& cap_lens, const torch::Tensor& m_lens, const NoiseFn& noise,
                       std::int64_t steps = -1, bool decode = true);
+  // mov_dec of each sample's first lengths[k] codes of `codes` (B, T, latent): (lengths[k] *
+  // unit_length, dim_pose) each. Each sample is decoded on one thread, the samples shared out over
+  // the threads: its numbers then do not depend on the batch or the thread count (libtorch splits a
+  // convolution over threads differently for different shapes), and no BLAS pool is woken whose
+  // idle workers would spin into the next call's step loop. Inference only (no gradients).
+  std::vector<torch::Tensor> decode_each(const torch::Tensor& codes, const std::vector<std::int64_t>& lengths);
   // The same loop module by module (the official code's calls, autograd-capable): the reference
   // the fast loop is tested against.
   Generation generate_modules(const torch::Tensor& word_embs, const torch::Tensor& pos_ohot,

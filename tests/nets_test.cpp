@@ -377,6 +377,41 @@ TEST_F(OfficialModules, SeededNoiseIsReproducibleAndShorterSamplesHoldTheirEnd) 
   EXPECT_EQ(a.att_weights.sizes(), (torch::IntArrayRef{3, 7, 6}));
 }
 
+TEST_F(OfficialModules, DecodeEachIsEachSampleAloneOnAnyThreadCount) {
+  torch::NoGradGuard no_grad;
+  const Generation g = nets_->generator->generate(c("text.word_embs"), c("text.pos_ohot"), c("text.cap_lens"),
+                                                  c("generate.m_lens"), given_noise(c("generate.eps")));
+  const std::vector<std::int64_t> lengths{6, 4, 1};
+  auto& gen = *nets_->generator;
+  std::vector<std::vector<torch::Tensor>> runs;  // all samples, 1 and 2 threads
+  std::vector<std::vector<torch::Tensor>> alone;  // each sample in a call of its own, 1 and 2 threads
+  for (int threads : {1, 2}) {
+    at::set_num_threads(threads);
+    runs.push_back(gen.decode_each(g.codes, lengths));
+    alone.emplace_back();
+    for (std::size_t k = 0; k < lengths.size(); ++k)
+      alone.back().push_back(gen.decode_each(g.codes.narrow(0, static_cast<std::int64_t>(k), 1), {lengths[k]})[0]);
+  }
+  at::set_num_threads(1);
+  for (std::size_t k = 0; k < lengths.size(); ++k) {
+    ASSERT_EQ(runs[0][k].sizes(), (torch::IntArrayRef{lengths[k] * 4, 263})) << k;
+    for (std::size_t r = 0; r < 2; ++r) {
+      EXPECT_TRUE(runs[r][k].equal(runs[0][k])) << "sample " << k << ", threads " << r + 1;
+      EXPECT_TRUE(alone[r][k].equal(runs[0][k])) << "sample " << k << " alone, threads " << r + 1;
+    }
+    // The decoder's own numbers (ulps apart: a convolution's sums in another order).
+    const auto i = static_cast<std::int64_t>(k);
+    expect_close(runs[0][k], gen.mov_dec(g.codes.narrow(0, i, 1).narrow(1, 0, lengths[k])).squeeze(0), "decode_each");
+  }
+  // The first sample decoded whole is the official generation's motion.
+  expect_close(runs[0][0].unsqueeze(0), c("generate.motions").narrow(0, 0, 1), "decode_each sample 0");
+  // Bad requests: a length per sample, each within 1..T.
+  EXPECT_THROW(gen.decode_each(g.codes, {6, 4}), t2m::Error);
+  EXPECT_THROW(gen.decode_each(g.codes, {6, 0, 1}), t2m::Error);
+  EXPECT_THROW(gen.decode_each(g.codes, {7, 4, 1}), t2m::Error);
+  EXPECT_THROW(gen.decode_each(torch::Tensor(), {}), t2m::Error);
+}
+
 TEST_F(OfficialModules, StateRoundTripThroughSafetensorsF32AndF16) {
   const fs::path dir = fs::temp_directory_path() / ("t2m_nets_test_" + std::to_string(::getpid()));
   fs::create_directories(dir);
