@@ -47,7 +47,8 @@ BlasThreadsGetter blas_get_threads() {
   return f;
 }
 
-// While the step loop parallelises over weight blocks itself, each gemv must stay on its thread.
+// While our own threads share out the work (the step loop's weight blocks, decode_each's samples),
+// each BLAS call must stay on its thread.
 class SingleThreadedBlas {
  public:
   SingleThreadedBlas() {

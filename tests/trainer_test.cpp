@@ -299,27 +299,26 @@ TEST(Trainer, BucketedEpochsFollowTheCurriculumAndResume) {
     ASSERT_EQ(rest.epochs.size(), all.epochs.size()) << label;
   };
   // A generator finished under a config without bucketed epochs continues into them on --resume,
-  // as if it had run them in one go.
-  {
-    TrainOptions o = with_autoencoder("continued", curriculum_only);
-    const StageResult first = train_stage(Stage::Generator, o);
-    ASSERT_TRUE(first.finished);
-    ASSERT_EQ(first.epochs.size(), curriculum_epochs);
-    o.config = c;
-    o.resume = true;
-    expect_joined(first, train_stage(Stage::Generator, o), "continued");
-    EXPECT_TRUE(train_stage(Stage::Generator, o).step_losses.empty());  // finished: nothing more
-  }
-  // Interrupted inside the bucketed epochs.
-  {
-    TrainOptions o = with_autoencoder("interrupted", c);
-    o.stop_after_steps = static_cast<std::int64_t>(all.step_losses.size()) - 3;
-    const StageResult first = train_stage(Stage::Generator, o);
-    ASSERT_FALSE(first.finished);
-    o.stop_after_steps = -1;
-    o.resume = true;
-    expect_joined(first, train_stage(Stage::Generator, o), "interrupted");
-  }
+  // as if it had run them in one go; and so does one interrupted inside them (from a copy of the
+  // finished curriculum, so the curriculum is trained once more, not twice).
+  TrainOptions o = with_autoencoder("continued", curriculum_only);
+  const StageResult curriculum = train_stage(Stage::Generator, o);
+  ASSERT_TRUE(curriculum.finished);
+  ASSERT_EQ(curriculum.epochs.size(), curriculum_epochs);
+  TrainOptions cut = f.options("interrupted", c);
+  fs::copy(o.out, cut.out, fs::copy_options::recursive);
+  o.config = c;
+  o.resume = true;
+  expect_joined(curriculum, train_stage(Stage::Generator, o), "continued");
+  EXPECT_TRUE(train_stage(Stage::Generator, o).step_losses.empty());  // finished: nothing more
+
+  cut.resume = true;
+  cut.stop_after_steps = 3;  // inside the first bucketed epoch
+  StageResult first = train_stage(Stage::Generator, cut);
+  ASSERT_FALSE(first.finished);
+  first.step_losses.insert(first.step_losses.begin(), curriculum.step_losses.begin(), curriculum.step_losses.end());
+  cut.stop_after_steps = -1;
+  expect_joined(first, train_stage(Stage::Generator, cut), "interrupted");
 }
 
 // ---- a corrupt checkpoint is refused ---------------------------------------------------------
