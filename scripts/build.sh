@@ -4,5 +4,7 @@ set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 build=${T2M_BUILD_DIR:-$root/build}
 jobs=${T2M_JOBS:-$(nproc)}
-cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=${T2M_BUILD_TYPE:-Release} "$@"
+# shellcheck source=scripts/ccache_env.sh
+source "$root/scripts/ccache_env.sh"
+cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=${T2M_BUILD_TYPE:-Release} "${T2M_LAUNCHER[@]}" "$@"
 cmake --build "$build" -j "$jobs"

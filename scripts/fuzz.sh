@@ -22,9 +22,11 @@ done
 shift $((OPTIND - 1))
 build=${T2M_FUZZ_BUILD_DIR:-$root/build-fuzz}
 shared=${T2M_SHARED_DIR:-$root/../shared}
+# shellcheck source=scripts/ccache_env.sh
+source "$root/scripts/ccache_env.sh"
 
 if [ ! -f "$build/build.ninja" ]; then
-  CC=clang CXX=clang++ cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DT2M_FUZZ=ON \
+  CC=clang CXX=clang++ cmake -S "$root" -B "$build" "${T2M_LAUNCHER[@]}" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DT2M_FUZZ=ON \
     -DT2M_BUILD_MODEL=OFF -DT2M_BUILD_RENDER=OFF -DT2M_BUILD_APP=OFF -DT2M_BUILD_TESTS=OFF -DT2M_BUILD_BENCH=OFF \
     -DT2M_SHARED_DIR="$shared" >/dev/null
 fi

@@ -4,7 +4,7 @@
 set -euo pipefail
 
 PACKAGES=(
-  build-essential cmake ninja-build pkg-config git
+  build-essential cmake ninja-build pkg-config git ccache
   libtorch-dev libopenblas0-pthread
   libglm-dev libglfw3-dev libimgui-dev libosmesa6-dev python3-glad
   libgtest-dev libgmock-dev libbenchmark-dev

@@ -18,7 +18,9 @@ root=$(cd "$(dirname "$0")/.." && pwd)
 what=${1:-all}
 jobs=${T2M_JOBS:-2}
 shared=${T2M_SHARED_DIR:-$root/../shared}
-common=(-G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DT2M_BUILD_BENCH=OFF -DT2M_SHARED_DIR="$shared")
+# shellcheck source=scripts/ccache_env.sh
+source "$root/scripts/ccache_env.sh"
+common=("${T2M_LAUNCHER[@]}" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DT2M_BUILD_BENCH=OFF -DT2M_SHARED_DIR="$shared")
 
 stamp() { date +%s; }
 
