@@ -1,4 +1,4 @@
-// t2m motion convert|info|describe: moving motions between HumanML3D features, joint positions and BVH,
+// t2m motion convert|info|describe: moving motions between HumanML3D features, joint positions, BVH and glTF,
 // and measuring what they do (skeleton/motion_descriptors.h).
 #include <algorithm>
 #include <cmath>
@@ -17,6 +17,8 @@
 #include "skeleton/motion_descriptors.h"
 #include "skeleton/motion_file.h"
 #include "skeleton/progress.h"
+#include "skeleton/resample.h"
+#include "skeleton/gltf_writer.h"
 
 namespace fs = std::filesystem;
 
@@ -27,34 +29,44 @@ struct ConvertOptions {
   std::string in;
   std::string out;
   std::string from;      // "", features, joints, bvh
-  std::string to;        // "", features, joints, bvh
+  std::string to;        // "", features, joints, bvh, gltf
   std::string skeleton;  // "", t2m, kit
   int threads = 0;       // 0: all cores
+  double fps = 0.0;      // 0: the motion's own rate
 };
 
-// The output form: --to, else the extension (.bvh), else the other .npy form.
-MotionForm output_form(const ConvertOptions& o, MotionForm input, const fs::path& out) {
-  if (!o.to.empty()) return parse_motion_form(o.to, "--to");
-  if (is_bvh_path(out)) return MotionForm::Bvh;
-  return input == MotionForm::Joints ? MotionForm::Features : MotionForm::Joints;
-}
+bool is_npy_form(MotionForm f) { return f == MotionForm::Features || f == MotionForm::Joints; }
 
-std::string out_extension(MotionForm form) { return form == MotionForm::Bvh ? ".bvh" : ".npy"; }
+// The output form: the extension (.bvh, .glb/.gltf; .npy: --to, else the other .npy form). A name the
+// command does not write, or a --to that contradicts it, is an error before anything is read.
+MotionForm output_form(const ConvertOptions& o, MotionForm input, const fs::path& out) {
+  const MotionForm other = input == MotionForm::Joints ? MotionForm::Features : MotionForm::Joints;
+  const MotionForm by_name = output_form_of(out, other);
+  if (o.to.empty()) return by_name;
+  const MotionForm to = parse_motion_form(o.to, "--to");
+  if (is_npy_form(to) ? !is_npy_form(by_name) : to != by_name)
+    fail(out.string(), "--to", std::string("--to ") + motion_form_name(to) + " is written as " +
+                                   (to == MotionForm::Gltf ? ".glb or .gltf" : output_extension(to)) +
+                                   ", not under this name");
+  return to;
+}
 
 void convert_one(const ConvertOptions& o, const fs::path& in, const fs::path& out) {
   const SkeletonDef* skel = o.skeleton.empty() ? nullptr : &skeleton_by_name(o.skeleton);
-  LoadedMotion m = load_motion(in, o.from.empty() ? std::nullopt
-                                                  : std::optional<MotionForm>(parse_motion_form(o.from, "--from")),
-                               skel);
+  const std::optional<MotionForm> from =
+      o.from.empty() ? std::nullopt : std::optional<MotionForm>(parse_motion_form(o.from, "--from"));
+  output_form(o, from ? *from : guess_motion_form(in), out);  // a bad output name fails before the reading
+  LoadedMotion m = load_motion(in, from, skel);
   MotionForm to = output_form(o, m.form, out);
-  save_motion(out, m, to);
+  save_motion(out, m, to, o.fps);
 }
 
 // Every motion file directly in `dir`, sorted so that runs are reproducible.
 std::vector<fs::path> motion_files_in(const fs::path& dir) {
   std::vector<fs::path> files;
   for (const auto& e : fs::directory_iterator(dir))
-    if (e.is_regular_file() && (is_bvh_path(e.path()) || e.path().extension() == ".npy")) files.push_back(e.path());
+    if (e.is_regular_file() && (is_bvh_path(e.path()) || is_gltf_path(e.path()) || e.path().extension() == ".npy"))
+      files.push_back(e.path());
   std::sort(files.begin(), files.end());
   return files;
 }
@@ -62,7 +74,7 @@ std::vector<fs::path> motion_files_in(const fs::path& dir) {
 int convert_folder(const ConvertOptions& o) {
   const fs::path in = o.in, out = o.out;
   std::vector<fs::path> files = motion_files_in(in);
-  if (files.empty()) fail(in.string(), "", "no .npy, .bvh or .bvh.gz files in this folder");
+  if (files.empty()) fail(in.string(), "", "no .npy, .bvh, .bvh.gz, .glb or .gltf files in this folder");
   std::error_code ec;
   fs::create_directories(out, ec);
   if (!fs::is_directory(out)) fail(out.string(), "", "cannot create the output folder: " + ec.message());
@@ -82,7 +94,7 @@ int convert_folder(const ConvertOptions& o) {
         MotionForm in_form = o.from.empty() ? guess_motion_form(f) : parse_motion_form(o.from, "--from");
         MotionForm to = !o.to.empty() ? parse_motion_form(o.to, "--to")
                                       : (in_form == MotionForm::Joints ? MotionForm::Features : MotionForm::Joints);
-        convert_one(o, f, out / (motion_stem(f) + out_extension(to)));
+        convert_one(o, f, out / (motion_stem(f) + output_extension(to)));
       } catch (const std::exception& e) {
         std::lock_guard<std::mutex> lock(mutex);
         errors.push_back(e.what());
@@ -110,7 +122,7 @@ void print_info(const std::string& path) {
     std::printf("shape:     (%d, %d) features\n", m.features.num_frames, m.features.dim);
   else
     std::printf("shape:     (%d, %d, 3) joints\n", j.num_frames, j.num_joints);
-  if (m.form == MotionForm::Bvh) std::printf("source:    %s\n", m.bvh_description.c_str());
+  if (m.form == MotionForm::Bvh || m.form == MotionForm::Gltf) std::printf("source:    %s\n", m.bvh_description.c_str());
   std::printf("skeleton:  %s (%d joints)\n", skel.name.c_str(), skel.num_joints);
   std::printf("frames:    %d at %g fps = %.2f s\n", j.num_frames, static_cast<double>(j.fps),
               j.num_frames / static_cast<double>(j.fps));
@@ -210,18 +222,25 @@ void add_motion_commands(CLI::App& root) {
   auto* convert = motion->add_subcommand(
       "convert",
       "Convert a motion file, or every motion file of a folder, between HumanML3D features (.npy, F x 263),\n"
-      "joint positions (.npy, F x 22 x 3) and BVH. Joints -> features runs the official process_file\n"
-      "(F frames in, F-1 out); BVH input is retargeted to the 22 SMPL joints at 20 fps.");
+      "joint positions (.npy, F x 22 x 3), BVH and glTF 2.0 (.glb / .gltf: the SMPL skin, its animation and a\n"
+      "capsule body). Joints -> features runs the official process_file (F frames in, F-1 out); BVH and glTF\n"
+      "input is retargeted to the 22 SMPL joints at 20 fps. --fps resamples joints, BVH and glTF output.");
   convert->add_option("IN", opt.in, "input file or folder")->required();
   convert->add_option("OUT", opt.out, "output file or folder")->required();
   convert->add_option("--from", opt.from, "input form (default: from the file)")
-      ->check(CLI::IsMember({"features", "joints", "bvh"}));
-  convert->add_option("--to", opt.to, "output form (default: .bvh by extension, else the other .npy form)")
-      ->check(CLI::IsMember({"features", "joints", "bvh"}));
+      ->check(CLI::IsMember({"features", "joints", "bvh", "gltf"}));
+  convert->add_option("--to", opt.to,
+                      "output form (default: by extension, .bvh, .glb/.gltf; .npy: the other .npy form)")
+      ->check(CLI::IsMember({"features", "joints", "bvh", "gltf"}));
+  static CLI::Option* fps_opt = nullptr;
+  fps_opt = convert->add_option("--fps", opt.fps,
+                      "frame rate of joints, BVH and glTF output, 0 < fps <= 240 (slerp of the rotations, lerp of the\n"
+                      "root; the duration is kept); default: the motion's own (20)");
   convert->add_option("--skeleton", opt.skeleton, "t2m (22 joints) or kit (21); default: from the data")
       ->check(CLI::IsMember({"t2m", "kit"}));
   convert->add_option("--threads", opt.threads, "threads for folders (default: all cores)")->check(CLI::NonNegativeNumber);
   convert->callback([] {
+    if (fps_opt->count() > 0) check_export_fps(opt.fps, "", "--fps");  // 0 means "not given" only by default
     if (fs::is_directory(opt.in)) {
       int rc = convert_folder(opt);
       if (rc != 0) throw CLI::RuntimeError(rc);
@@ -233,7 +252,7 @@ void add_motion_commands(CLI::App& root) {
 
   static std::string info_path;
   auto* info = motion->add_subcommand("info", "Shape, frames, seconds and foot-contact ratio of a motion file");
-  info->add_option("FILE", info_path, "features or joints .npy, or .bvh / .bvh.gz")->required();
+  info->add_option("FILE", info_path, "features or joints .npy, .bvh / .bvh.gz or .glb / .gltf")->required();
   info->callback([] { print_info(info_path); });
 
   static std::vector<std::string> describe_paths;

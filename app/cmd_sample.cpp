@@ -17,6 +17,7 @@
 #include "model/sampler.h"
 #include "model/text/prompt_file.h"
 #include "skeleton/error.h"
+#include "skeleton/resample.h"
 
 namespace t2m::app {
 namespace {
@@ -137,6 +138,8 @@ void add_sample_commands(CLI::App& root) {
     auto out = std::make_shared<std::string>();
     auto length = std::make_shared<std::string>();
     auto prompts = std::make_shared<std::string>();
+    auto formats = std::make_shared<std::string>("npy,bvh");
+    auto fps = std::make_shared<double>(0.0);
     auto* text_opt = cmd->add_option("--text", o->text, "The description");
     auto* prompts_opt = cmd->add_option("--prompts", *prompts, "File with one 'text#frames' or 'text#NA' per line");
     text_opt->excludes(prompts_opt);
@@ -144,12 +147,22 @@ void add_sample_commands(CLI::App& root) {
     cmd->add_option("--seed", *seed, "Random seed (sample k of a seed is the same for any -n)");
     cmd->add_option("--out", *out, "Output folder (created if missing)")->required();
     cmd->add_option("--length", *length, "Length in frames (64) or seconds (3.2s), 4-196 frames; default: sampled");
+    cmd->add_option("--format", *formats,
+                    "Motion files per sample, a list of features, joints, npy (both), bvh, glb, gltf (glTF 2.0:\n"
+                    "SMPL skin, animation, capsule body; bvh and glTF for the t2m skeleton); the .json is always written")
+        ->capture_default_str();
+    auto* fps_opt = cmd->add_option("--fps", *fps,
+                                    "Frame rate of the joints, BVH and glTF files, 0 < fps <= 240 (resampled from 20: slerp of\n"
+                                    "the rotations, lerp of the root, duration kept); default: 20");
     add_bundle_option(cmd, o->bundle);
     cmd->add_option("--threads", o->threads, "Threads for the networks (default: all cores)")->check(CLI::NonNegativeNumber);
     cmd->add_option("--precision", o->precision,
                     "Generator weights: auto (fp16 when that is exact, as for float16 bundles; else fp32), fp32, fp16 (half weights, fp32 sums: half the memory traffic), int8 (int8 weights times int16-rounded inputs, integer sums: a quarter of the traffic), bf16 (fast only with bf16 instructions); README")
         ->capture_default_str();
     cmd->callback([=] {
+      app::SampleExport files;  // the switches of --format, checked before the model loads
+      app::parse_export_formats(*formats, files);
+      if (fps_opt->count() > 0) check_export_fps(*fps, "", "--fps");
       std::vector<Prompt> list;
       if (!prompts->empty()) {
         if (!length->empty()) fail("--length", "", "give lengths in the prompt file (text#frames) with --prompts");
@@ -166,8 +179,10 @@ void add_sample_commands(CLI::App& root) {
       if (!fs::is_directory(out_dir)) fail(out_dir.string(), "", "cannot create the output folder");
       auto s = make_sampler(*o);
       const bool t2m_rig = s->bundle().info.skeleton == "t2m";
-      if (!t2m_rig) std::fprintf(stderr, "note: no BVH for the %s skeleton (the SMPL rig is t2m only)\n",
-                                 s->bundle().info.skeleton.c_str());
+      if (!t2m_rig && (files.bvh || files.glb || files.gltf))
+        std::fprintf(stderr, "note: no BVH or glTF for the %s skeleton (the SMPL rig is t2m only)\n",
+                     s->bundle().info.skeleton.c_str());
+      if (!t2m_rig && fps_opt->count() > 0) fail("--fps", "", "resampling needs the t2m skeleton's rig");
       const bool many = list.size() > 1;
       for (std::size_t i = 0; i < list.size(); ++i) {
         sampler::SampleRequest req;
@@ -189,14 +204,17 @@ void add_sample_commands(CLI::App& root) {
             std::snprintf(stem, sizeof stem, "prompt_%03zu_sample_%02d", i, smp.index);
           else
             std::snprintf(stem, sizeof stem, "sample_%02d", smp.index);
-          app::SampleExport where;
+          app::SampleExport where = files;
           where.dir = out_dir;
           where.stem = stem;
           where.seed = *seed;
           where.bundle = s->bundle().dir;
           where.threads = r.threads;
           where.precision = sampler::precision_name(r.precision);
-          where.bvh = t2m_rig;
+          where.bvh = files.bvh && t2m_rig;
+          where.glb = files.glb && t2m_rig;
+          where.gltf = files.gltf && t2m_rig;
+          where.fps = fps_opt->count() > 0 ? *fps : 0.0;
           app::write_sample_files(where, r.text, smp);
           if (!many)
             std::printf("%s: %d frames (%.2f s%s)\n", (out_dir / stem).string().c_str(), smp.frames,

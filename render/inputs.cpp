@@ -33,6 +33,7 @@ LoadedMotion load_motion_file(const std::filesystem::path& path) {
       out.kind = "features";
       break;
     case MotionForm::Joints: out.kind = "joints"; break;
+    case MotionForm::Gltf: out.kind = "gltf"; break;
   }
   if (out.joints.num_frames <= 0) fail(path.string(), "frames", "the motion has no frames");
   if (out.skeleton->kind == SkeletonKind::KIT)

@@ -133,12 +133,12 @@ void write_bvh(const std::filesystem::path& path, const BvhMotion& motion) {
   write_file_atomic(path, format_bvh(motion));
 }
 
-BvhMotion t2m_joints_to_bvh(const JointMotion& joints) {
+RigAnimation t2m_rig_animation(const JointMotion& joints) {
   const SkeletonDef& skel = t2m_skeleton();
   const int J = skel.num_joints;
   const int F = joints.num_frames;
   if (joints.num_joints != J)
-    fail("", "joints", std::to_string(joints.num_joints) + " joints; the SMPL BVH rig needs the 22 t2m joints");
+    fail("", "joints", std::to_string(joints.num_joints) + " joints; the SMPL rig needs the 22 t2m joints");
   if (F < 1) fail("", "joints", "the motion has no frames");
   if (joints.positions.size() != static_cast<std::size_t>(F) * J)
     fail("", "joints", "position count does not match frames x joints");
@@ -159,30 +159,14 @@ BvhMotion t2m_joints_to_bvh(const JointMotion& joints) {
   for (const auto& chain : skel.chains)
     for (std::size_t k = 1; k + 1 < chain.size(); ++k) next[static_cast<std::size_t>(chain[k])] = chain[k + 1];
 
-  // The rig, depth first. node_smpl: SMPL joint of a node, node_chain: chain index of a branch node.
-  BvhMotion m;
-  m.source = "t2m SMPL rig";
-  m.frame_time = 1.0 / static_cast<double>(joints.fps);
-  std::vector<int> node_smpl, node_chain;
-  std::vector<int> smpl_node(static_cast<std::size_t>(J), -1);
-  const std::vector<BvhChannel> rot = {BvhChannel::Zrotation, BvhChannel::Xrotation, BvhChannel::Yrotation};
-  int channels = 0;
+  // The rig, depth first. node_chain: chain index of a chain-start node.
+  RigAnimation rig;
+  rig.fps = static_cast<double>(joints.fps);
+  std::vector<int> node_chain;
   auto add = [&](const std::string& name, int parent, glm::dvec3 offset, bool end_site, int smpl, int chain) {
-    BvhJoint jt;
-    jt.name = name;
-    jt.parent = parent;
-    jt.offset = offset;
-    jt.is_end_site = end_site;
-    if (!end_site) {
-      if (parent < 0) jt.channels = {BvhChannel::Xposition, BvhChannel::Yposition, BvhChannel::Zposition};
-      jt.channels.insert(jt.channels.end(), rot.begin(), rot.end());
-      jt.first_channel = channels;
-      channels += static_cast<int>(jt.channels.size());
-    }
-    m.joints.push_back(jt);
-    node_smpl.push_back(smpl);
+    rig.nodes.push_back(RigNode{name, parent, offset, end_site, smpl});
     node_chain.push_back(chain);
-    return static_cast<int>(m.joints.size()) - 1;
+    return static_cast<int>(rig.nodes.size()) - 1;
   };
   // Emits SMPL joint j (already added as node `n`) and everything below it.
   std::function<void(int, int)> emit_below = [&](int j, int n) {
@@ -191,7 +175,6 @@ BvhMotion t2m_joints_to_bvh(const JointMotion& joints) {
       const int c = next[ju];
       const int cn = add(skel.joint_names[static_cast<std::size_t>(c)], n,
                          glm::dvec3(skel.target_offsets[static_cast<std::size_t>(c)]), false, c, -1);
-      smpl_node[static_cast<std::size_t>(c)] = cn;
       emit_below(c, cn);
     }
     for (std::size_t ci = 0; ci < skel.chains.size(); ++ci) {
@@ -202,7 +185,6 @@ BvhMotion t2m_joints_to_bvh(const JointMotion& joints) {
                         glm::dvec3(0.0), false, -1, static_cast<int>(ci));
       const int fn = add(skel.joint_names[static_cast<std::size_t>(first)], b,
                          glm::dvec3(skel.target_offsets[static_cast<std::size_t>(first)]), false, first, -1);
-      smpl_node[static_cast<std::size_t>(first)] = fn;
       emit_below(first, fn);
     }
     if (next[ju] < 0 && j != 0) {
@@ -212,15 +194,13 @@ BvhMotion t2m_joints_to_bvh(const JointMotion& joints) {
     }
   };
   const int root = add(skel.joint_names[0], -1, glm::dvec3(0.0), false, 0, -1);
-  smpl_node[0] = root;
   emit_below(0, root);
-  m.channels_per_frame = channels;
-  m.num_frames = F;
-  m.values.assign(static_cast<std::size_t>(F) * static_cast<std::size_t>(channels), 0.0);
+  rig.num_frames = F;
+  const std::size_t N = rig.nodes.size();
+  rig.local.assign(static_cast<std::size_t>(F) * N, glm::dquat(1, 0, 0, 0));
+  rig.root.resize(static_cast<std::size_t>(F));
 
-  const std::size_t N = m.joints.size();
   std::vector<glm::dquat> global(N, glm::dquat(1, 0, 0, 0));
-  std::vector<double> previous(static_cast<std::size_t>(channels), 0.0);
   const int r_hip = skel.face_joints[0], l_hip = skel.face_joints[1];
   const int r_sdr = skel.face_joints[2], l_sdr = skel.face_joints[3];
   double yaw = 0.0;
@@ -231,28 +211,69 @@ BvhMotion t2m_joints_to_bvh(const JointMotion& joints) {
     const glm::dvec3 across = glm::dvec3(p[l_hip] - p[r_hip]) + glm::dvec3(p[l_sdr] - p[r_sdr]);
     const glm::dvec2 fwd(-across.z, across.x);
     if (glm::length(fwd) > 1e-9) yaw = std::atan2(fwd.x, fwd.y);
-    double* row = m.values.data() + static_cast<std::size_t>(f) * channels;
+    rig.root[static_cast<std::size_t>(f)] = glm::dvec3(p[0]);
+    glm::dquat* out = rig.frame(f);
     for (std::size_t n = 0; n < N; ++n) {
-      const BvhJoint& jt = m.joints[n];
-      if (jt.is_end_site) continue;
+      const RigNode& node = rig.nodes[n];
+      if (node.end_site) continue;
       glm::dquat world;
-      if (jt.parent < 0) {
+      if (node.parent < 0) {
         world = glm::angleAxis(yaw, glm::dvec3(0, 1, 0));
       } else if (node_chain[n] >= 0) {
         world = glm::dquat(g[skel.chains[static_cast<std::size_t>(node_chain[n])][1]]);
       } else {
-        const int j = node_smpl[n];
+        const int j = node.smpl;
         world = glm::dquat(g[next[static_cast<std::size_t>(j)] >= 0 ? next[static_cast<std::size_t>(j)] : j]);
       }
       world = glm::normalize(world);
       global[n] = world;
-      const glm::dquat loc = jt.parent < 0 ? world : glm::inverse(global[static_cast<std::size_t>(jt.parent)]) * world;
-      const glm::dvec3 e = euler_zxy(loc) * kDeg;
+      glm::dquat loc = node.parent < 0 ? world : glm::inverse(global[static_cast<std::size_t>(node.parent)]) * world;
+      // q and -q are the same rotation; keep each track on one side so interpolation (slerp in the
+      // resampler, glTF's linear quaternion tracks) takes the short way.
+      if (f > 0 && glm::dot(loc, rig.frame(f - 1)[n]) < 0.0) loc = -loc;
+      out[n] = loc;
+    }
+  }
+  return rig;
+}
+
+BvhMotion rig_to_bvh(const RigAnimation& rig) {
+  BvhMotion m;
+  m.source = "t2m SMPL rig";
+  m.frame_time = 1.0 / rig.fps;
+  const std::vector<BvhChannel> rot = {BvhChannel::Zrotation, BvhChannel::Xrotation, BvhChannel::Yrotation};
+  int channels = 0;
+  for (const RigNode& node : rig.nodes) {
+    BvhJoint jt;
+    jt.name = node.name;
+    jt.parent = node.parent;
+    jt.offset = node.offset;
+    jt.is_end_site = node.end_site;
+    if (!node.end_site) {
+      if (node.parent < 0) jt.channels = {BvhChannel::Xposition, BvhChannel::Yposition, BvhChannel::Zposition};
+      jt.channels.insert(jt.channels.end(), rot.begin(), rot.end());
+      jt.first_channel = channels;
+      channels += static_cast<int>(jt.channels.size());
+    }
+    m.joints.push_back(jt);
+  }
+  m.channels_per_frame = channels;
+  m.num_frames = rig.num_frames;
+  m.values.assign(static_cast<std::size_t>(rig.num_frames) * static_cast<std::size_t>(channels), 0.0);
+  std::vector<double> previous(static_cast<std::size_t>(channels), 0.0);
+  for (int f = 0; f < rig.num_frames; ++f) {
+    double* row = m.values.data() + static_cast<std::size_t>(f) * channels;
+    const glm::dquat* local = rig.frame(f);
+    for (std::size_t n = 0; n < rig.nodes.size(); ++n) {
+      const BvhJoint& jt = m.joints[n];
+      if (jt.is_end_site) continue;
+      const glm::dvec3 e = euler_zxy(local[n]) * kDeg;
       int c = jt.first_channel;
       if (jt.parent < 0) {
-        row[c++] = p[0].x;
-        row[c++] = p[0].y;
-        row[c++] = p[0].z;
+        const glm::dvec3& r = rig.root[static_cast<std::size_t>(f)];
+        row[c++] = r.x;
+        row[c++] = r.y;
+        row[c++] = r.z;
       }
       for (int k = 0; k < 3; ++k, ++c) {
         const double v = f == 0 ? e[k] : unwrap_degrees(e[k], previous[static_cast<std::size_t>(c)]);
@@ -262,6 +283,14 @@ BvhMotion t2m_joints_to_bvh(const JointMotion& joints) {
     }
   }
   return m;
+}
+
+BvhMotion t2m_joints_to_bvh(const JointMotion& joints) { return rig_to_bvh(t2m_rig_animation(joints)); }
+
+void write_rig_bvh(const std::filesystem::path& path, const RigAnimation& rig) {
+  BvhMotion m = rig_to_bvh(rig);
+  m.source = path.string();
+  write_bvh(path, m);
 }
 
 void write_t2m_bvh(const std::filesystem::path& path, const JointMotion& joints) {

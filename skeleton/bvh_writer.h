@@ -22,6 +22,7 @@
 
 #include "skeleton/bvh.h"
 #include "skeleton/motion.h"
+#include "skeleton/rig_animation.h"
 
 namespace t2m {
 
@@ -39,6 +40,14 @@ void write_bvh(const std::filesystem::path& path, const BvhMotion& motion);
 // Throws t2m::Error (field "joints") for a motion that is not 22 finite joints with >= 1 frame, or
 // one whose bones the IK cannot orient (zero-length bones).
 BvhMotion t2m_joints_to_bvh(const JointMotion& joints);
+
+// The two halves of t2m_joints_to_bvh. t2m_rig_animation is the per-bone solve (the 32 nodes of
+// the rig above, end sites included; same errors); rig_to_bvh writes its local rotations as
+// Z X Y Euler channels, unwrapped so consecutive frames never jump by more than 180 degrees.
+RigAnimation t2m_rig_animation(const JointMotion& joints);
+BvhMotion rig_to_bvh(const RigAnimation& rig);
+// rig_to_bvh + write_bvh (for a rig that was resampled).
+void write_rig_bvh(const std::filesystem::path& path, const RigAnimation& rig);
 
 // t2m_joints_to_bvh + write_bvh; errors name `path`.
 void write_t2m_bvh(const std::filesystem::path& path, const JointMotion& joints);

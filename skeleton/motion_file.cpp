@@ -7,7 +7,10 @@
 #include "skeleton/bvh_writer.h"
 #include "skeleton/error.h"
 #include "skeleton/features.h"
+#include "skeleton/gltf_reader.h"
+#include "skeleton/gltf_writer.h"
 #include "skeleton/npy.h"
+#include "skeleton/resample.h"
 #include "skeleton/rig_map.h"
 
 namespace fs = std::filesystem;
@@ -57,6 +60,7 @@ const char* motion_form_name(MotionForm form) {
     case MotionForm::Features: return "features";
     case MotionForm::Joints: return "joints";
     case MotionForm::Bvh: return "bvh";
+    case MotionForm::Gltf: return "gltf";
   }
   return "?";
 }
@@ -65,7 +69,8 @@ MotionForm parse_motion_form(const std::string& name, const std::string& field) 
   if (name == "features") return MotionForm::Features;
   if (name == "joints") return MotionForm::Joints;
   if (name == "bvh") return MotionForm::Bvh;
-  fail("", field, "unknown motion form '" + name + "' (expected features, joints or bvh)");
+  if (name == "gltf") return MotionForm::Gltf;
+  fail("", field, "unknown motion form '" + name + "' (expected features, joints, bvh or gltf)");
 }
 
 bool is_bvh_path(const fs::path& path) {
@@ -75,15 +80,16 @@ bool is_bvh_path(const fs::path& path) {
 
 std::string motion_stem(const fs::path& path) {
   std::string name = path.filename().string();
-  for (const char* ext : {".bvh.gz", ".bvh", ".npy"})
+  for (const char* ext : {".bvh.gz", ".bvh", ".npy", ".glb", ".gltf"})
     if (ends_with(lower(name), ext)) return name.substr(0, name.size() - std::string(ext).size());
   return path.stem().string();
 }
 
 MotionForm guess_motion_form(const fs::path& path) {
   if (is_bvh_path(path)) return MotionForm::Bvh;
+  if (is_gltf_path(path)) return MotionForm::Gltf;
   if (lower(path.extension().string()) != ".npy")
-    fail(path.string(), "", "unknown motion file type (expected .npy, .bvh or .bvh.gz)");
+    fail(path.string(), "", "unknown motion file type (expected .npy, .bvh, .bvh.gz, .glb or .gltf)");
   const int ndim = npy_ndim(path);
   if (ndim == 2) return MotionForm::Features;
   if (ndim == 3) return MotionForm::Joints;
@@ -139,11 +145,62 @@ LoadedMotion load_motion(const fs::path& path, std::optional<MotionForm> form, c
       m.bvh_description = buf;
       break;
     }
+    case MotionForm::Gltf: {
+      if (skeleton && skeleton->kind != SkeletonKind::T2M)
+        fail(path.string(), "--skeleton", "glTF files are read as the t2m skeleton only");
+      m.skeleton = &t2m_skeleton();
+      m.joints = read_gltf_joints(path, m.skeleton->fps);
+      char buf[160];
+      std::snprintf(buf, sizeof buf, "glTF, %d frames at 20 fps from keys at %g fps", m.joints.num_frames,
+                    gltf_animation_fps(path));
+      m.bvh_description = buf;
+      break;
+    }
   }
   return m;
 }
 
-void save_motion(const fs::path& path, const LoadedMotion& motion, MotionForm form) {
+MotionForm output_form_of(const fs::path& path, MotionForm npy_default) {
+  const std::string name = lower(path.filename().string());
+  if (ends_with(name, ".bvh")) return MotionForm::Bvh;
+  if (is_gltf_path(path)) return MotionForm::Gltf;
+  if (ends_with(name, ".npy")) return npy_default;
+  if (ends_with(name, ".bvh.gz")) fail(path.string(), "", "BVH is written uncompressed: name the output .bvh");
+  fail(path.string(), "", "cannot write this file type (outputs end in .npy, .bvh, .glb or .gltf)");
+}
+
+const char* output_extension(MotionForm form) {
+  switch (form) {
+    case MotionForm::Bvh: return ".bvh";
+    case MotionForm::Gltf: return ".glb";
+    default: return ".npy";
+  }
+}
+
+void save_motion(const fs::path& path, const LoadedMotion& motion, MotionForm form, double fps) {
+  if (fps != 0.0) check_export_fps(fps, path.string());
+  const bool resample = fps != 0.0 && fps != static_cast<double>(motion.joints.fps);
+  // The rig solve (and its resampling) for BVH, glTF and resampled joints; errors name the file.
+  auto rig = [&] {
+    if (motion.skeleton->kind != SkeletonKind::T2M)
+      fail(path.string(), "--to", std::string(motion_form_name(form)) +
+                                      (resample ? " at another rate" : " output") + " needs the t2m (22-joint SMPL) skeleton");
+    RigAnimation r;
+    try {
+      r = t2m_rig_animation(motion.joints);
+    } catch (const Error& e) {
+      fail(path.string(), "", e.what());
+    }
+    if (!resample) return r;
+    ResampleJob job;
+    job.rig = &r;
+    job.fps = fps;
+    job.source = path.string();
+    return job.run();
+  };
+  if (resample && form == MotionForm::Features)
+    fail(path.string(), "--fps", "features are the model's own frames at " + std::to_string(int(motion.joints.fps)) +
+                                     " fps; --fps applies to joints, BVH and glTF");
   switch (form) {
     case MotionForm::Features: {
       if (motion.form == MotionForm::Features) {
@@ -158,13 +215,16 @@ void save_motion(const fs::path& path, const LoadedMotion& motion, MotionForm fo
       return;
     }
     case MotionForm::Joints:
-      write_joints_npy(path, motion.joints);
+      write_joints_npy(path, resample ? rig_joints(rig()) : motion.joints);
       return;
     case MotionForm::Bvh:
-      if (motion.skeleton->kind != SkeletonKind::T2M)
-        fail(path.string(), "--to", "BVH output needs the t2m (22-joint SMPL) skeleton");
-      write_t2m_bvh(path, motion.joints);
+      write_rig_bvh(path, rig());
       return;
+    case MotionForm::Gltf: {
+      const RigAnimation r = rig();
+      write_gltf(path, r);
+      return;
+    }
   }
 }
 
