@@ -484,6 +484,11 @@ void Viewer::export_widget() {
   ImGui::Checkbox("features", &export_features_);
   ImGui::SameLine();
   ImGui::Checkbox("BVH", &export_bvh_);
+  ImGui::SameLine();
+  ImGui::Checkbox("glTF", &export_glb_);
+  ImGui::SameLine();
+  ImGui::SetNextItemWidth(ImGui::GetFontSize() * 4.0f);
+  ImGui::InputInt("fps", &export_fps_, 0);  // BVH, glTF and joints; resampled from 20
   ImGui::Checkbox("key frames PNG", &export_png_);
   ImGui::SameLine();
   ImGui::Checkbox("GIF", &export_gif_);
@@ -663,6 +668,8 @@ void Viewer::run_export() {
       where.features = export_features_;
       where.joints = export_joints_;
       where.bvh = export_bvh_ && skeleton == "t2m";
+      where.glb = export_glb_ && skeleton == "t2m";
+      where.fps = export_fps_;
       files += static_cast<int>(write_sample_files(where, current_->result.text, s).size());
       char label[64];
       std::snprintf(label, sizeof label, "sample %d (%.1f s)", k + 1, seconds_of_frames(s.frames, s.features.fps));

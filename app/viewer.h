@@ -155,6 +155,8 @@ class Viewer {
   char export_dir_[512] = "t2m_export";
   int export_what_ = 0;  // ExportWhat
   bool export_joints_ = true, export_features_ = true, export_bvh_ = true, export_png_ = true, export_gif_ = false;
+  bool export_glb_ = false;
+  int export_fps_ = 20;  // of the joints, BVH and glTF files
   bool export_requested_ = false;
   std::string export_message_;
   std::unique_ptr<render::Font> font_;

@@ -9,6 +9,7 @@ PACKAGES=(
   libglm-dev libglfw3-dev libimgui-dev libosmesa6-dev python3-glad
   libgtest-dev libgmock-dev libbenchmark-dev
   nlohmann-json3-dev libstb-dev libcli11-dev zlib1g-dev libgif-dev
+  libtinygltf-dev nodejs
   libssl-dev
   wordnet-base fasttext jq
   assimp-testmodels
@@ -30,9 +31,22 @@ done
 
 if [ ${#missing[@]} -eq 0 ]; then
   echo "setup: all ${#PACKAGES[@]} packages are installed"
-  exit 0
+else
+  echo "setup: installing ${missing[*]}"
+  export DEBIAN_FRONTEND=noninteractive
+  $SUDO apt-get update -qq
+  $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
 fi
-echo "setup: installing ${missing[*]}"
-export DEBIAN_FRONTEND=noninteractive
-$SUDO apt-get update -qq
-$SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
+
+# The Khronos glTF Validator (npm gltf-validator) for tests/gltf_validate.mjs, in the gitignored
+# .npm-tools/ of the checkout. Skipped when present; a failed install (no network) only means the
+# validator test skips.
+root=$(cd "$(dirname "$0")/.." && pwd)
+if [ ! -f "$root/.npm-tools/node_modules/gltf-validator/package.json" ]; then
+  if command -v npm >/dev/null && mkdir -p "$root/.npm-tools" &&
+     (cd "$root/.npm-tools" && npm install --no-save --no-audit --no-fund --prefix . gltf-validator@2 >/dev/null 2>&1); then
+    echo "setup: installed gltf-validator into .npm-tools/"
+  else
+    echo "setup: could not install gltf-validator with npm (the glTF validator test will skip)"
+  fi
+fi

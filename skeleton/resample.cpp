@@ -32,7 +32,9 @@ RigAnimation ResampleJob::run() const {
   if (fps == rig->fps) return *rig;
   const std::size_t N = rig->num_nodes();
   const double duration = rig->duration();
-  const int frames = static_cast<int>(std::lround(duration * fps)) + 1;
+  // Enough frames to reach the source's last (never cut the end); 1e-6 absorbs rounding in
+  // duration * fps (2.45 s * 60 = 147.00000000000003).
+  const int frames = static_cast<int>(std::ceil(duration * fps - 1e-6)) + 1;
   RigAnimation out;
   out.nodes = rig->nodes;
   out.fps = fps;

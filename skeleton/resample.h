@@ -1,9 +1,9 @@
 // Changing a rig animation's frame rate (engines and editors work at 30 or 60 fps; the model makes
 // 20): every node's local rotation is interpolated by slerp and the root's translation linearly
 // between the two nearest source frames, so bone lengths stay exact and joints move on arcs.
-// The duration is kept: frames are at k / fps for k = 0 .. round(duration * fps), the last
-// clamped to the source's last frame, so the result lasts the source's duration to within half an
-// output frame, ends on the source's last pose and begins on its first.
+// The duration is kept: frames are at k / fps for k = 0 .. ceil(duration * fps), the last clamped
+// to the source's last frame, so the result begins on the source's first pose, ends on its last,
+// and lasts its duration to within one output frame (exactly where duration * fps is whole).
 #pragma once
 
 #include <string>

@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <fstream>
 
 #include <nlohmann/json.hpp>
@@ -101,6 +102,44 @@ TEST(SampleExport, WritesOnlyWhatIsAskedFor) {
   const auto written = app::write_sample_files(w, f.text, f.sample);
   ASSERT_EQ(written.size(), 1u);
   EXPECT_EQ(written[0].filename(), "sample_02_joints.npy");
+}
+
+TEST(SampleExport, FormatListsAndBadOnesAreNamed) {
+  app::SampleExport w;
+  test::expect_error_with([&] { app::parse_export_formats("npy,fbx", w); }, {"--format", "'fbx'"});
+  test::expect_error_with([&] { app::parse_export_formats(",", w); }, {"--format", "no format"});
+  app::parse_export_formats("npy,glb", w);
+  EXPECT_TRUE(w.features && w.joints && w.glb);
+  EXPECT_FALSE(w.bvh || w.gltf);
+  app::parse_export_formats("bvh,gltf,joints", w);
+  EXPECT_TRUE(w.bvh && w.gltf && w.joints);
+  EXPECT_FALSE(w.features || w.glb);
+}
+
+TEST(SampleExport, GltfAndOtherRatesWithBadRatesNamed) {
+  T2M_REQUIRE_SHARED(kFeatures);
+  T2M_REQUIRE_SHARED(kJoints);
+  const Fixture f;
+  test::TempDir tmp;
+  app::SampleExport w = where_in(tmp.path);
+  w.glb = w.gltf = true;
+  for (double bad : {-1.0, 241.0}) {
+    w.fps = bad;
+    test::expect_error_with([&] { app::write_sample_files(w, f.text, f.sample); }, {"sample_02", "fps", "out of range"});
+  }
+  EXPECT_TRUE(fs::is_empty(tmp.path));
+  w.fps = 30.0;
+  const auto written = app::write_sample_files(w, f.text, f.sample);
+  ASSERT_EQ(written.size(), 6u);
+  EXPECT_EQ(written[3].filename(), "sample_02.glb");
+  EXPECT_EQ(written[4].filename(), "sample_02.gltf");
+  // Joints at 30 fps over the same duration; features stay the model's frames.
+  const JointMotion joints = read_joints_npy(tmp.path / "sample_02_joints.npy");
+  const int F = f.sample.joints.num_frames;
+  EXPECT_EQ(joints.num_frames, static_cast<int>(std::ceil((F - 1) * 1.5 - 1e-6)) + 1);
+  EXPECT_EQ(read_features_npy(tmp.path / "sample_02_features.npy").num_frames, f.sample.features.num_frames);
+  std::ifstream in(tmp.path / "sample_02.json");
+  EXPECT_EQ(nlohmann::json::parse(in).at("export_fps"), 30.0);
 }
 
 }  // namespace
