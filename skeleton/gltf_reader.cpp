@@ -74,14 +74,20 @@ struct Gltf {
     if (acc.value("componentType", 0) != 5126) fail(source, "accessors", "only float animation data is read");
     if (acc.contains("sparse")) fail(source, "accessors", "sparse accessors are not read");
     const std::size_t count = acc.at("count").get<std::size_t>();
-    std::vector<float> out(count * static_cast<std::size_t>(width), 0.0f);
-    if (!acc.contains("bufferView")) return out;
+    if (!acc.contains("bufferView")) fail(source, "accessors", "accessor " + std::to_string(a) + " has no data");
     const json& view = doc.at("bufferViews").at(acc.at("bufferView").get<std::size_t>());
-    const std::string& buf = buffers.at(view.at("buffer").get<std::size_t>());
+    const std::size_t b = view.at("buffer").get<std::size_t>();
+    if (b >= buffers.size()) fail(source, "bufferViews", "a view names a missing buffer");
+    const std::string& buf = buffers[b];
     const std::size_t stride = view.value("byteStride", static_cast<std::size_t>(width) * 4);
     const std::size_t start = view.value("byteOffset", std::size_t{0}) + acc.value("byteOffset", std::size_t{0});
-    if (count > 0 && start + (count - 1) * stride + static_cast<std::size_t>(width) * 4 > buf.size())
+    // Checked before allocating (a count of 1e18 must not reach the allocator).
+    const std::size_t need = static_cast<std::size_t>(width) * 4;
+    if (count > buf.size() || stride < need || start > buf.size() ||
+        (count > 0 && (count - 1) > (buf.size() - start) / stride) ||
+        (count > 0 && start + (count - 1) * stride + need > buf.size()))
       fail(source, "accessors", "accessor " + std::to_string(a) + " runs past its buffer");
+    std::vector<float> out(count * static_cast<std::size_t>(width), 0.0f);
     for (std::size_t i = 0; i < count; ++i)
       std::memcpy(&out[i * static_cast<std::size_t>(width)], buf.data() + start + i * stride,
                   static_cast<std::size_t>(width) * 4);
@@ -159,6 +165,8 @@ std::vector<Track> tracks_of(const Gltf& g) {
     const std::string mode = s.value("interpolation", std::string("LINEAR"));
     t.mode = mode == "STEP" ? 1 : mode == "CUBICSPLINE" ? 2 : 0;
     t.times = g.floats(s.at("input").get<int>(), 1);
+    for (std::size_t k = 1; k < t.times.size(); ++k)
+      if (!(t.times[k] > t.times[k - 1])) fail(g.source, "animations", "key times must increase");
     const int width = t.path == 1 ? 4 : 3;
     std::vector<float> v = g.floats(s.at("output").get<int>(), width);
     if (t.mode == 2) {  // in-tangent, value, out-tangent per key: keep the values
@@ -204,7 +212,12 @@ glm::dvec4 sample(const Track& t, double time) {
 
 double gltf_animation_fps(const fs::path& path) {
   const Gltf g = load(path);
-  const std::vector<Track> tracks = tracks_of(g);
+  std::vector<Track> tracks;
+  try {
+    tracks = tracks_of(g);
+  } catch (const json::exception& e) {
+    fail(path.string(), "json", e.what());
+  }
   const Track* longest = &tracks[0];
   for (const Track& t : tracks)
     if (t.times.size() > longest->times.size()) longest = &t;
@@ -262,6 +275,9 @@ JointMotion read_gltf_joints(const fs::path& path, double fps) {
       t1 = std::max(t1, static_cast<double>(t.times.back()));
     }
     if (!(fps > 0) || !std::isfinite(fps)) fail(src, "fps", "the reading rate must be positive");
+    // An hour is far beyond any motion clip; it also keeps the frame count in range.
+    if (!std::isfinite(t0) || !std::isfinite(t1) || t1 - t0 > 3600.0)
+      fail(src, "animations", "key times must be finite and span at most an hour");
     const int frames = static_cast<int>(std::lround((t1 - t0) * fps)) + 1;
     JointMotion out(frames, skel.num_joints, static_cast<float>(fps));
     std::vector<glm::dmat4> world(N);
@@ -279,7 +295,9 @@ JointMotion read_gltf_joints(const fs::path& path, double fps) {
       }
       std::fill(done.begin(), done.end(), 0);
       std::function<const glm::dmat4&(std::size_t)> world_of = [&](std::size_t n) -> const glm::dmat4& {
-        if (done[n]) return world[n];
+        if (done[n] == 1) return world[n];
+        if (done[n] == 2) fail(src, "nodes", "the node hierarchy has a cycle");
+        done[n] = 2;
         const Trs& p = pose[n];
         const glm::dmat4 local = p.has_matrix ? p.m
                                               : glm::translate(glm::dmat4(1.0), p.t) * glm::mat4_cast(p.r) *
@@ -294,6 +312,8 @@ JointMotion read_gltf_joints(const fs::path& path, double fps) {
     return out;
   } catch (const json::exception& e) {
     fail(src, "json", e.what());
+  } catch (const std::out_of_range& e) {
+    fail(src, "json", std::string("an index is out of range: ") + e.what());
   }
 }
 

@@ -181,4 +181,26 @@ TEST_F(GltfExportCli, SampledGltfPutsEveryJointWhereItsBvhDoes) {
   std::printf("glTF vs BVH of a generated sample: %.3g m at worst over %d frames\n", worst, joints.num_frames);
 }
 
+// A real importer: Blender's own glTF importer (optional, not a build dependency) puts the head
+// of every SMPL bone on every frame where the project's reader puts the joint.
+TEST_F(GltfExportCli, BlenderImportsEveryJointWhereTheProjectReadsIt) {
+  if (run_shell("command -v blender", dir_ / "blender.txt").code != 0)
+    GTEST_SKIP() << "blender is not installed (optional: apt-get install blender)";
+  fs::path in = motion_;
+  if (fs::exists(t2m::test::shared_path(kHumanML3D))) in = t2m::test::shared_path(kHumanML3D);
+  const fs::path glb = dir_ / "out" / "m.glb", back = dir_ / "out" / "back.npy";
+  ASSERT_EQ(t2m("motion convert " + quote(in.string()) + " " + quote(glb.string()) + " --fps 30").code, 0);
+  ASSERT_EQ(t2m("motion convert " + quote(glb.string()) + " " + quote(back.string()) + " --to joints").code, 0);
+  const CliRun r = run_shell("blender -b --factory-startup -P " +
+                                 quote(t2m::test::source_path("tools/render_gltf_blender.py").string()) + " -- " +
+                                 quote(glb.string()) + " - 0 " + quote(back.string()),
+                             dir_ / "blender_log.txt");
+  const auto at = r.out.find("t2m: Blender import vs t2m joints: ");
+  ASSERT_NE(at, std::string::npos) << r.out;
+  const std::string line = r.out.substr(at, r.out.find('\n', at) - at);
+  const double worst = std::stod(line.substr(line.find("max ") + 4));
+  EXPECT_LT(worst, 1e-3) << line;
+  std::printf("%s\n", line.c_str());
+}
+
 }  // namespace

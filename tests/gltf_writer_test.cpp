@@ -12,6 +12,7 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <functional>
 #include <map>
 #include <string>
 #include <vector>
@@ -454,6 +455,28 @@ TEST_F(GltfWriterTest, ReaderGetsTheMotionBackAtTwentyFps) {
   expect_error_with([&] { t2m::read_gltf_joints(dir_ / "bad.gltf"); }, {"bad.gltf", "json"});
   std::ofstream(dir_ / "empty.gltf") << R"({"asset": {"version": "2.0"}, "nodes": [{"name": "pelvis"}]})";
   expect_error_with([&] { t2m::read_gltf_joints(dir_ / "empty.gltf"); }, {"empty.gltf", "left_hip"});
+  // Damaged copies of a good file: a cycle, an accessor past its buffer, a huge count, no animation.
+  t2m::write_gltf(dir_ / "good.gltf", rig);
+  std::ifstream in(dir_ / "good.gltf");
+  const nlohmann::json good = nlohmann::json::parse(in);
+  auto damaged = [&](const std::function<void(nlohmann::json&)>& edit) {
+    nlohmann::json j = good;
+    edit(j);
+    std::ofstream(dir_ / "d.gltf") << j.dump();
+    return dir_ / "d.gltf";
+  };
+  const int times = good["animations"][0]["samplers"][0]["input"];
+  expect_error_with([&] { t2m::read_gltf_joints(damaged([](nlohmann::json& j) { j["nodes"][1]["children"].push_back(0); })); },
+                    {"d.gltf", "nodes"});
+  expect_error_with([&] { t2m::read_gltf_joints(damaged([&](nlohmann::json& j) { j["accessors"][times]["count"] = 10000000; })); },
+                    {"d.gltf", "runs past its buffer"});
+  expect_error_with([&] {
+    t2m::read_gltf_joints(damaged([&](nlohmann::json& j) { j["accessors"][times]["count"] = 1000000000000000000ull; }));
+  }, {"d.gltf", "runs past its buffer"});
+  expect_error_with([&] { t2m::read_gltf_joints(damaged([](nlohmann::json& j) { j.erase("animations"); })); },
+                    {"d.gltf", "no animation"});
+  expect_error_with([&] { t2m::read_gltf_joints(damaged([](nlohmann::json& j) { j["bufferViews"][0]["buffer"] = 7; })); },
+                    {"d.gltf", "missing buffer"});
 }
 
 }  // namespace

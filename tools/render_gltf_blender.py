@@ -3,7 +3,7 @@
 # on every frame, against the joints `t2m motion convert FILE.glb joints.npy` reads (max distance).
 #   blender -b --factory-startup -P tools/render_gltf_blender.py -- IN.glb OUT.png FRAME [JOINTS.npy|-] [WxH] [BESIDE.png]
 # With BESIDE.png (a frame of `t2m render --frames`, same size), OUT.png is Blender's frame on the
-# left and that one on the right.
+# left and that one on the right. OUT "-": only the check, no render (no display needed).
 # Camera as t2m render's three-quarter view (yaw 0.55, pitch 0.32 rad, 0.6 rad vertical field of
 # view) following the pelvis; glTF's +Y up is Blender's +Z (the importer converts).
 import math
@@ -56,6 +56,8 @@ if joints_npy:
         worst = max(worst, float(np.abs(np.linalg.norm(got - ref[k], axis=1)).max()))
     print("t2m: Blender import vs t2m joints: %d frames, max %.3g m" % (ref.shape[0], worst))
 
+if out == "-":
+    sys.exit(0)
 scene.frame_set(first + frame)
 pelvis = arm.matrix_world @ arm.pose.bones["pelvis"].head
 yaw, pitch, fov, dist = 0.55, 0.32, 0.6, 3.5
