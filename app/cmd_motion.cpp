@@ -55,7 +55,9 @@ void convert_one(const ConvertOptions& o, const fs::path& in, const fs::path& ou
   const SkeletonDef* skel = o.skeleton.empty() ? nullptr : &skeleton_by_name(o.skeleton);
   const std::optional<MotionForm> from =
       o.from.empty() ? std::nullopt : std::optional<MotionForm>(parse_motion_form(o.from, "--from"));
-  output_form(o, from ? *from : guess_motion_form(in), out);  // a bad output name fails before the reading
+  std::error_code ec;
+  if (!fs::exists(in, ec)) fail(in.string(), "", "no such file");
+  output_form(o, MotionForm::Joints, out);  // a bad output name fails before the input is read
   LoadedMotion m = load_motion(in, from, skel);
   MotionForm to = output_form(o, m.form, out);
   save_motion(out, m, to, o.fps);

@@ -131,7 +131,15 @@ Gltf load(const fs::path& path) {
         if (comma == std::string::npos) fail(g.source, "buffers", "only base64 data URIs are read");
         g.buffers.push_back(unbase64(uri.substr(comma + 8), g.source));
       } else {
-        g.buffers.push_back(read_all(path.parent_path() / uri));
+        // A file beside the .gltf: relative, inside its folder, a regular file (never a device
+        // or a FIFO that would not end).
+        const fs::path rel(uri);
+        if (rel.is_absolute() || uri.find("..") != std::string::npos || uri.find(':') != std::string::npos)
+          fail(g.source, "buffers", "a buffer's uri must name a file beside the .gltf: " + uri);
+        const fs::path file = path.parent_path() / rel;
+        std::error_code ec;
+        if (!fs::is_regular_file(file, ec)) fail(g.source, "buffers", "no such buffer file: " + file.string());
+        g.buffers.push_back(read_all(file));
       }
     }
   } catch (const json::exception& e) {
@@ -165,8 +173,9 @@ std::vector<Track> tracks_of(const Gltf& g) {
     const std::string mode = s.value("interpolation", std::string("LINEAR"));
     t.mode = mode == "STEP" ? 1 : mode == "CUBICSPLINE" ? 2 : 0;
     t.times = g.floats(s.at("input").get<int>(), 1);
-    for (std::size_t k = 1; k < t.times.size(); ++k)
-      if (!(t.times[k] > t.times[k - 1])) fail(g.source, "animations", "key times must increase");
+    for (std::size_t k = 0; k < t.times.size(); ++k)
+      if (!std::isfinite(t.times[k]) || (k > 0 && !(t.times[k] > t.times[k - 1])))
+        fail(g.source, "animations", "key times must be finite and increase");
     const int width = t.path == 1 ? 4 : 3;
     std::vector<float> v = g.floats(s.at("output").get<int>(), width);
     if (t.mode == 2) {  // in-tangent, value, out-tangent per key: keep the values
@@ -276,7 +285,7 @@ JointMotion read_gltf_joints(const fs::path& path, double fps) {
     }
     if (!(fps > 0) || !std::isfinite(fps)) fail(src, "fps", "the reading rate must be positive");
     // An hour is far beyond any motion clip; it also keeps the frame count in range.
-    if (!std::isfinite(t0) || !std::isfinite(t1) || t1 - t0 > 3600.0)
+    if (!std::isfinite(t0) || !std::isfinite(t1) || t1 < t0 || t1 - t0 > 3600.0)
       fail(src, "animations", "key times must be finite and span at most an hour");
     const int frames = static_cast<int>(std::lround((t1 - t0) * fps)) + 1;
     JointMotion out(frames, skel.num_joints, static_cast<float>(fps));

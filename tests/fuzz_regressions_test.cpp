@@ -40,6 +40,9 @@ T2M_DECLARE_HARNESS(bvh)
 #ifdef T2M_FUZZ_HAVE_bvh_gzip
 T2M_DECLARE_HARNESS(bvh_gzip)
 #endif
+#ifdef T2M_FUZZ_HAVE_gltf
+T2M_DECLARE_HARNESS(gltf)
+#endif
 #ifdef T2M_FUZZ_HAVE_safetensors
 T2M_DECLARE_HARNESS(safetensors)
 #endif
@@ -86,6 +89,9 @@ std::vector<Target> targets() {
 #endif
 #ifdef T2M_FUZZ_HAVE_bvh_gzip
   T2M_ADD(bvh_gzip)
+#endif
+#ifdef T2M_FUZZ_HAVE_gltf
+  T2M_ADD(gltf)
 #endif
 #ifdef T2M_FUZZ_HAVE_safetensors
   T2M_ADD(safetensors)

@@ -4,7 +4,7 @@
 # The fuzz harnesses themselves are compiled in, each under its own name, so a regression input
 # runs exactly what the fuzzer ran (assertions included). Parsers whose libraries are not in
 # this build are left out.
-set(T2M_REGRESSION_TARGETS npy bvh bvh_gzip)
+set(T2M_REGRESSION_TARGETS npy bvh bvh_gzip gltf)
 set(T2M_REGRESSION_LIBS skeleton ZLIB::ZLIB)
 if(TARGET t2m_text)
   list(APPEND T2M_REGRESSION_TARGETS tokenizer glove prompt_file)
