@@ -37,16 +37,16 @@ if(TARGET render)
   find_path(T2M_IMGUI_BACKEND_INCLUDE imgui_impl_glfw.h PATH_SUFFIXES imgui/backends)
   # The viewer generates from text, so it needs the model layer too.
   if(IMGUI_FOUND AND T2M_IMGUI_BACKEND_INCLUDE AND EXISTS ${T2M_IMGUI_BACKENDS}/imgui_impl_opengl3.cpp
-     AND TARGET t2m_generation)
+     AND TARGET t2m_generation AND TARGET t2m_dataset)
     add_library(t2m_imgui_backends STATIC ${T2M_IMGUI_BACKENDS}/imgui_impl_glfw.cpp
                                           ${T2M_IMGUI_BACKENDS}/imgui_impl_opengl3.cpp)
     target_compile_definitions(t2m_imgui_backends PRIVATE IMGUI_IMPL_OPENGL_LOADER_CUSTOM GLFW_INCLUDE_NONE)
     target_compile_options(t2m_imgui_backends PRIVATE -include glad/gl.h -w)  # third-party code: no warnings
     target_include_directories(t2m_imgui_backends PUBLIC ${T2M_IMGUI_BACKEND_INCLUDE})
     target_link_libraries(t2m_imgui_backends PUBLIC PkgConfig::IMGUI t2m_glad glfw)
-    add_library(t2m_viewer STATIC viewer.cpp)  # the window contents, also drawn into OSMesa by tests
+    add_library(t2m_viewer STATIC viewer.cpp imgui_input.cpp)  # the window contents, also drawn into OSMesa by tests
     target_include_directories(t2m_viewer PUBLIC ${PROJECT_SOURCE_DIR})
-    target_link_libraries(t2m_viewer PUBLIC render t2m_imgui_backends t2m_generation)
+    target_link_libraries(t2m_viewer PUBLIC render t2m_imgui_backends t2m_generation PRIVATE t2m_dataset)
     target_sources(t2m PRIVATE cmd_view.cpp)
     target_link_libraries(t2m PRIVATE t2m_viewer)
     target_compile_definitions(t2m PRIVATE T2M_HAVE_VIEW=1)

@@ -1,5 +1,6 @@
 // t2m bundle check DIR: validates a model bundle (assets_spec/bundle.md) and prints what it holds,
-// or every problem found (exit status 1).
+// or every problem found (exit status 1). t2m bundle caption-words DIR --data DATASET: adds the
+// training captions' word counts (caption_words.json) to a bundle trained before t2m train wrote them.
 #include <cstdio>
 #include <string>
 
@@ -34,6 +35,12 @@ void print_summary(const bundle::Bundle& b) {
               static_cast<long long>(n.dim_dec_hidden), static_cast<long long>(n.n_layers),
               static_cast<long long>(n.num_classes));
   std::printf("  vocabulary: %zu words x %d\n", b.vocabulary.words.size(), b.vocabulary.dim);
+  if (b.caption_words)
+    std::printf("  training captions: %lld (%s split), %zu distinct words (caption_words.json)\n",
+                static_cast<long long>(b.caption_words->captions), b.caption_words->split.c_str(),
+                b.caption_words->counts.size());
+  else
+    std::printf("  training captions: not recorded (no caption_words.json: untrained words cannot be marked)\n");
   const auto& p = i.provenance;
   std::printf("  source: %s\n  data: %s\n  code: %s\n  created: %s\n", p.source.c_str(), p.data.c_str(),
               p.code_version.c_str(), p.created.c_str());
@@ -73,6 +80,22 @@ void add_bundle_commands(CLI::App& root) {
     }
     print_summary(*r.bundle);
   });
+#ifdef T2M_HAVE_TRAIN
+  auto* words = cmd->add_subcommand(
+      "caption-words", "Count the training captions' words of a dataset split into a bundle (caption_words.json)");
+  auto wdir = std::make_shared<std::string>();
+  auto data = std::make_shared<std::string>();
+  auto split = std::make_shared<std::string>("train");
+  words->add_option("DIR", *wdir, "Bundle folder")->required();
+  words->add_option("--data", *data, "The HumanML3D-layout dataset the bundle was trained on")->required();
+  words->add_option("--split", *split, "The split it was trained on")->capture_default_str();
+  words->callback([wdir, data, split] {
+    const bundle::CaptionWords w = bundle::count_caption_words(*data, *split);
+    bundle::add_caption_words(*wdir, w);
+    std::printf("%s: %lld captions, %zu distinct words\n", (std::filesystem::path(*wdir) / bundle::kCaptionWordsFile).string().c_str(),
+                static_cast<long long>(w.captions), w.counts.size());
+  });
+#endif
 }
 
 }  // namespace t2m::app

@@ -2,6 +2,7 @@
 // t2m sample: N motions for a text (or for every line of --prompts FILE), written as features .npy,
 // joints .npy (HumanML3D new_joints layout), BVH (t2m skeleton) and a .json with text, tokens,
 // length, seed, bundle and the attention weights of every step.
+#include <algorithm>
 #include <cstdio>
 #include <fstream>
 #include <memory>
@@ -41,6 +42,32 @@ std::unique_ptr<sampler::Sampler> make_sampler(const CommonOptions& o) {
   return std::make_unique<sampler::Sampler>(bundle::load_bundle(dir), so);
 }
 
+// The words no training caption of the bundle used, with the nearest covered ones (empty for a
+// bundle without caption_words.json).
+std::vector<bundle::WordCoverage> untrained_of(const sampler::Sampler& s, const sampler::TextInput& in) {
+  const bundle::Bundle& b = s.bundle();
+  if (!b.caption_words) return {};
+  std::vector<bundle::WordCoverage> out = bundle::untrained_words(in.tokens, *b.caption_words, b.vocabulary);
+  out.erase(std::remove_if(out.begin(), out.end(),
+                           [&](const bundle::WordCoverage& c) {
+                             return std::find(in.unknown_words.begin(), in.unknown_words.end(), c.word) !=
+                                    in.unknown_words.end();
+                           }),
+            out.end());
+  return out;
+}
+
+void report_untrained(const std::vector<bundle::WordCoverage>& untrained) {
+  if (untrained.empty()) return;
+  std::fprintf(stderr, "note: the model was not trained on: %s\n", bundle::describe_untrained(untrained).c_str());
+}
+
+json untrained_json(const std::vector<bundle::WordCoverage>& untrained) {
+  json a = json::array();
+  for (const auto& c : untrained) a.push_back({{"word", c.word}, {"nearest", c.nearest}});
+  return a;
+}
+
 void report_text(const sampler::TextInput& in) {
   std::string toks;
   for (const auto& t : in.tokens) toks += (toks.empty() ? "" : " ") + t;
@@ -63,6 +90,7 @@ void run_length(const CommonOptions& o, bool as_json) {
   auto s = make_sampler(o);
   const sampler::TextInput in = s->encode(o.text);
   const sampler::LengthDistribution d = s->length_distribution(in);
+  const std::vector<bundle::WordCoverage> untrained = untrained_of(*s, in);
   const int best = d.most_likely_class();
   double expected = 0.0;
   for (std::size_t c = 0; c < d.probabilities.size(); ++c) expected += d.probabilities[c] * d.seconds_of(static_cast<int>(c));
@@ -73,10 +101,12 @@ void run_length(const CommonOptions& o, bool as_json) {
     j["probabilities"] = d.probabilities;
     j["most_likely"] = {{"class", best}, {"frames", best * d.unit_length}, {"seconds", d.seconds_of(best)}};
     j["expected_seconds"] = expected;
+    if (s->bundle().caption_words) j["untrained_words"] = untrained_json(untrained);
     std::printf("%s\n", j.dump(2).c_str());
     return;
   }
   report_text(in);
+  report_untrained(untrained);
   double top = 0.0;
   for (double p : d.probabilities) top = std::max(top, p);
   std::printf("%8s %7s %7s\n", "seconds", "frames", "p");
@@ -182,7 +212,13 @@ void add_sample_commands(CLI::App& root) {
           if (!many) throw;
           throw Error(list[i].where + ": " + e.what());
         }
-        if (!many) report_text(r.text);
+        if (!many) {
+          report_text(r.text);
+          report_untrained(untrained_of(*s, r.text));
+        } else if (const auto u = untrained_of(*s, r.text); !u.empty()) {
+          std::fprintf(stderr, "%s: note: the model was not trained on: %s\n", list[i].where.c_str(),
+                       bundle::describe_untrained(u).c_str());
+        }
         for (const sampler::Sample& smp : r.samples) {
           char stem[64];
           if (many)

@@ -2,7 +2,14 @@
 // text with a model bundle on a GenerationWorker thread. A missing or broken bundle is reported in
 // the window and on the console, and the window still opens (--motion files play). Without a
 // display it points to `t2m render`.
+//
+// The loop draws only when something changes: input (queued, render/input_queue.h, and handed to
+// ImGui a frame at a time so no key is lost), a window event, a worker's result (its on_change
+// wakes the wait), playback (at most one frame per screen refresh) or a due timer; otherwise it
+// sleeps in glfwWaitEvents.
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
@@ -16,10 +23,13 @@
 #include "app/bundle_option.h"
 #include "app/commands.h"
 #include "app/generation_worker.h"
+#include "app/imgui_input.h"
 #include "app/viewer.h"
 #include "render/animation.h"
 #include "render/glfw_context.h"
+#include "render/input_queue.h"
 #include "render/inputs.h"
+#include "skeleton/atomic_file.h"
 #include "skeleton/error.h"
 
 namespace t2m::app {
@@ -28,7 +38,7 @@ namespace {
 struct ViewArgs {
   std::vector<std::string> motions;
   std::string size = "1280x720", layout = "grid", screenshot;
-  std::string bundle, text;
+  std::string bundle, text, state_file;
   int threads = 0;
   bool generate = false;  // generate `text` once at start
   int quit_after = 0;     // frames; 0: run until closed
@@ -47,6 +57,7 @@ std::unique_ptr<GenerationWorker> make_worker(const ViewArgs& a) {
   GenerationWorkerOptions o;
   o.bundle_dir = dir;
   o.sampler.threads = a.threads;
+  o.on_change = [] { render::GlfwContext::wake(); };  // a result or estimate: draw it
   return std::make_unique<GenerationWorker>(o);
 }
 
@@ -56,8 +67,11 @@ struct ImGuiSession {
     IMGUI_CHECKVERSION();
     ImGui::CreateContext();
     ImGui::GetIO().IniFilename = nullptr;  // no imgui.ini next to wherever the user started us
+    // A blinking text cursor would need a frame every half second: the cursor stays on.
+    ImGui::GetIO().ConfigInputTextCursorBlink = false;
     style_viewer();
-    if (!ImGui_ImplGlfw_InitForOpenGL(static_cast<GLFWwindow*>(window.native_window()), true))
+    // Without the backend's callbacks: the window queues events and ImGuiInput hands them over.
+    if (!ImGui_ImplGlfw_InitForOpenGL(static_cast<GLFWwindow*>(window.native_window()), false))
       fail("", "viewer", "Dear ImGui's GLFW backend failed to start");
     if (!ImGui_ImplOpenGL3_Init("#version 330 core")) fail("", "viewer", "Dear ImGui's OpenGL 3 backend failed to start");
   }
@@ -78,6 +92,15 @@ void run_view(const ViewArgs& a) {
                         "figures, frames or a GIF headless");
   std::vector<render::LoadedMotion> motions;
   for (const auto& m : a.motions) motions.push_back(render::load_motion_file(m));
+  // A dataset motion's captions become the descriptions on offer, their real length marked.
+  if (!motions.empty()) {
+    try {
+      options.dataset_captions = dataset_captions_of(a.motions[0], motions[0].joints.num_frames, motions[0].joints.fps);
+    } catch (const Error& e) {
+      std::fprintf(stderr, "viewer: the motion's captions are left out: %s\n", e.what());  // it still plays
+    }
+  }
+  if (!options.dataset_captions.empty() && a.text.empty()) options.text = options.dataset_captions[0].caption;
 
   render::WindowOptions wo;
   wo.title = "T2M Studio";
@@ -86,22 +109,56 @@ void run_view(const ViewArgs& a) {
   wo.size = size;
   render::GlfwContext window(wo);
   std::printf("viewer: %s\n", window.gl_description().c_str());
+  render::InputQueue queue;
+  window.queue_input(&queue);
   ImGuiSession imgui(window);
+  ImGuiInput input;
   // Declared before the viewer so it outlives it; its destructor joins the sampling thread.
   std::unique_ptr<GenerationWorker> worker = make_worker(a);
   Viewer viewer(std::move(motions), window.window_size(), options, worker.get());
   if (a.generate && !viewer.generate()) std::fprintf(stderr, "viewer: %s\n", viewer.message().c_str());
 
-  auto last = std::chrono::steady_clock::now();
+  using Clock = std::chrono::steady_clock;
+  const double frame_interval = 1.0 / std::max(window.refresh_rate(), 1);
+  constexpr int kSettleFrames = 3;  // frames after an event: ImGui needs a frame or two to settle
+  constexpr double kMaxWait = 60.0;
+  const std::string state_file = !a.state_file.empty() ? a.state_file
+                                 : std::getenv("T2M_VIEW_STATE_FILE") ? std::getenv("T2M_VIEW_STATE_FILE")
+                                                                      : "";
+  std::string last_state;
+  int settle = kSettleFrames;
+  auto last = Clock::now();
+  auto last_drawn = Clock::now() - std::chrono::seconds(1);
   for (int frame = 0; !window.should_close(); ++frame) {
-    window.poll_events();
-    const auto now = std::chrono::steady_clock::now();
+    if (a.quit_after > 0) {
+      window.poll_events();  // fixed frames for screenshots: no waiting
+    } else {
+      double wait = viewer.wait_seconds();
+      if (!queue.empty() || settle > 0) wait = 0.0;
+      if (wait > 0.0) {
+        window.wait_events(std::min(wait, kMaxWait));
+      } else {
+        // Something moves: no more frames than the screen shows, still woken by input.
+        const double left = frame_interval - std::chrono::duration<double>(Clock::now() - last_drawn).count();
+        window.wait_events(left);
+      }
+      if (window.should_close()) break;
+    }
+    if (window.take_damage()) settle = kSettleFrames;
+    last_drawn = Clock::now();
+    const auto now = Clock::now();
     // Motion time follows the wall clock (20 fps motion whatever the display rate); a fixed step when
     // quitting after N frames, so screenshots are reproducible.
     viewer.advance(a.quit_after > 0 ? 1.0 / 60.0 : std::chrono::duration<double>(now - last).count());
     last = now;
+    const std::vector<render::InputEvent> events = queue.take_frame();
+    if (!events.empty())
+      settle = kSettleFrames;
+    else if (settle > 0)
+      --settle;
     ImGui_ImplOpenGL3_NewFrame();
     ImGui_ImplGlfw_NewFrame();
+    input.apply(events);
     ImGui::NewFrame();
     viewer.build_ui(window.window_size());
     ImGui::Render();
@@ -114,6 +171,14 @@ void run_view(const ViewArgs& a) {
       std::printf("screenshot: %s (%dx%d)\n", a.screenshot.c_str(), shot.width, shot.height);
     }
     window.swap_buffers();
+    if (!state_file.empty()) {
+      // For scripted users: the UI's state after each frame that changed it.
+      std::string state = viewer.state_json();
+      if (state != last_state) {
+        write_file_atomic(state_file, state + "\n");
+        last_state = std::move(state);
+      }
+    }
     if (last_frame) window.request_close();
   }
 }
@@ -133,6 +198,9 @@ void add_view_command(CLI::App& root) {
   cmd->add_option("--layout", args->layout, "several motions: grid or overlay")->capture_default_str();
   cmd->add_option("--screenshot", args->screenshot, "with --quit-after: save the last frame as PNG");
   cmd->add_option("--quit-after", args->quit_after, "close after this many frames (tests, screenshots)");
+  cmd->add_option("--state-file", args->state_file,
+                  "rewrite this JSON file with the UI's state whenever it changes (scripted users, tests; "
+                  "default: $T2M_VIEW_STATE_FILE)");
   cmd->callback([args] { run_view(*args); });
 }
 

@@ -38,6 +38,43 @@ GenerationWorker::GenerationWorker(GenerationWorkerOptions options) : options_(s
   thread_ = std::thread([this] { run(); });
 }
 
+void GenerationWorker::coverage(const sampler::TextInput& text, std::vector<bundle::WordCoverage>& untrained,
+                                bool& known) const {
+  const bundle::Bundle& b = sampler_->bundle();
+  known = b.caption_words.has_value();
+  if (!known) return;
+  untrained = bundle::untrained_words(text.tokens, *b.caption_words, b.vocabulary);
+  // Words outside the vocabulary are shown as unknown already (they are read as 'unk').
+  untrained.erase(std::remove_if(untrained.begin(), untrained.end(),
+                                 [&](const bundle::WordCoverage& c) {
+                                   return std::find(text.unknown_words.begin(), text.unknown_words.end(), c.word) !=
+                                          text.unknown_words.end();
+                                 }),
+                  untrained.end());
+}
+
+void GenerationWorker::notify() const {
+  if (options_.on_change) options_.on_change();
+}
+
+std::uint64_t GenerationWorker::estimate(const std::string& text) {
+  std::uint64_t id = 0;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    id = next_id_++;
+    estimate_wanted_.emplace(id, text);
+  }
+  wake_.notify_one();
+  return id;
+}
+
+std::optional<TextEstimate> GenerationWorker::poll_estimate() {
+  std::lock_guard<std::mutex> lock(mutex_);
+  std::optional<TextEstimate> out = std::move(estimate_done_);
+  estimate_done_.reset();
+  return out;
+}
+
 std::unique_ptr<GenerationWorker> GenerationWorker::unavailable(const std::string& problem) {
   std::unique_ptr<GenerationWorker> w(new GenerationWorker());
   w->phase_ = GenerationPhase::Unavailable;
@@ -110,7 +147,8 @@ std::string GenerationWorker::skeleton() const {
 bool GenerationWorker::wait_idle(double timeout_seconds) {
   std::unique_lock<std::mutex> lock(mutex_);
   return idle_.wait_for(lock, std::chrono::duration<double>(timeout_seconds), [this] {
-    return jobs_.empty() && running_id_ == 0 && phase_ != GenerationPhase::Loading;
+    return jobs_.empty() && running_id_ == 0 && !estimate_wanted_ && !estimating_ &&
+           phase_ != GenerationPhase::Loading;
   });
 }
 
@@ -141,12 +179,28 @@ void GenerationWorker::run() {
     }
     idle_.notify_all();
   }
+  notify();
   for (;;) {
     Job job;
     {
       std::unique_lock<std::mutex> lock(mutex_);
-      wake_.wait(lock, [this] { return stop_ || !jobs_.empty(); });
+      wake_.wait(lock, [this] { return stop_ || !jobs_.empty() || estimate_wanted_; });
       if (stop_) return;
+      if (estimate_wanted_) {
+        // Estimates first: they take milliseconds, and the histogram should follow the typing.
+        const auto [id, text] = std::move(*estimate_wanted_);
+        estimate_wanted_.reset();
+        estimating_ = true;
+        lock.unlock();
+        TextEstimate e = run_estimate(id, text);
+        lock.lock();
+        estimate_done_ = std::move(e);
+        estimating_ = false;
+        idle_.notify_all();
+        lock.unlock();
+        notify();
+        continue;
+      }
       job = std::move(jobs_.front());
       jobs_.pop_front();
       running_id_ = job.id;
@@ -169,7 +223,29 @@ void GenerationWorker::run() {
       if (!discard_running_) done_.push_back(std::move(out));
       idle_.notify_all();
     }
+    notify();
   }
+}
+
+TextEstimate GenerationWorker::run_estimate(std::uint64_t id, const std::string& text) {
+  TextEstimate e;
+  e.id = id;
+  e.text = text;
+  if (!sampler_) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    e.error = message_;
+    return e;
+  }
+  try {
+    e.input = sampler_->encode(text);
+    coverage(e.input, e.untrained, e.coverage_known);
+    if (sampler_->bundle().info.has(bundle::Component::LengthEstimator))
+      e.distribution = sampler_->length_distribution(e.input);
+    e.ok = true;
+  } catch (const std::exception& ex) {
+    e.error = ex.what();
+  }
+  return e;
 }
 
 GenerationOutcome GenerationWorker::generate(const Job& job) {
@@ -185,6 +261,7 @@ GenerationOutcome GenerationWorker::generate(const Job& job) {
   try {
     const GenerationRequest& rq = job.request;
     sampler::TextInput text = sampler_->encode(rq.text);
+    coverage(text, out.untrained, out.coverage_known);
     if (sampler_->bundle().info.has(bundle::Component::LengthEstimator))
       out.distribution = sampler_->length_distribution(text);
     {

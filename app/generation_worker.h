@@ -7,6 +7,13 @@
 // also computes the length distribution when the length is fixed (the sampler only does so when it
 // draws the length), so the UI always has a histogram to click.
 //
+// Estimates: estimate(text) asks for the tokens and the length distribution of a text as it is typed
+// (cheap: the tokenizer and the small estimator network). Only the newest one is kept and it runs
+// before any queued generation, so the histogram follows the typing without waiting on a sampling.
+//
+// on_change (optional) is called on the worker thread whenever there is something new to show (the
+// bundle loaded, an outcome or estimate ready): the window uses it to wake from its wait for events.
+//
 // Shutdown: the destructor drops pending requests and joins the thread; a request already inside
 // the networks cannot be interrupted, so its result is computed and discarded (cancel() does the
 // same without stopping the worker).
@@ -17,6 +24,7 @@
 #include <cstdint>
 #include <deque>
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -63,12 +71,29 @@ struct GenerationOutcome {
   std::string error;                                         // when !ok
   sampler::SampleResult result;                              // when ok
   std::optional<sampler::LengthDistribution> distribution;   // when the bundle has a length estimator
+  // The text's words no training caption used (the bundle's caption_words.json), with the nearest
+  // covered words; coverage_known is false for a bundle without that file.
+  std::vector<bundle::WordCoverage> untrained;
+  bool coverage_known = false;
   double seconds = 0.0;                                      // wall time of the request
+};
+
+// The tokens and length distribution of a text, before any generation.
+struct TextEstimate {
+  std::uint64_t id = 0;
+  std::string text;
+  bool ok = false;
+  std::string error;                                        // when !ok (e.g. no word the model knows)
+  sampler::TextInput input;                                 // when ok
+  std::optional<sampler::LengthDistribution> distribution;  // when ok and the bundle has an estimator
+  std::vector<bundle::WordCoverage> untrained;               // as in GenerationOutcome
+  bool coverage_known = false;
 };
 
 struct GenerationWorkerOptions {
   std::filesystem::path bundle_dir;  // the bundle to load (on the worker thread)
   sampler::SamplerOptions sampler;
+  std::function<void()> on_change;   // called on the worker thread; must not block
 };
 
 class GenerationWorker {
@@ -83,6 +108,11 @@ class GenerationWorker {
 
   // Queues a request; returns its id (1, 2, ...). Never blocks on the networks.
   std::uint64_t submit(GenerationRequest request);
+  // Asks for the tokens and length distribution of `text`, replacing any estimate not yet started;
+  // returns its id. The result is taken with poll_estimate().
+  std::uint64_t estimate(const std::string& text);
+  // The newest finished estimate not yet taken (older ones are dropped).
+  std::optional<TextEstimate> poll_estimate();
   // Drops the queued requests and discards the result of the running one.
   void cancel();
   // The oldest finished outcome not yet taken, if any.
@@ -104,6 +134,9 @@ class GenerationWorker {
   GenerationWorker() = default;
   void run();
   GenerationOutcome generate(const Job& job);
+  TextEstimate run_estimate(std::uint64_t id, const std::string& text);
+  void notify() const;
+  void coverage(const sampler::TextInput& text, std::vector<bundle::WordCoverage>& untrained, bool& known) const;
 
   GenerationWorkerOptions options_;
   std::unique_ptr<sampler::Sampler> sampler_;  // touched by the worker thread only
@@ -115,6 +148,9 @@ class GenerationWorker {
   bool discard_running_ = false;
   std::deque<Job> jobs_;
   std::deque<GenerationOutcome> done_;
+  std::optional<std::pair<std::uint64_t, std::string>> estimate_wanted_;
+  std::optional<TextEstimate> estimate_done_;
+  bool estimating_ = false;
   std::uint64_t next_id_ = 1;
   GenerationPhase phase_ = GenerationPhase::Loading;
   std::string message_;

@@ -4,11 +4,14 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <limits>
 #include <string>
 
 #include <imgui.h>
+#include <nlohmann/json.hpp>
 
 #include "app/sample_export.h"
+#include "model/dataset/text_lines.h"
 #include "app/sample_motion.h"
 #include "render/animation.h"
 #include "render/gif.h"
@@ -43,6 +46,10 @@ const ImU32 kBarHover = IM_COL32(70, 100, 150, 255);
 const ImU32 kFixedColour = IM_COL32(214, 120, 20, 255);
 const ImU32 kSampledColour = IM_COL32(200, 40, 40, 255);
 const ImU32 kSelectedColour = IM_COL32(30, 110, 200, 255);
+const ImU32 kRealLengthColour = IM_COL32(20, 140, 60, 255);
+const ImVec4 kUntrainedColour(0.72f, 0.42f, 0.0f, 1.0f);
+constexpr int kSettleFrames = 3;             // frames drawn after a change, for ImGui's layout to settle
+constexpr double kBusyTickSeconds = 0.1;     // the progress bar's refresh while the worker runs
 
 std::string word_of(const std::string& token) { return token.substr(0, token.find('/')); }
 
@@ -89,6 +96,24 @@ std::vector<std::string> attention_labels(const sampler::TextInput& text) {
   return out;
 }
 
+std::vector<DatasetCaption> dataset_captions_of(const fs::path& motion_file, int frames, double fps) {
+  std::string id = motion_file.filename().string();
+  id = id.substr(0, id.find('.'));
+  const fs::path texts = motion_file.parent_path().parent_path() / "texts" / (id + ".txt");
+  std::error_code ec;
+  if (id.empty() || !fs::is_regular_file(texts, ec)) return {};
+  std::vector<DatasetCaption> out;
+  for (const dataset::TextLine& line : dataset::read_text_file(texts)) {
+    DatasetCaption c;
+    c.caption = line.caption;
+    // A timed caption (from < to) describes a segment: its length, as the official loader cuts it.
+    c.frames = line.to > line.from ? static_cast<int>(std::lround((line.to - line.from) * fps)) : frames;
+    c.frames = std::clamp(c.frames, 0, frames);
+    out.push_back(std::move(c));
+  }
+  return out;
+}
+
 void style_viewer() {
   ImGui::StyleColorsLight();
   ImGuiStyle& style = ImGui::GetStyle();
@@ -103,6 +128,15 @@ Viewer::Viewer(std::vector<render::LoadedMotion> motions, glm::ivec2 window, con
                GenerationWorker* worker)
     : overlay_(options.overlay), worker_(worker), seed_source_(std::random_device{}()) {
   std::snprintf(text_, sizeof text_, "%s", options.text.c_str());
+  estimate_delay_ = std::max(options.estimate_delay_seconds, 0.0);
+  captions_ = options.dataset_captions;
+  for (std::size_t i = 0; i < captions_.size(); ++i)
+    if (captions_[i].caption == options.text) caption_ = static_cast<int>(i);
+  // The starting text is estimated at once (no typing to wait for).
+  typed_ = text_;
+  typed_at_ = SteadyClock::now() - std::chrono::duration_cast<SteadyClock::duration>(
+                                       std::chrono::duration<double>(estimate_delay_));
+  estimate_due_ = true;
   software_gl_ = render::is_software_renderer();
   file_motions_ = motions;
   last_window_ = window;
@@ -209,6 +243,12 @@ bool Viewer::generate() {
 
 void Viewer::take_results(glm::ivec2 window) {
   if (!worker_) return;
+  if (std::optional<TextEstimate> e = worker_->poll_estimate()) {
+    if (e->id == estimate_id_) {
+      estimate_ = std::move(*e);
+      settle_frames_ = kSettleFrames;
+    }
+  }
   while (std::optional<GenerationOutcome> out = worker_->poll()) {
     if (out->id != pending_id_) continue;  // superseded
     pending_id_ = 0;
@@ -234,6 +274,7 @@ void Viewer::take_results(glm::ivec2 window) {
     history_.insert(history_.begin(), h);
     if (history_.size() > kMaxHistory) history_.pop_back();
     current_ = std::move(*out);
+    settle_frames_ = kSettleFrames;
     selected_ = 0;
     showing_generated_ = true;
     set_motions(std::move(motions), window);
@@ -242,34 +283,166 @@ void Viewer::take_results(glm::ivec2 window) {
   }
 }
 
+// ---- following the text, drawing on demand, the state dump -----------------------------------------
+
+void Viewer::follow_text() {
+  const std::string text = text_;
+  const auto now = SteadyClock::now();
+  if (text != typed_) {
+    typed_ = text;
+    typed_at_ = now;
+    estimate_due_ = true;
+  }
+  if (!estimate_due_ || !worker_) return;
+  if (std::chrono::duration<double>(now - typed_at_).count() < estimate_delay_) return;
+  estimate_due_ = false;
+  if (text.find_first_not_of(" \t\r\n") == std::string::npos) {
+    estimate_.reset();
+    estimate_id_ = 0;
+    settle_frames_ = kSettleFrames;
+    return;
+  }
+  estimate_id_ = worker_->estimate(text);  // on the worker, ahead of any queued generation
+}
+
+double Viewer::wait_seconds() const {
+  if (settle_frames_ > 0 || export_requested_) return 0.0;
+  if (clock_.playing() && clock_.num_frames() > 1) return 0.0;
+  double wait = std::numeric_limits<double>::infinity();
+  if (estimate_due_ && worker_) {
+    const double since = std::chrono::duration<double>(SteadyClock::now() - typed_at_).count();
+    wait = std::max(estimate_delay_ - since, 0.0);
+  }
+  if (worker_) {
+    const GenerationStatus st = worker_->status();
+    if (st.busy() || st.phase == GenerationPhase::Loading) wait = std::min(wait, kBusyTickSeconds);
+  }
+  return wait;
+}
+
+void Viewer::note_rect(const char* name) {
+  const ImVec2 a = ImGui::GetItemRectMin(), b = ImGui::GetItemRectMax();
+  rects_[name] = UiRect{a.x, a.y, b.x - a.x, b.y - a.y};
+}
+
+const sampler::LengthDistribution* Viewer::shown_distribution() const {
+  // The typed text's estimate; the last generated one until an estimate arrives.
+  if (estimate_ && estimate_->ok && estimate_->distribution) return &*estimate_->distribution;
+  if (current_ && current_->distribution) return &*current_->distribution;
+  return nullptr;
+}
+
+std::string Viewer::state_json() const {
+  using nlohmann::json;
+  json j;
+  j["text"] = std::string(text_);
+  if (worker_) {
+    const GenerationStatus st = worker_->status();
+    j["phase"] = phase_name(st.phase);
+    j["busy"] = st.busy();
+  } else {
+    j["phase"] = phase_name(GenerationPhase::Unavailable);
+    j["busy"] = false;
+  }
+  auto coverage = [](const std::vector<bundle::WordCoverage>& words) {
+    json a = json::array();
+    for (const auto& c : words) a.push_back({{"word", c.word}, {"nearest", c.nearest}});
+    return a;
+  };
+  if (estimate_) {
+    json e;
+    e["text"] = estimate_->text;
+    e["ok"] = estimate_->ok;
+    e["error"] = estimate_->error;
+    e["tokens"] = estimate_->input.tokens;
+    e["unknown"] = estimate_->input.unknown_words;
+    e["untrained"] = coverage(estimate_->untrained);
+    e["coverage_known"] = estimate_->coverage_known;
+    j["estimate"] = e;
+  } else {
+    j["estimate"] = nullptr;
+  }
+  if (const sampler::LengthDistribution* d = shown_distribution()) {
+    j["histogram"] = {{"bars", d->probabilities.size()}, {"unit_length", d->unit_length}, {"fps", d->fps},
+                      {"most_likely_class", d->most_likely_class()}};
+  } else {
+    j["histogram"] = nullptr;
+  }
+  j["fixed_length"] = fixed_length_ ? json(*fixed_length_) : json(nullptr);
+  j["num_samples"] = num_samples_;
+  j["seed"] = seed_;
+  j["random_seed"] = random_seed_;
+  json samples = json::array();
+  if (current_) {
+    j["generated_text"] = current_->result.text.text;
+    j["untrained"] = coverage(current_->untrained);
+    for (const auto& smp : current_->result.samples)
+      samples.push_back({{"frames", smp.frames}, {"length_sampled", smp.length_sampled}});
+  }
+  j["samples"] = samples;
+  j["selected"] = selected_;
+  j["motions"] = motions_.size();
+  j["playing"] = clock_.playing();
+  j["num_frames"] = clock_.num_frames();
+  j["message"] = message_;
+  j["export_message"] = export_message_;
+  j["history"] = history_.size();
+  json captions = json::array();
+  for (const auto& c : captions_) captions.push_back({{"caption", c.caption}, {"frames", c.frames}});
+  j["dataset_captions"] = captions;
+  j["dataset_caption"] = caption_;
+  json rects = json::object();
+  for (const auto& [name, r] : rects_) rects[name] = {r.x, r.y, r.w, r.h};
+  j["rects"] = rects;
+  return j.dump();
+}
+
 // ---- panels ---------------------------------------------------------------------------------------
 
 void Viewer::playback_panel(glm::ivec2 window) {
   ImGui::SetNextWindowPos(ImVec2(kPanelMargin, window.y - kPlaybackHeight - kPanelMargin), ImGuiCond_Always);
   ImGui::SetNextWindowSize(ImVec2(window.x - 2.0f * kPanelMargin, kPlaybackHeight), ImGuiCond_Always);
   ImGui::Begin("Playback", nullptr, ImGuiWindowFlags_NoResize | ImGuiWindowFlags_NoMove | ImGuiWindowFlags_NoCollapse);
+  // One row of controls, each placed after the previous one's full extent (label included) with a
+  // gap, so no label runs into the next control at any window width.
+  const float gap = ImGui::GetStyle().ItemSpacing.x * 3.0f;
   if (ImGui::Button(clock_.playing() ? "Pause" : "Play", ImVec2(64, 0))) clock_.toggle();
+  note_rect("play");
   ImGui::SameLine();
   if (ImGui::ArrowButton("##back", ImGuiDir_Left)) clock_.step(-1);
   ImGui::SameLine();
   if (ImGui::ArrowButton("##fwd", ImGuiDir_Right)) clock_.step(1);
-  ImGui::SameLine();
+  ImGui::SameLine(0.0f, gap);
   bool loop = clock_.loop();
   if (ImGui::Checkbox("Loop", &loop)) clock_.set_loop(loop);
+  note_rect("loop");
+  ImGui::SameLine(0.0f, gap);
+  ImGui::AlignTextToFramePadding();
+  ImGui::TextUnformatted("Speed");
+  note_rect("speed_label");
   ImGui::SameLine();
   float speed = clock_.speed();
-  ImGui::SetNextItemWidth(140.0f);
-  if (ImGui::SliderFloat("Speed", &speed, render::PlaybackClock::kMinSpeed, render::PlaybackClock::kMaxSpeed, "%.2fx"))
+  ImGui::SetNextItemWidth(120.0f);
+  if (ImGui::SliderFloat("##speed", &speed, render::PlaybackClock::kMinSpeed, render::PlaybackClock::kMaxSpeed, "%.2fx"))
     clock_.set_speed(speed);
-  ImGui::SameLine();
-  ImGui::Text("frame %d / %d   %.2f s / %.2f s   (%.4g fps)", clock_.frame(), clock_.num_frames() - 1,
-              clock_.seconds(), clock_.duration(), clock_.fps());
+  note_rect("speed");
+  ImGui::SameLine(0.0f, gap);
+  char where[160];
+  std::snprintf(where, sizeof where, "frame %d / %d    %.2f s / %.2f s    %.4g fps", clock_.frame(),
+                clock_.num_frames() - 1, clock_.seconds(), clock_.duration(), clock_.fps());
+  // A narrow window drops the rate rather than clip the position.
+  if (ImGui::GetCursorPosX() + ImGui::CalcTextSize(where).x > ImGui::GetWindowContentRegionMax().x)
+    std::snprintf(where, sizeof where, "frame %d / %d  %.2f s", clock_.frame(), clock_.num_frames() - 1,
+                  clock_.seconds());
+  ImGui::TextUnformatted(where);
+  note_rect("frame_label");
   float position = clock_.position();
   ImGui::SetNextItemWidth(-1.0f);
   if (ImGui::SliderFloat("##timeline", &position, 0.0f, static_cast<float>(clock_.num_frames() - 1), "")) {
     clock_.pause();
     clock_.seek(position);
   }
+  note_rect("timeline");
   ImGui::End();
 }
 
@@ -321,6 +494,41 @@ void Viewer::scene_panel() {
   ImGui::End();
 }
 
+void Viewer::untrained_widget(const std::vector<bundle::WordCoverage>& words) {
+  if (words.empty()) return;
+  ImGui::PushStyleColor(ImGuiCol_Text, kUntrainedColour);
+  std::string line = "Not in the training captions: ";
+  for (std::size_t i = 0; i < words.size(); ++i) line += (i ? ", " : "") + words[i].word;
+  ImGui::TextWrapped("%s", line.c_str());
+  ImGui::PopStyleColor();
+  note_rect("untrained");
+  for (const auto& c : words)
+    if (!c.nearest.empty()) {
+      std::string near;
+      for (std::size_t i = 0; i < c.nearest.size(); ++i) near += (i ? ", " : "") + c.nearest[i];
+      ImGui::TextDisabled("  %s: try %s", c.word.c_str(), near.c_str());
+    }
+}
+
+void Viewer::captions_widget() {
+  if (captions_.empty()) return;
+  const char* preview = caption_ >= 0 ? captions_[static_cast<std::size_t>(caption_)].caption.c_str()
+                                      : "(a caption of the loaded motion)";
+  ImGui::SetNextItemWidth(-1.0f);
+  if (ImGui::BeginCombo("##captions", preview)) {
+    for (std::size_t i = 0; i < captions_.size(); ++i) {
+      char label[600];
+      std::snprintf(label, sizeof label, "%s##c%zu", captions_[i].caption.c_str(), i);
+      if (ImGui::Selectable(label, static_cast<int>(i) == caption_)) {
+        caption_ = static_cast<int>(i);
+        set_text(captions_[i].caption);
+      }
+    }
+    ImGui::EndCombo();
+  }
+  note_rect("captions");
+}
+
 void Viewer::tokens_widget(const sampler::TextInput& text) {
   // Tokens flow like words, wrapping at the panel's edge.
   const float right = ImGui::GetWindowPos().x + ImGui::GetWindowContentRegionMax().x;
@@ -335,10 +543,26 @@ void Viewer::tokens_widget(const sampler::TextInput& text) {
   for (const auto& t : text.tokens) {
     const std::string word = word_of(t);
     const bool unknown = std::find(text.unknown_words.begin(), text.unknown_words.end(), word) != text.unknown_words.end();
+    const bundle::WordCoverage* untrained = nullptr;
+    if (estimate_ && estimate_->ok && &estimate_->input == &text) {
+      for (const auto& c : estimate_->untrained)
+        if (c.word == word) untrained = &c;
+    } else if (current_ && &current_->result.text == &text) {
+      for (const auto& c : current_->untrained)
+        if (c.word == word) untrained = &c;
+    }
     place(t);
     if (unknown) {
       ImGui::TextColored(kUnknownColour, "%s?", t.c_str());
       if (ImGui::IsItemHovered()) ImGui::SetTooltip("not in the model's vocabulary: read as 'unk'");
+    } else if (untrained) {
+      ImGui::TextColored(kUntrainedColour, "%s*", t.c_str());
+      if (ImGui::IsItemHovered()) {
+        std::string near;
+        for (std::size_t i = 0; i < untrained->nearest.size(); ++i) near += (i ? ", " : "") + untrained->nearest[i];
+        ImGui::SetTooltip("no training caption has '%s': the model never learned a motion for it%s%s", word.c_str(),
+                          near.empty() ? "" : "\nnearest trained words: ", near.c_str());
+      }
     } else {
       ImGui::TextUnformatted(t.c_str());
     }
@@ -353,11 +577,12 @@ void Viewer::tokens_widget(const sampler::TextInput& text) {
 }
 
 void Viewer::length_widget() {
-  const std::optional<sampler::LengthDistribution>& d =
-      current_ ? current_->distribution : std::optional<sampler::LengthDistribution>();
+  const sampler::LengthDistribution* d = shown_distribution();
   const double fps = d ? d->fps : 20.0;
   bool automatic = !fixed_length_;
-  if (ImGui::Checkbox("automatic", &automatic)) {
+  const bool toggled = ImGui::Checkbox("automatic", &automatic);
+  note_rect("automatic");
+  if (toggled) {
     if (automatic) {
       fixed_length_.reset();
     } else {
@@ -377,9 +602,13 @@ void Viewer::length_widget() {
       fixed_length_ = std::clamp(static_cast<int>(std::lround(seconds * fps / unit)) * unit, sampler::kMinFrames,
                                  sampler::kMaxFrames);
     }
+    note_rect("fixed_length");
   }
   if (!d) {
-    ImGui::TextDisabled(current_ ? "(this bundle has no length estimator)" : "(the histogram shows after generating)");
+    const bool no_estimator = (current_ && !current_->distribution) || (estimate_ && estimate_->ok);
+    ImGui::TextDisabled(no_estimator ? "(this bundle has no length estimator)"
+                        : estimate_due_ || (estimate_id_ != 0 && !estimate_) ? "(estimating the length...)"
+                                                                             : "(type a description: its likely lengths show here)");
     return;
   }
   // The estimator's distribution in seconds; click a bar to fix that length.
@@ -387,6 +616,7 @@ void Viewer::length_widget() {
   const float width = ImGui::GetContentRegionAvail().x;
   const ImVec2 origin = ImGui::GetCursorScreenPos();
   ImGui::InvisibleButton("##histogram", ImVec2(width, kHistogramHeight));
+  note_rect("histogram");
   const bool hovered = ImGui::IsItemHovered();
   const int hover_bar = hovered ? histogram_bar_at(ImGui::GetIO().MousePos.x, origin.x, width, bars) : -1;
   if (hover_bar >= 0 && ImGui::IsItemClicked(ImGuiMouseButton_Left))
@@ -405,8 +635,16 @@ void Viewer::length_widget() {
     draw->AddRectFilled(ImVec2(x0 + 0.5f, origin.y + kHistogramHeight - std::max(h, 1.0f)),
                         ImVec2(x0 + std::max(bar_w - 0.5f, 1.0f), origin.y + kHistogramHeight), colour);
   }
-  // The sampled lengths: a tick per sample over its bar, the selected one in the accent colour.
-  if (current_) {
+  // The real length of the chosen dataset caption's motion (the paper's Fig. 6): a green bar edge.
+  if (caption_ >= 0 && d->unit_length > 0) {
+    const int frames = captions_[static_cast<std::size_t>(caption_)].frames;
+    const float x = std::min(origin.x + (static_cast<float>(frames) / d->unit_length) * bar_w, origin.x + width - 1.0f);
+    draw->AddLine(ImVec2(x, origin.y), ImVec2(x, origin.y + kHistogramHeight), kRealLengthColour, 2.0f);
+    draw->AddText(ImVec2(std::min(x + 3.0f, origin.x + width - 60.0f), origin.y + 1.0f), kRealLengthColour, "real");
+  }
+  // The sampled lengths: a tick per sample over its bar, the selected one in the accent colour; only
+  // while the histogram is the generated text's.
+  if (current_ && current_->result.text.text == text_) {
     for (const auto& s : current_->result.samples) {
       if (!s.length_sampled) continue;
       const float x = origin.x + (s.codes + 0.5f) * bar_w;
@@ -426,6 +664,12 @@ void Viewer::length_widget() {
   ImGui::TextDisabled("0 s");
   ImGui::SameLine(width - ImGui::CalcTextSize("9.8 s").x);
   ImGui::TextDisabled("%.1f s", d->seconds_of(bars - 1));
+  if (caption_ >= 0) {
+    const int frames = captions_[static_cast<std::size_t>(caption_)].frames;
+    ImGui::PushStyleColor(ImGuiCol_Text, ImGui::ColorConvertU32ToFloat4(kRealLengthColour));
+    ImGui::Text("real length of the motion: %.1f s (%d frames)", seconds_of_frames(frames, fps), frames);
+    ImGui::PopStyleColor();
+  }
 }
 
 void Viewer::progress_widget(const GenerationStatus& status) {
@@ -476,18 +720,27 @@ void Viewer::attention_widget() {
 void Viewer::export_widget() {
   ImGui::SetNextItemWidth(-1.0f);
   ImGui::InputText("##folder", export_dir_, sizeof export_dir_);
+  note_rect("export_folder");
   ImGui::RadioButton("selected", &export_what_, static_cast<int>(ExportWhat::Selected));
+  note_rect("export_selected");
   ImGui::SameLine();
   ImGui::RadioButton("all samples", &export_what_, static_cast<int>(ExportWhat::All));
+  note_rect("export_all");
   ImGui::Checkbox("joints", &export_joints_);
+  note_rect("export_joints");
   ImGui::SameLine();
   ImGui::Checkbox("features", &export_features_);
+  note_rect("export_features");
   ImGui::SameLine();
   ImGui::Checkbox("BVH", &export_bvh_);
+  note_rect("export_bvh");
   ImGui::Checkbox("key frames PNG", &export_png_);
+  note_rect("export_png");
   ImGui::SameLine();
   ImGui::Checkbox("GIF", &export_gif_);
+  note_rect("export_gif");
   if (ImGui::Button("Export")) export_requested_ = true;  // runs in draw_scene, where GL may be used
+  note_rect("export_button");
   if (!export_message_.empty()) ImGui::TextWrapped("%s", export_message_.c_str());
 }
 
@@ -538,10 +791,25 @@ void Viewer::generate_panel(glm::ivec2 window) {
     ImGui::Separator();
   }
   ImGui::TextUnformatted("Description");
+  captions_widget();
   ImGui::SetNextItemWidth(-1.0f);
   const bool enter = ImGui::InputText("##text", text_, sizeof text_, ImGuiInputTextFlags_EnterReturnsTrue);
-  if (current_) {
+  note_rect("text");
+  // The tokens of the text as typed (the estimate), else of the last generated text.
+  if (estimate_ && estimate_->ok) {
+    tokens_widget(estimate_->input);
+    note_rect("tokens");
+    untrained_widget(estimate_->untrained);
+    if (estimate_->text != text_) ImGui::TextDisabled("(reading the new text...)");
+  } else if (estimate_ && !estimate_->ok) {
+    ImGui::PushStyleColor(ImGuiCol_Text, kProblemColour);
+    ImGui::TextWrapped("%s", estimate_->error.c_str());
+    ImGui::PopStyleColor();
+    note_rect("tokens");
+  } else if (current_) {
     tokens_widget(current_->result.text);
+    note_rect("tokens");
+    untrained_widget(current_->untrained);
     if (current_->result.text.text != text_) ImGui::TextDisabled("(tokens of the last generated text)");
   }
   ImGui::Separator();
@@ -550,12 +818,14 @@ void Viewer::generate_panel(glm::ivec2 window) {
   length_widget();
   ImGui::SetNextItemWidth(-1.0f);
   ImGui::SliderInt("##samples", &num_samples_, 1, kViewerMaxSamples, "%d samples");
+  note_rect("samples");
   ImGui::Checkbox("random seed", &random_seed_);
   ImGui::SameLine();
   ImGui::SetNextItemWidth(-1.0f);
   if (ImGui::InputScalar("##seed", ImGuiDataType_U64, &seed_)) random_seed_ = false;  // typed: fixed
   ImGui::BeginDisabled(!available || status.phase == GenerationPhase::Loading);
   const bool clicked = ImGui::Button("Generate", ImVec2(status.busy() ? w * 0.6f : -1.0f, 0.0f));
+  note_rect("generate");
   ImGui::EndDisabled();
   if ((clicked || enter) && available) generate();
   if (status.busy()) {
@@ -577,7 +847,9 @@ void Viewer::generate_panel(glm::ivec2 window) {
     ImGui::Separator();
     samples_widget();
     if (ImGui::CollapsingHeader("Words attended now", ImGuiTreeNodeFlags_DefaultOpen)) attention_widget();
-    if (ImGui::CollapsingHeader("Export")) export_widget();
+    const bool export_open = ImGui::CollapsingHeader("Export");
+    note_rect("export_header");
+    if (export_open) export_widget();
   }
   if (ImGui::CollapsingHeader("History")) history_widget();
   ImGui::End();
@@ -602,10 +874,13 @@ void Viewer::handle_input() {
 
 void Viewer::build_ui(glm::ivec2 window) {
   last_window_ = window;
+  if (settle_frames_ > 0) --settle_frames_;
+  rects_.clear();
   take_results(window);
   handle_input();
   scene_panel();
   generate_panel(window);
+  follow_text();
   playback_panel(window);
   // Each cell's label (top-right: the View panel is top-left) and the separators, in window units.
   const auto c = cells(window, 1.0f);

@@ -3,13 +3,22 @@
 // part (GLFW events, swapping) stays in cmd_view.cpp, so a whole UI frame can also be drawn into an
 // OSMesa context (tests).
 //
+// Typing: the tokens and the length histogram follow the description as it is typed (an estimate
+// asked of the worker once the text has rested for ViewerOptions::estimate_delay_seconds), so the
+// length can be inspected and fixed before anything is generated.
+//
+// Drawing on demand: wait_seconds() says how long the window may sleep before the next frame is
+// needed (0 while something moves), so an idle or paused viewer costs nothing.
+//
 // Generating: the Generate panel sends requests to a GenerationWorker (app/generation_worker.h) and
 // takes its results each frame, so the window never waits on the networks. Without a worker, or
 // with one whose bundle failed to load, the panel says why and the loaded motions still play.
 #pragma once
 
+#include <chrono>
 #include <cstdint>
 #include <filesystem>
+#include <map>
 #include <memory>
 #include <optional>
 #include <random>
@@ -48,9 +57,31 @@ std::vector<float> attention_row(const sampler::Sample& sample, int cap_len, int
 // Display names of those cap_len entries: "<sos>", the word of each "word/UPOS" token, "<eos>".
 std::vector<std::string> attention_labels(const sampler::TextInput& text);
 
+// One caption of a dataset motion opened in the viewer (texts/<id>.txt of a HumanML3D-layout folder).
+struct DatasetCaption {
+  std::string caption;
+  int frames = 0;  // the real length it describes: the whole motion, or its from..to segment
+};
+
 struct ViewerOptions {
   bool overlay = false;  // several motions in one scene instead of side by side
   std::string text;      // the description the Generate panel starts with
+  double estimate_delay_seconds = 0.25;  // typing pause before the histogram is re-estimated
+  // Captions of the (first) loaded dataset motion: offered as the description, their real length
+  // marked on the histogram (the paper's Fig. 6).
+  std::vector<DatasetCaption> dataset_captions;
+};
+
+// The captions of a motion file in a HumanML3D-layout folder (<root>/new_joints/<id>.npy or
+// new_joint_vecs/<id>.npy, or any file <root>/<sub>/<id>.* with <root>/texts/<id>.txt): each with the
+// length it describes, the whole motion (`frames` at `fps`) or its from..to segment. Empty when
+// there is no such file; throws t2m::Error naming the file for a malformed one.
+std::vector<DatasetCaption> dataset_captions_of(const std::filesystem::path& motion_file, int frames, double fps);
+
+// A screen rectangle in window units (x, y, w, h), for the state dump.
+struct UiRect {
+  float x = 0, y = 0, w = 0, h = 0;
+  bool overlaps(const UiRect& o) const { return x < o.x + o.w && o.x < x + w && y < o.y + o.h && o.y < y + h; }
 };
 
 // The viewer's Dear ImGui look (light, rounded); call after ImGui::CreateContext().
@@ -70,6 +101,20 @@ class Viewer {
   void draw_scene(glm::ivec2 framebuffer, glm::ivec2 window);
   // Advances motion time by wall-clock seconds.
   void advance(double seconds) { clock_.advance(seconds); }
+  // How long the window may wait for events before it must draw again: 0 while playing or while
+  // ImGui settles after a change, the time left until a due estimate, a slow tick while the worker
+  // runs (the progress bar), infinity when nothing will change without an event.
+  double wait_seconds() const;
+
+  // The UI's state as JSON (text, tokens, histogram, lengths, samples, export, the panels' widget
+  // rectangles), for scripted users and tests: t2m view rewrites it whenever it changes.
+  std::string state_json() const;
+  // Widget rectangles of the last build_ui (window units), by name ("histogram", "generate", ...).
+  const std::map<std::string, UiRect>& rects() const { return rects_; }
+  // The estimate the histogram and tokens show (the typed text's), if any.
+  const std::optional<TextEstimate>& estimate() const { return estimate_; }
+  std::optional<int> fixed_length() const { return fixed_length_; }
+  int num_samples() const { return num_samples_; }
 
   // What the Generate button does: sends the description with the panel's settings to the worker.
   // False (with the reason in the panel) when there is no worker or the text is blank.
@@ -118,6 +163,11 @@ class Viewer {
   void history_widget();
   void run_export();
   void handle_input();
+  void follow_text();  // debounced estimates of the typed text
+  void note_rect(const char* name);
+  const sampler::LengthDistribution* shown_distribution() const;
+  void untrained_widget(const std::vector<bundle::WordCoverage>& words);
+  void captions_widget();
 
   std::vector<render::LoadedMotion> motions_;       // what the scene shows
   std::vector<render::LoadedMotion> file_motions_;  // from --motion, to go back to
@@ -150,6 +200,18 @@ class Viewer {
   std::string message_;  // the last error or notice, shown in the panel
   bool problem_reported_ = false;
   std::vector<HistoryEntry> history_;
+  // The typed text's estimate.
+  using SteadyClock = std::chrono::steady_clock;
+  double estimate_delay_ = 0.25;
+  std::string typed_;                      // the text as of the last frame
+  SteadyClock::time_point typed_at_{};     // when it last changed
+  bool estimate_due_ = false;              // changed since the last estimate was asked for
+  std::uint64_t estimate_id_ = 0;          // the newest asked for
+  std::optional<TextEstimate> estimate_;   // the newest received
+  int settle_frames_ = 3;                  // frames still to draw after a change (ImGui settles)
+  std::map<std::string, UiRect> rects_;
+  std::vector<DatasetCaption> captions_;
+  int caption_ = -1;                       // the chosen dataset caption
 
   // Export.
   char export_dir_[512] = "t2m_export";

@@ -11,7 +11,7 @@ endif()
 # The official training data handling (train_data.h), torch-free: loaders, crops, batches.
 if(TARGET t2m_dataset)
   find_package(Threads REQUIRED)
-  add_library(t2m_train_data STATIC train_data.cpp)
+  add_library(t2m_train_data STATIC train_data.cpp caption_count.cpp)
   target_include_directories(t2m_train_data PUBLIC ${PROJECT_SOURCE_DIR})
   target_link_libraries(t2m_train_data PUBLIC skeleton t2m_text t2m_dataset Threads::Threads)
 endif()
@@ -39,6 +39,7 @@ set(T2M_MODEL_SOURCES
   metrics.cpp
   eval_table.cpp
   bundle.cpp
+  caption_words.cpp
   bundle_metrics.cpp
   bundle_weights.cpp
   sampler.cpp
@@ -51,7 +52,7 @@ if(T2M_MODEL_SOURCES)
   target_link_libraries(model PUBLIC skeleton nlohmann_json::nlohmann_json PRIVATE ${TORCH_LIBRARIES})
   target_precompile_headers(model PRIVATE <torch/torch.h>)
   # The torch-free units of the library skip the torch header: it would triple their compile time.
-  set_source_files_properties(bundle.cpp bundle_metrics.cpp eval_table.cpp net_config.cpp PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
+  set_source_files_properties(bundle.cpp caption_words.cpp bundle_metrics.cpp eval_table.cpp net_config.cpp PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
   target_link_libraries(model PUBLIC safetensors PRIVATE t2m_gemv)
   # SHA-256 of bundle files (model/bundle.cpp).
   find_package(OpenSSL REQUIRED)

@@ -128,6 +128,11 @@ const std::vector<std::string>& data_files() {
   return files;
 }
 
+const std::vector<std::string>& optional_files() {
+  static const std::vector<std::string> files = {kCaptionWordsFile};
+  return files;
+}
+
 const char* component_name(Component component) {
   switch (component) {
     case Component::Generator: return "generator";
@@ -294,7 +299,8 @@ void parse_manifest(const json& j, std::vector<FileEntry>& out, Problems& p) {
     if (!j.contains(name)) p.add("manifest." + name, "missing");
   for (auto it = j.begin(); it != j.end(); ++it) {
     const std::string w = "manifest." + it.key();
-    if (std::find(data_files().begin(), data_files().end(), it.key()) == data_files().end()) {
+    if (std::find(data_files().begin(), data_files().end(), it.key()) == data_files().end() &&
+        std::find(optional_files().begin(), optional_files().end(), it.key()) == optional_files().end()) {
       p.add(w, "not a bundle file");
       continue;
     }
@@ -601,6 +607,20 @@ CheckReport check_bundle(const fs::path& dir, const LoadOptions& options) {
   }
   for (const std::string& name : data_files())
     if (!fs::is_regular_file(dir / name, ec)) errors.push_back(error_message((dir / name).string(), "", "missing"));
+  for (const std::string& name : optional_files()) {
+    const bool listed = std::any_of(b.info.manifest.begin(), b.info.manifest.end(),
+                                    [&](const FileEntry& f) { return f.name == name; });
+    if (listed && !fs::is_regular_file(dir / name, ec))
+      errors.push_back(error_message((dir / name).string(), "", "missing (the manifest lists it)"));
+    else if (!listed && fs::exists(dir / name, ec))
+      errors.push_back(error_message((dir / name).string(), "", "not in the manifest of " + json_path.string()));
+  }
+  if (fs::is_regular_file(dir / kCaptionWordsFile, ec)) {
+    std::ifstream in(dir / kCaptionWordsFile, std::ios::binary);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    b.caption_words = caption_words_from_json(ss.str(), (dir / kCaptionWordsFile).string(), errors);
+  }
 
   // Manifest: sizes always, hashes on request.
   for (const FileEntry& f : b.info.manifest) {
@@ -731,8 +751,13 @@ BundleInfo write_bundle(const fs::path& dir_in, const BundleContents& c) {
     write_npy(tmp / kVectorsFile, c.vocabulary.vectors.data(),
               {c.vocabulary.words.size(), static_cast<std::size_t>(c.vocabulary.dim)});
     c.weights->write(tmp / kWeightsFile);
+    std::vector<std::string> files = data_files();
+    if (c.caption_words) {
+      write_file_atomic(tmp / kCaptionWordsFile, caption_words_to_json(*c.caption_words));
+      files.push_back(kCaptionWordsFile);
+    }
     info.manifest.clear();
-    for (const std::string& n : data_files())
+    for (const std::string& n : files)
       info.manifest.push_back({n, sha256_file(tmp / n), static_cast<std::uint64_t>(fs::file_size(tmp / n))});
     info.vocabulary_size = static_cast<int>(c.vocabulary.words.size());
     write_file_atomic(tmp / kJsonFile, info_to_json(info));

@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "model/caption_words.h"
 #include "model/net_config.h"
 #include "model/safetensors.h"
 
@@ -28,6 +29,8 @@ inline constexpr const char* kWordsFile = "words.txt";
 inline constexpr const char* kVectorsFile = "word_vectors.npy";
 // The five data files, in manifest order.
 const std::vector<std::string>& data_files();
+// Files a bundle may carry besides them (listed in the manifest when present): caption_words.json.
+const std::vector<std::string>& optional_files();
 
 enum class Component { Generator, LengthEstimator, Evaluator };
 const char* component_name(Component component);  // "generator", "length_estimator", "evaluator"
@@ -93,6 +96,7 @@ struct Bundle {
   std::vector<float> mean, std;  // feature_dim each; std already feature-scaled (bundle.md)
   Vocabulary vocabulary;
   std::shared_ptr<const safetensors::File> weights;  // memory-mapped, validated
+  std::optional<CaptionWords> caption_words;  // the training captions' words, when the bundle has them
 };
 
 struct LoadOptions {
@@ -126,6 +130,7 @@ struct BundleContents {
   std::vector<float> mean, std;
   Vocabulary vocabulary;
   const safetensors::Writer* weights = nullptr;
+  std::optional<CaptionWords> caption_words;  // written as caption_words.json when set
 };
 
 // Validates the contents as load_bundle would (fields, sizes; every problem in one t2m::Error), writes

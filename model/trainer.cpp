@@ -1126,6 +1126,8 @@ fs::path write_trained_bundle(const TrainOptions& options) {
   for (const auto& [name, t] : weights) safetensors::add_tensor(writer, name, t, cfg.bundle_f16);
   contents.info = info;
   contents.weights = &writer;
+  // The words the model was trained on, so the UI can mark the ones it never saw (caption_words.h).
+  contents.caption_words = bundle::count_caption_words(options.data, "train");
   const fs::path dir = options.out / "bundle";
   bundle::write_bundle(dir, contents);
   return dir;

@@ -50,6 +50,7 @@ add_library(render STATIC
   gif.cpp
   glfw_context.cpp
   image.cpp
+  input_queue.cpp
   inputs.cpp
   osmesa_context.cpp
   playback.cpp

@@ -32,6 +32,24 @@ void init_glfw_once() {
 
 }  // namespace
 
+// The window's callbacks: the ones installed before ours (called first) and where events go.
+struct GlfwContext::Callbacks {
+  InputQueue* queue = nullptr;
+  bool damaged = true;  // the first frame is always drawn
+  GLFWkeyfun key = nullptr;
+  GLFWcharfun character = nullptr;
+  GLFWmousebuttonfun button = nullptr;
+  GLFWcursorposfun move = nullptr;
+  GLFWcursorenterfun enter = nullptr;
+  GLFWscrollfun scroll = nullptr;
+  GLFWwindowfocusfun focus = nullptr;
+
+  static Callbacks& of(GLFWwindow* w) { return *static_cast<Callbacks*>(glfwGetWindowUserPointer(w)); }
+  void push(const InputEvent& e) {
+    if (queue) queue->push(e);
+  }
+};
+
 bool GlfwContext::display_available() {
   const char* display = std::getenv("DISPLAY");
   const char* wayland = std::getenv("WAYLAND_DISPLAY");
@@ -59,6 +77,12 @@ GlfwContext::GlfwContext(const WindowOptions& options) {
   GLFWwindow* window = glfwCreateWindow(options.size.x, options.size.y, options.title.c_str(), nullptr, nullptr);
   if (!window) fail("", "window", "cannot open an OpenGL 3.3 core window: " + last_glfw_error());
   window_ = window;
+  callbacks_ = std::make_unique<Callbacks>();
+  glfwSetWindowUserPointer(window, callbacks_.get());
+  // Anything that needs the window redrawn without an input event.
+  glfwSetWindowRefreshCallback(window, [](GLFWwindow* w) { Callbacks::of(w).damaged = true; });
+  glfwSetFramebufferSizeCallback(window, [](GLFWwindow* w, int, int) { Callbacks::of(w).damaged = true; });
+  glfwSetWindowSizeCallback(window, [](GLFWwindow* w, int, int) { Callbacks::of(w).damaged = true; });
   make_current();
   glfwSwapInterval(options.vsync ? 1 : 0);
   load_gl(reinterpret_cast<GlProcLoader>(&glfwGetProcAddress), backend_name());
@@ -93,5 +117,69 @@ void GlfwContext::swap_buffers() { glfwSwapBuffers(as_window(window_)); }
 bool GlfwContext::should_close() const { return glfwWindowShouldClose(as_window(window_)); }
 void GlfwContext::request_close() { glfwSetWindowShouldClose(as_window(window_), GLFW_TRUE); }
 void GlfwContext::poll_events() { glfwPollEvents(); }
+
+void GlfwContext::wait_events(double timeout_seconds) {
+  if (timeout_seconds > 0.0)
+    glfwWaitEventsTimeout(timeout_seconds);
+  else
+    glfwPollEvents();
+}
+
+void GlfwContext::wake() { glfwPostEmptyEvent(); }
+
+int GlfwContext::refresh_rate() const {
+  GLFWmonitor* monitor = glfwGetWindowMonitor(as_window(window_));
+  if (!monitor) monitor = glfwGetPrimaryMonitor();
+  const GLFWvidmode* mode = monitor ? glfwGetVideoMode(monitor) : nullptr;
+  return mode && mode->refreshRate > 0 ? mode->refreshRate : 60;
+}
+
+bool GlfwContext::take_damage() {
+  const bool d = callbacks_->damaged;
+  callbacks_->damaged = false;
+  return d;
+}
+
+void GlfwContext::queue_input(InputQueue* queue) {
+  GLFWwindow* w = as_window(window_);
+  Callbacks& c = *callbacks_;
+  c.queue = queue;
+  c.key = glfwSetKeyCallback(w, [](GLFWwindow* win, int key, int scancode, int action, int mods) {
+    Callbacks& cb = Callbacks::of(win);
+    if (cb.key) cb.key(win, key, scancode, action, mods);
+    // Repeats are left out: ImGui makes its own from how long a key is held.
+    if (key >= 0 && action != GLFW_REPEAT) cb.push(InputEvent::key(key, action == GLFW_PRESS, mods));
+  });
+  c.character = glfwSetCharCallback(w, [](GLFWwindow* win, unsigned int codepoint) {
+    Callbacks& cb = Callbacks::of(win);
+    if (cb.character) cb.character(win, codepoint);
+    cb.push(InputEvent::character(codepoint));
+  });
+  c.button = glfwSetMouseButtonCallback(w, [](GLFWwindow* win, int button, int action, int mods) {
+    Callbacks& cb = Callbacks::of(win);
+    if (cb.button) cb.button(win, button, action, mods);
+    cb.push(InputEvent::button(button, action == GLFW_PRESS, mods));
+  });
+  c.move = glfwSetCursorPosCallback(w, [](GLFWwindow* win, double x, double y) {
+    Callbacks& cb = Callbacks::of(win);
+    if (cb.move) cb.move(win, x, y);
+    cb.push(InputEvent::move(x, y));
+  });
+  c.enter = glfwSetCursorEnterCallback(w, [](GLFWwindow* win, int entered) {
+    Callbacks& cb = Callbacks::of(win);
+    if (cb.enter) cb.enter(win, entered);
+    if (!entered) cb.push(InputEvent::leave());
+  });
+  c.scroll = glfwSetScrollCallback(w, [](GLFWwindow* win, double dx, double dy) {
+    Callbacks& cb = Callbacks::of(win);
+    if (cb.scroll) cb.scroll(win, dx, dy);
+    cb.push(InputEvent::scroll(dx, dy));
+  });
+  c.focus = glfwSetWindowFocusCallback(w, [](GLFWwindow* win, int focused) {
+    Callbacks& cb = Callbacks::of(win);
+    if (cb.focus) cb.focus(win, focused);
+    cb.push(InputEvent::focus(focused != 0));
+  });
+}
 
 }  // namespace t2m::render

@@ -13,6 +13,7 @@ PACKAGES=(
   wordnet-base fasttext jq
   assimp-testmodels
   fonts-dejavu-core xvfb
+  xdotool x11-apps imagemagick  # the viewer's scripted-user test (tests/viewer_scripted_test.cpp)
   clang libclang-rt-14-dev
   # Not used by the product: tools/convert_official.py needs numpy, and its test writes official-layout
   # checkpoints with Python torch (the test skips without them).

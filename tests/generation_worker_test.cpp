@@ -7,6 +7,7 @@
 
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <chrono>
 #include <thread>
 
@@ -262,6 +263,90 @@ TEST_F(GenerationWorkerTest, DestroyingWhileLoadingOrSamplingIsSafe) {
     EXPECT_NE(w->status().running_id, 0u);  // inside the networks now
   }  // joins after the running request; its result is discarded
   SUCCEED();
+}
+
+
+// ---- estimates of the typed text -------------------------------------------------------------------
+
+TEST_F(GenerationWorkerTest, EstimatesFollowTheTextAheadOfGenerations) {
+  std::atomic<int> changes{0};
+  app::GenerationWorkerOptions o;
+  o.bundle_dir = dir_;
+  o.sampler.threads = 1;
+  o.on_change = [&] { ++changes; };
+  GenerationWorker w(o);
+  ASSERT_TRUE(w.wait_idle(kTimeout));
+  for (int i = 0; i < 1000 && changes.load() < 1; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  EXPECT_GE(changes.load(), 1);  // loaded (the call follows the state change)
+  EXPECT_FALSE(w.poll_estimate());
+  // Typing: only the newest estimate not yet started matters, and it runs before queued samplings.
+  w.submit(request(4, 1));
+  w.submit(request(4, 2));
+  w.estimate("a man");
+  const std::uint64_t last = w.estimate("a man kicks with his left leg");
+  std::optional<app::TextEstimate> e;
+  for (int i = 0; i < 3000 && !e; ++i) {
+    e = w.poll_estimate();
+    if (!e) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  ASSERT_TRUE(e);
+  if (e->id != last) {  // the first may have started before the second replaced it
+    EXPECT_EQ(e->text, "a man");
+    ASSERT_TRUE(w.wait_idle(kTimeout));
+    e = w.poll_estimate();
+    ASSERT_TRUE(e);
+  }
+  EXPECT_EQ(e->id, last);
+  ASSERT_TRUE(e->ok) << e->error;
+  EXPECT_EQ(e->input.tokens.front(), "a/DET");
+  ASSERT_TRUE(e->distribution);
+  EXPECT_EQ(e->distribution->probabilities.size(), 50u);
+  EXPECT_FALSE(e->coverage_known);  // the plain fixture has no caption_words.json
+  ASSERT_TRUE(w.wait_idle(kTimeout));
+  EXPECT_EQ(take(w, 2).size(), 2u);  // the samplings still ran
+  for (int i = 0; i < 1000 && changes.load() < 4; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  EXPECT_GE(changes.load(), 4);      // load, estimate(s), two outcomes
+  // A text without a word the model knows is a message, not a crash.
+  w.estimate("   ...   ");
+  ASSERT_TRUE(w.wait_idle(kTimeout));
+  e = w.poll_estimate();
+  ASSERT_TRUE(e);
+  EXPECT_FALSE(e->ok);
+  EXPECT_FALSE(e->error.empty());
+}
+
+TEST_F(GenerationWorkerTest, UntrainedWordsAreNamedWithTheirNearestCoveredWords) {
+  // The fixture bundle as if trained on captions without "jump".
+  auto fb = test::make_fixture_contents();
+  bundle::CaptionWords cw;
+  cw.add_caption({"a/DET", "man/NOUN", "walk/VERB", "forward/ADV"});
+  cw.add_caption({"a/DET", "person/NOUN", "kick/VERB", "his/PRON", "left/ADJ", "leg/NOUN", "up/ADV"});
+  cw.add_caption({"a/DET", "person/NOUN", "sit/VERB", "down/ADV", "and/CCONJ", "stand/VERB", "up/ADV"});
+  fb->contents.caption_words = cw;
+  bundle::write_bundle(tmp_.path / "cw", fb->contents);
+  app::GenerationWorkerOptions o;
+  o.bundle_dir = tmp_.path / "cw";
+  o.sampler.threads = 1;
+  GenerationWorker w(o);
+  w.estimate("a person jumps up and down");
+  ASSERT_TRUE(w.wait_idle(kTimeout));
+  const auto e = w.poll_estimate();
+  ASSERT_TRUE(e && e->ok) << (e ? e->error : "no estimate");
+  EXPECT_TRUE(e->coverage_known);
+  ASSERT_EQ(e->untrained.size(), 1u);
+  EXPECT_EQ(e->untrained[0].word, "jump");
+  ASSERT_EQ(e->untrained[0].nearest.size(), 3u);
+  for (const auto& n : e->untrained[0].nearest) EXPECT_GT(cw.count(n), 0) << n;
+  // The same on a generation's outcome; a fully covered text has none.
+  w.submit(request(1, 3, 40, "a person jumps up and down"));
+  w.submit(request(1, 3, 40, "a man walks forward"));
+  const auto out = take(w, 2);
+  ASSERT_EQ(out.size(), 2u);
+  ASSERT_TRUE(out[0].ok) << out[0].error;
+  ASSERT_EQ(out[0].untrained.size(), 1u);
+  EXPECT_EQ(out[0].untrained[0].word, "jump");
+  EXPECT_TRUE(out[1].coverage_known);
+  EXPECT_TRUE(out[1].untrained.empty());
 }
 
 }  // namespace

@@ -26,6 +26,9 @@ if(TARGET t2m_trainer)
 endif()
 # Model bundles and sampling (model/bundle.h, model/sampler.h are torch-free headers).
 t2m_add_test(bundle_test SOURCES bundle_test.cpp LIBS model)
+if(TARGET t2m_train_data)
+  t2m_add_test(caption_words_test SOURCES caption_words_test.cpp LIBS model t2m_train_data)
+endif()
 t2m_add_test(bundle_metrics_test SOURCES bundle_metrics_test.cpp LIBS model)
 t2m_add_test(sampler_test SOURCES sampler_test.cpp LIBS model)
 # tools/convert_official.py on checkpoints written in the official layout (needs /usr/bin/python3 with

@@ -4,6 +4,7 @@ t2m_add_test(render_test SOURCES render_test.cpp LIBS render GIF::GIF)
 t2m_add_test(render_scene_test SOURCES render_scene_test.cpp LIBS render)
 t2m_add_test(render_inputs_test SOURCES render_inputs_test.cpp LIBS render GIF::GIF)
 t2m_add_test(render_playback_test SOURCES render_playback_test.cpp LIBS render)
+t2m_add_test(render_input_queue_test SOURCES render_input_queue_test.cpp LIBS render)
 # Under ASan, Mesa's GLX driver (loaded for the Xvfb window) leaks 240 bytes and is unloaded
 # before LeakSanitizer looks, so its frames are "<unknown module>" that no suppression can name:
 # leak checking is off for this one test; every other ASan and UBSan check stays on.
@@ -13,4 +14,8 @@ endif()
 t2m_add_test(render_window_test SOURCES render_window_test.cpp LIBS render ENV ${T2M_WINDOW_TEST_ENV})
 if(TARGET t2m_viewer)  # app/viewer with Dear ImGui, drawn into OSMesa
   t2m_add_test(viewer_test SOURCES viewer_test.cpp LIBS t2m_viewer)
+  # t2m view driven by xdotool under a private Xvfb (skips without xvfb, xdotool, imagemagick).
+  t2m_add_test(viewer_scripted_test SOURCES viewer_scripted_test.cpp LIBS render nlohmann_json::nlohmann_json)
+  target_compile_definitions(viewer_scripted_test PRIVATE T2M_BINARY="$<TARGET_FILE:t2m>")
+  add_dependencies(viewer_scripted_test t2m)
 endif()

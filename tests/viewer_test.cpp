@@ -5,6 +5,7 @@
 // reference image, a viewer without motions opens, and samples generated with the fixture bundle
 // arrive through the worker into the scene, the history and the export folder.
 #include "app/viewer.h"
+#include "app/imgui_input.h"
 
 #include <chrono>
 #include <cmath>
@@ -14,9 +15,12 @@
 #include <string>
 #include <thread>
 
+#define GLFW_INCLUDE_NONE
+#include <GLFW/glfw3.h>
 #include <gtest/gtest.h>
 #include <imgui.h>
 #include <imgui_impl_opengl3.h>
+#include <nlohmann/json.hpp>
 
 #include "bundle_fixture.h"
 #include "render/osmesa_context.h"
@@ -24,6 +28,7 @@
 #include "skeleton/atomic_file.h"
 #include "skeleton/error.h"
 #include "skeleton/npy.h"
+#include "skeleton/skeleton_def.h"
 
 namespace fs = std::filesystem;
 using namespace t2m;
@@ -47,6 +52,48 @@ Image ui_frame(app::Viewer& viewer, OsmesaContext& context, glm::ivec2 size, dou
   }
   context.swap_buffers();
   return context.read_pixels();
+}
+
+// Frames of `viewer` until `done` holds (at most `limit` frames, 10 ms apart), feeding `queue`'s
+// events through ImGuiInput as t2m view does; true when it held.
+template <class Done>
+bool frames_until(app::Viewer& viewer, OsmesaContext& context, glm::ivec2 size, render::InputQueue& queue,
+                  app::ImGuiInput& input, Done done, int limit = 3000) {
+  ImGuiIO& io = ImGui::GetIO();
+  for (int i = 0; i < limit; ++i) {
+    io.DisplaySize = ImVec2(static_cast<float>(size.x), static_cast<float>(size.y));
+    io.DeltaTime = 1.0f / 60.0f;
+    ImGui_ImplOpenGL3_NewFrame();
+    input.apply(queue.take_frame());
+    ImGui::NewFrame();
+    viewer.build_ui(size);
+    ImGui::Render();
+    viewer.draw_scene(size, size);
+    ImGui_ImplOpenGL3_RenderDrawData(ImGui::GetDrawData());
+    context.swap_buffers();
+    if (queue.empty() && done()) return true;
+    if (queue.empty()) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  return false;
+}
+
+// A click at (x, y) in window units: the pointer moves there, presses and releases at once.
+void click(render::InputQueue& q, float x, float y) {
+  q.push(render::InputEvent::move(x, y));
+  q.push(render::InputEvent::button(0, true));
+  q.push(render::InputEvent::button(0, false));
+}
+
+// A standing figure of `frames` frames drifting forward, on the t2m skeleton.
+render::LoadedMotion synthetic_motion(int frames) {
+  render::LoadedMotion m;
+  m.skeleton = &skeleton_by_name("t2m");
+  m.joints = JointMotion(frames, 22);
+  for (int f = 0; f < frames; ++f)
+    for (int j = 0; j < 22; ++j) m.joints.at(f, j) = glm::vec3(0.05f * (j % 3), 0.08f * j, 0.01f * f + 0.02f * j);
+  m.label = "synthetic";
+  m.kind = "joints";
+  return m;
 }
 
 }  // namespace
@@ -109,6 +156,28 @@ TEST(ViewerLogic, AttentionRowOfTheCurrentFrame) {
   text.tokens = {"a/DET", "man/NOUN"};
   text.cap_len = 4;
   EXPECT_EQ(app::attention_labels(text), (std::vector<std::string>{"<sos>", "a", "man", "<eos>"}));
+}
+
+TEST(ViewerLogic, DatasetCaptionsOfAHumanML3DMotion) {
+  test::TempDir tmp;
+  const fs::path root = tmp.path / "HumanML3D";
+  fs::create_directories(root / "new_joints");
+  fs::create_directories(root / "texts");
+  write_file_atomic(root / "texts" / "000021.txt",
+                    "a man walks forward.#a/DET man/NOUN walk/VERB forward/ADV#0.0#0.0\n"
+                    "a person kicks.#a/DET person/NOUN kick/VERB#1.0#3.5\n"
+                    "someone waves.#someone/PRON wave/VERB#2.0#40.0\n");
+  write_file_atomic(root / "texts" / "bad.txt", "no fields here\n");
+  const auto c = app::dataset_captions_of(root / "new_joints" / "000021.npy", 120, 20.0);
+  ASSERT_EQ(c.size(), 3u);
+  EXPECT_EQ(c[0].caption, "a man walks forward.");
+  EXPECT_EQ(c[0].frames, 120);  // untimed: the whole motion
+  EXPECT_EQ(c[1].frames, 50);   // 1.0 .. 3.5 s at 20 fps
+  EXPECT_EQ(c[2].frames, 120);  // a segment past the end is cut at the motion's end
+  EXPECT_EQ(app::dataset_captions_of(root / "new_joint_vecs" / "000021.npy", 120, 20.0).size(), 3u);
+  EXPECT_TRUE(app::dataset_captions_of(root / "new_joints" / "000022.npy", 120, 20.0).empty());  // no texts
+  EXPECT_TRUE(app::dataset_captions_of(tmp.path / "walk.bvh", 120, 20.0).empty());             // no layout
+  EXPECT_THROW(app::dataset_captions_of(root / "new_joints" / "bad.npy", 120, 20.0), Error);
 }
 
 // ---- frames ----------------------------------------------------------------------------------------
@@ -236,5 +305,129 @@ TEST_F(ViewerFrame, WholeUiFrameDrawsIntoOsmesa) {
       for (std::size_t i = 0; i < ref.pixels.size(); ++i) sum += std::abs(int(ref.pixels[i]) - int(shot.pixels[i]));
       EXPECT_LT(sum / ref.pixels.size(), 1.5) << "the viewer frame differs from " << ref_path;
     }
+  }
+}
+
+TEST_F(ViewerFrame, QuickTapsReachImGuiThroughTheQueue) {
+  // Keys pressed and released between two frames (xdotool's 1 ms taps) each have their effect:
+  // "ab", a BackSpace tap, "c" and an Enter tap, all queued before the first frame.
+  ImGuiIO& io = ImGui::GetIO();
+  io.KeyMap[ImGuiKey_Backspace] = GLFW_KEY_BACKSPACE;
+  io.KeyMap[ImGuiKey_Enter] = GLFW_KEY_ENTER;
+  render::InputQueue q;
+  auto tap = [&](int key) {
+    q.push(render::InputEvent::key(key, true));
+    q.push(render::InputEvent::key(key, false));
+  };
+  auto type = [&](char c) {
+    q.push(render::InputEvent::key(GLFW_KEY_A + (c - 'a'), true));
+    q.push(render::InputEvent::character(static_cast<unsigned>(c)));
+    q.push(render::InputEvent::key(GLFW_KEY_A + (c - 'a'), false));
+  };
+  app::ImGuiInput input;
+  char text[32] = "";
+  int entered = 0;
+  for (int frame = 0; frame < 40; ++frame) {
+    if (frame == 2) {  // the field has the keyboard (a user clicks it first): then the burst
+      type('a');
+      type('b');
+      tap(GLFW_KEY_BACKSPACE);
+      type('c');
+      tap(GLFW_KEY_ENTER);
+    }
+    io.DisplaySize = ImVec2(320, 200);
+    io.DeltaTime = 1.0f / 60.0f;
+    ImGui_ImplOpenGL3_NewFrame();
+    input.apply(q.take_frame());
+    ImGui::NewFrame();
+    ImGui::Begin("t");
+    if (frame == 0) ImGui::SetKeyboardFocusHere();
+    if (ImGui::InputText("##t", text, sizeof text, ImGuiInputTextFlags_EnterReturnsTrue)) ++entered;
+    ImGui::End();
+    ImGui::Render();
+  }
+  EXPECT_TRUE(q.empty());
+  EXPECT_STREQ(text, "ac");
+  EXPECT_EQ(entered, 1);
+}
+
+TEST_F(ViewerFrame, HistogramAndTokensFollowTheTypingBeforeAnyGeneration) {
+  T2M_REQUIRE_FIXTURE_BUNDLE();
+  if (!fs::exists("/usr/share/wordnet")) GTEST_SKIP() << "WordNet (wordnet-base) is not installed";
+  test::TempDir tmp;
+  auto fb = test::make_fixture_contents();
+  bundle::CaptionWords cw;  // trained, as it were, on walking and kicking only
+  cw.add_caption({"a/DET", "person/NOUN", "walk/VERB", "forward/ADV", "and/CCONJ", "kick/VERB", "up/ADV", "down/ADV"});
+  fb->contents.caption_words = cw;
+  bundle::write_bundle(tmp.path / "b", fb->contents);
+  app::GenerationWorkerOptions o;
+  o.bundle_dir = tmp.path / "b";
+  o.sampler.threads = 1;
+  app::GenerationWorker worker(o);
+  app::ViewerOptions vo;
+  vo.text = "";
+  vo.estimate_delay_seconds = 0.05;
+  app::Viewer viewer({}, kSize, vo, &worker);
+  render::InputQueue q;
+  app::ImGuiInput input;
+  EXPECT_TRUE(frames_until(viewer, *context_, kSize, q, input, [] { return true; }, 3));
+  EXPECT_FALSE(viewer.estimate());
+  viewer.set_text("a person jumps up and down");
+  ASSERT_TRUE(frames_until(viewer, *context_, kSize, q, input, [&] {
+    return viewer.estimate() && viewer.estimate()->text == "a person jumps up and down";
+  }));
+  ASSERT_TRUE(viewer.estimate()->ok) << viewer.estimate()->error;
+  frames_until(viewer, *context_, kSize, q, input, [] { return false; }, 3);  // the panel's scroll bar settles
+  EXPECT_FALSE(viewer.current());  // nothing generated
+  EXPECT_EQ(viewer.history_size(), 0u);
+  ASSERT_EQ(viewer.estimate()->untrained.size(), 1u);
+  EXPECT_EQ(viewer.estimate()->untrained[0].word, "jump");
+  const auto state = nlohmann::json::parse(viewer.state_json());
+  EXPECT_EQ(state["histogram"]["bars"], 50);
+  EXPECT_EQ(state["estimate"]["tokens"][0], "a/DET");
+  EXPECT_EQ(state["estimate"]["untrained"][0]["word"], "jump");
+  EXPECT_TRUE(state["samples"].empty());
+  ASSERT_TRUE(viewer.rects().count("histogram"));
+  ASSERT_TRUE(viewer.rects().count("untrained"));
+  // A click on bar 20 (through the queue, press and release between two frames) fixes 80 frames.
+  const app::UiRect h = viewer.rects().at("histogram");
+  click(q, h.x + (20 + 0.5f) * h.w / 50.0f, h.y + h.h * 0.5f);
+  ASSERT_TRUE(frames_until(viewer, *context_, kSize, q, input, [&] { return viewer.fixed_length().has_value(); }, 20));
+  EXPECT_EQ(*viewer.fixed_length(), 80);
+  // Blank text: the histogram goes.
+  viewer.set_text("  ");
+  ASSERT_TRUE(frames_until(viewer, *context_, kSize, q, input, [&] { return !viewer.estimate(); }));
+}
+
+TEST_F(ViewerFrame, DrawsOnlyWhileSomethingChanges) {
+  render::InputQueue q;
+  app::ImGuiInput input;
+  {
+    app::Viewer idle({}, kSize);
+    EXPECT_EQ(idle.wait_seconds(), 0.0);  // the first frames settle
+    ASSERT_TRUE(frames_until(idle, *context_, kSize, q, input, [] { return false; }, 5) == false);
+    EXPECT_TRUE(std::isinf(idle.wait_seconds()));  // an empty scene, no worker: sleep until an event
+  }
+  app::Viewer playing({synthetic_motion(60)}, kSize);
+  frames_until(playing, *context_, kSize, q, input, [] { return false; }, 5);
+  EXPECT_EQ(playing.wait_seconds(), 0.0);  // playing: every display frame
+  playing.clock().pause();
+  EXPECT_TRUE(std::isinf(playing.wait_seconds()));  // paused: nothing moves
+}
+
+TEST_F(ViewerFrame, PlaybackBarLabelsDoNotCollide) {
+  for (const glm::ivec2 size : {glm::ivec2(1280, 720), glm::ivec2(1920, 1080), glm::ivec2(800, 600)}) {
+    app::Viewer viewer({synthetic_motion(196)}, size);
+    viewer.clock().seek(123.0f);
+    ui_frame(viewer, *context_, size, 0.0);
+    const auto& r = viewer.rects();
+    const char* row[] = {"play", "loop", "speed_label", "speed", "frame_label"};
+    for (const char* a : row) {
+      ASSERT_TRUE(r.count(a)) << a;
+      EXPECT_LE(r.at(a).x + r.at(a).w, size.x - 10.0f) << a << " runs out of the window at " << size.x;
+      for (const char* b : row)
+        if (a != b) EXPECT_FALSE(r.at(a).overlaps(r.at(b))) << a << " overlaps " << b << " at " << size.x << "x" << size.y;
+    }
+    EXPECT_FALSE(r.at("timeline").overlaps(r.at("frame_label")));
   }
 }

@@ -80,6 +80,8 @@ for step in "${steps[@]}"; do
     tmp=$here/assets/.default.tmp.$$
     rm -rf "$tmp"
     cp -r "$work/train/bundle" "$tmp"
+    # The training captions' words (t2m train writes them; a bundle trained before did not).
+    [[ -f $tmp/caption_words.json ]] || "$t2m" bundle caption-words "$tmp" --data "$work/dataset" --split train
     rev=$(git -C "$here" rev-parse --short HEAD 2>/dev/null || echo unknown)
     jq --arg rev "$rev" --arg seed "$seed" --arg reps "$reps" '
       .provenance.data = "Bandai-Namco Research Motion Dataset 1 and 2 (2,775 takes, CC BY-NC 4.0) made into the HumanML3D layout by t2m dataset build --seed 2022: 4,782 motions with mirrors, 19,142 captions; trained on train.txt, validated on val.txt, measured on test.txt" |
@@ -91,7 +93,8 @@ for step in "${steps[@]}"; do
       .provenance.code_version = ("t2m-studio git " + $rev) |
       .provenance.license = "CC BY-NC 4.0: trained on the Bandai-Namco Research Motion Dataset; non-commercial use only, credit Bandai Namco Research Inc." |
       .provenance.recipe = "tools/train_default_model.sh; assets_spec/default_model.md"' \
-      "$work/train/bundle/bundle.json" > "$tmp/bundle.json"
+      "$tmp/bundle.json" > "$tmp/bundle.json.new"
+    mv "$tmp/bundle.json.new" "$tmp/bundle.json"
     "$t2m" bundle check "$tmp" >/dev/null
     rm -rf "$dest.old"
     [[ ! -e $dest ]] || mv "$dest" "$dest.old"

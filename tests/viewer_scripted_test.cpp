@@ -1,0 +1,276 @@
+// t2m view driven as a user drives it: a private Xvfb, xdotool for the mouse and the keyboard (1 ms
+// key taps), ImageMagick's `import` for screenshots, and the viewer's state file (--state-file, the
+// UI's state as JSON after every change) to know where the widgets are and what each key and click
+// did. Every step polls for its effect; no step sleeps for a fixed time and hopes.
+//
+// The script: launch -> first frame; type a description -> its tokens and length histogram appear
+// before anything is generated; a typo fixed with a BackSpace tap; click a histogram bar -> that
+// length is fixed; Enter -> samples play; the sample count to 8 and Generate -> 8 samples; Pause;
+// the Export panel -> BVH and key-frame PNG files. Measured on the way (printed, not asserted):
+// launch -> first frame, Enter -> first sample playing, and the viewer's CPU time over 10 s idle,
+// playing 8 skeletons and paused (/proc/PID/stat utime + stime).
+//
+// Skips, saying which, without Xvfb, xdotool, import, WordNet or the bundled model.
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "bundle_fixture.h"  // TempDir
+#include "render/image.h"
+
+namespace fs = std::filesystem;
+using json = nlohmann::json;
+using Clock = std::chrono::steady_clock;
+using namespace t2m;
+
+namespace {
+
+const char* kDescription = "a person walks forward and waves the right hand";
+constexpr double kStepTimeout = 120.0;  // seconds for any one step (a shared machine may be slow)
+
+std::string find_tool(const char* name) {
+  for (const char* dir : {"/usr/bin/", "/usr/local/bin/", "/bin/"}) {
+    const std::string p = std::string(dir) + name;
+    if (::access(p.c_str(), X_OK) == 0) return p;
+  }
+  return "";
+}
+
+double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+// utime + stime of a process, in seconds.
+double cpu_seconds(pid_t pid) {
+  std::ifstream in("/proc/" + std::to_string(pid) + "/stat");
+  std::string stat((std::istreambuf_iterator<char>(in)), {});
+  const auto close = stat.rfind(')');
+  if (close == std::string::npos) return -1.0;
+  std::istringstream rest(stat.substr(close + 2));
+  std::string field;
+  long long utime = 0, stime = 0;
+  for (int i = 3; i <= 15 && rest >> field; ++i) {
+    if (i == 14) utime = std::stoll(field);
+    if (i == 15) stime = std::stoll(field);
+  }
+  return static_cast<double>(utime + stime) / static_cast<double>(::sysconf(_SC_CLK_TCK));
+}
+
+pid_t spawn(const std::vector<std::string>& argv, const std::vector<std::string>& env = {}) {
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    for (const auto& e : env) ::putenv(const_cast<char*>(e.c_str()));
+    std::vector<char*> args;
+    for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
+    args.push_back(nullptr);
+    ::execv(args[0], args.data());
+    ::_exit(127);
+  }
+  return pid;
+}
+
+void stop(pid_t& pid) {
+  if (pid <= 0) return;
+  ::kill(pid, SIGTERM);
+  ::waitpid(pid, nullptr, 0);
+  pid = -1;
+}
+
+class ScriptedViewer : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    xvfb_ = find_tool("Xvfb");
+    xdotool_ = find_tool("xdotool");
+    import_ = find_tool("import");
+    if (xvfb_.empty()) GTEST_SKIP() << "Xvfb is not installed (apt-get install xvfb)";
+    if (xdotool_.empty()) GTEST_SKIP() << "xdotool is not installed (apt-get install xdotool)";
+    if (import_.empty()) GTEST_SKIP() << "ImageMagick's import is not installed (apt-get install imagemagick)";
+    if (!fs::exists("/usr/share/wordnet")) GTEST_SKIP() << "WordNet (wordnet-base) is not installed";
+    if (!fs::exists(fs::path(T2M_SOURCE_DIR) / "assets/default/bundle.json"))
+      GTEST_SKIP() << "the bundled model assets/default is missing";
+    if (::access(T2M_BINARY, X_OK) != 0) GTEST_SKIP() << "t2m is not built at " << T2M_BINARY;
+    // A display of our own: the keys and the pointer go nowhere else.
+    for (int d = 150 + static_cast<int>(::getpid() % 50); d < 250 && display_.empty(); ++d)
+      if (!fs::exists("/tmp/.X11-unix/X" + std::to_string(d)) && !fs::exists("/tmp/.X" + std::to_string(d) + "-lock"))
+        display_ = ":" + std::to_string(d);
+    ASSERT_FALSE(display_.empty());
+    xvfb_pid_ = spawn({xvfb_, display_, "-screen", "0", "1280x720x24", "-nolisten", "tcp"});
+    const std::string socket = "/tmp/.X11-unix/X" + display_.substr(1);
+    ASSERT_TRUE(poll([&] { return fs::exists(socket); }, 20.0)) << "Xvfb did not start on " << display_;
+  }
+  void TearDown() override {
+    stop(viewer_pid_);
+    stop(xvfb_pid_);
+  }
+
+  // Polls `done` every 20 ms for up to `timeout` seconds.
+  bool poll(const std::function<bool()>& done, double timeout = kStepTimeout) {
+    const auto t0 = Clock::now();
+    while (seconds_since(t0) < timeout) {
+      if (done()) return true;
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    return done();
+  }
+  // The viewer's latest state (null before its first frame).
+  json state() const {
+    std::ifstream in(state_file_);
+    if (!in) return nullptr;
+    try {
+      return json::parse(in);
+    } catch (const json::exception&) {
+      return nullptr;  // never half-written (atomic), but be safe
+    }
+  }
+  bool until(const std::function<bool(const json&)>& cond, double timeout = kStepTimeout) {
+    return poll([&] {
+      const json s = state();
+      return !s.is_null() && cond(s);
+    }, timeout);
+  }
+  void xdo(const std::vector<std::string>& args) {
+    std::string cmd = "DISPLAY=" + display_ + " " + xdotool_;
+    for (const auto& a : args) cmd += " '" + a + "'";
+    ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  }
+  // A left click at the centre of the widget `name` (or at fraction fx, fy of it).
+  void click(const std::string& name, float fx = 0.5f, float fy = 0.5f) {
+    const json s = state();
+    ASSERT_TRUE(s["rects"].contains(name)) << "no widget '" << name << "' on screen";
+    const auto r = s["rects"][name];
+    const int x = static_cast<int>(r[0].get<float>() + fx * r[2].get<float>());
+    const int y = static_cast<int>(r[1].get<float>() + fy * r[3].get<float>());
+    xdo({"mousemove", "--sync", std::to_string(x), std::to_string(y), "click", "1"});
+  }
+  render::Image screenshot(const std::string& name) {
+    const fs::path p = tmp_.path / (name + ".png");
+    const std::string cmd = "DISPLAY=" + display_ + " " + import_ + " -window root " + p.string();
+    EXPECT_EQ(std::system(cmd.c_str()), 0) << cmd;
+    if (const char* keep = std::getenv("T2M_RENDER_KEEP")) fs::copy_file(p, fs::path(keep) / ("viewer_" + name + ".png"), fs::copy_options::overwrite_existing);
+    return render::read_png(p);
+  }
+  // Distinct colours inside a widget's rectangle: a blank region has one or two.
+  int colours_in(const render::Image& img, const json& r) {
+    std::vector<std::uint32_t> seen;
+    for (int y = static_cast<int>(r[1].get<float>()); y < static_cast<int>(r[1].get<float>() + r[3].get<float>()); ++y)
+      for (int x = static_cast<int>(r[0].get<float>()); x < static_cast<int>(r[0].get<float>() + r[2].get<float>()); ++x) {
+        const auto c = img.at(x, y);
+        const std::uint32_t v = (c.r << 16) | (c.g << 8) | c.b;
+        if (std::find(seen.begin(), seen.end(), v) == seen.end()) seen.push_back(v);
+        if (seen.size() > 50) return 50;
+      }
+    return static_cast<int>(seen.size());
+  }
+  double cpu_over(double seconds) {
+    const double c0 = cpu_seconds(viewer_pid_);
+    std::this_thread::sleep_for(std::chrono::duration<double>(seconds));
+    return (cpu_seconds(viewer_pid_) - c0) / seconds * 100.0;  // % of one core
+  }
+
+  test::TempDir tmp_;
+  std::string xvfb_, xdotool_, import_, display_;
+  fs::path state_file_;
+  pid_t xvfb_pid_ = -1, viewer_pid_ = -1;
+};
+
+}  // namespace
+
+TEST_F(ScriptedViewer, EveryKeyAndClickHasItsEffect) {
+  state_file_ = tmp_.path / "state.json";
+  const fs::path out = tmp_.path / "export";
+  const auto launched = Clock::now();
+  viewer_pid_ = spawn({T2M_BINARY, "view", "--size", "1280x720", "--threads", "2", "--state-file", state_file_.string()},
+                      {"DISPLAY=" + display_, "OMP_WAIT_POLICY=PASSIVE"});
+  ASSERT_TRUE(until([](const json&) { return true; })) << "no first frame";
+  const double first_frame = seconds_since(launched);
+  ASSERT_TRUE(until([](const json& s) { return s["phase"] == "ready"; })) << state().dump();
+  const double idle = cpu_over(10.0);
+
+  // Type with 1 ms key taps (and a typo corrected with one BackSpace tap).
+  click("text");
+  xdo({"key", "--delay", "1", "ctrl+a"});  // replaces the starting description
+  xdo({"type", "--delay", "1", std::string(kDescription) + "x"});
+  ASSERT_TRUE(until([](const json& s) { return s["text"] == std::string(kDescription) + "x"; }, 30.0))
+      << "typed keys were lost: " << state()["text"];
+  xdo({"key", "--delay", "1", "BackSpace"});
+  ASSERT_TRUE(until([](const json& s) { return s["text"] == kDescription; }, 30.0)) << "the BackSpace tap was lost";
+  // The tokens and the histogram follow, before any generation.
+  ASSERT_TRUE(until([](const json& s) {
+    return !s["estimate"].is_null() && s["estimate"]["text"] == kDescription && !s["histogram"].is_null();
+  })) << state().dump();
+  json s = state();
+  EXPECT_TRUE(s["samples"].empty());
+  EXPECT_EQ(s["history"], 0);
+  EXPECT_EQ(s["estimate"]["tokens"][0], "a/DET");
+  EXPECT_GT(colours_in(screenshot("typed"), s["rects"]["histogram"]), 3) << "the histogram region is blank";
+
+  // A click on bar 30 fixes 30 codes (120 frames).
+  const int bars = s["histogram"]["bars"], unit = s["histogram"]["unit_length"];
+  click("histogram", (30 + 0.5f) / bars, 0.6f);
+  ASSERT_TRUE(until([&](const json& st) { return st["fixed_length"] == 30 * unit; }, 30.0))
+      << "the bar click did not fix its length: " << state()["fixed_length"];
+
+  // Enter in the description generates; the samples play.
+  click("text");
+  const auto enter = Clock::now();
+  xdo({"key", "--delay", "1", "Return"});
+  ASSERT_TRUE(until([](const json& st) { return !st["samples"].empty() && st["playing"] == true; }))
+      << "Enter did not generate: " << state()["message"];
+  const double enter_to_play = seconds_since(enter);
+  s = state();
+  EXPECT_EQ(s["samples"].size(), 3u);
+  for (const auto& smp : s["samples"]) EXPECT_EQ(smp["frames"], 30 * unit);
+  EXPECT_GT(colours_in(screenshot("generated"), json::array({20, 20, 600, 400})), 20) << "the scene is blank";
+
+  // 8 samples: the slider's right end, then Generate.
+  click("samples", 0.99f);
+  ASSERT_TRUE(until([](const json& st) { return st["num_samples"] == 8; }, 30.0)) << state()["num_samples"];
+  click("generate");
+  ASSERT_TRUE(until([](const json& st) { return st["samples"].size() == 8u && st["playing"] == true; }))
+      << state()["message"];
+  const double playing = cpu_over(10.0);
+  click("play");  // Pause
+  ASSERT_TRUE(until([](const json& st) { return st["playing"] == false; }, 30.0));
+  const double paused = cpu_over(10.0);
+
+  // Export: the panel opens, the folder typed, BVH and PNG (on by default) written.
+  click("export_header");
+  ASSERT_TRUE(until([](const json& st) { return st["rects"].contains("export_button"); }, 30.0));
+  click("export_folder");
+  xdo({"key", "--delay", "1", "ctrl+a"});
+  xdo({"type", "--delay", "1", out.string()});
+  ASSERT_TRUE(until([](const json& st) { return st["rects"].contains("export_button"); }, 5.0));
+  click("export_button");
+  ASSERT_TRUE(until([](const json& st) {
+    return st["export_message"].get<std::string>().find("files written") != std::string::npos;
+  })) << state()["export_message"];
+  EXPECT_TRUE(fs::exists(out / "sample_00.bvh")) << state()["export_message"];
+  ASSERT_TRUE(fs::exists(out / "sample_00_keyframes.png"));
+  EXPECT_GT(render::read_png(out / "sample_00_keyframes.png").width, 100);
+  std::ifstream bvh(out / "sample_00.bvh");
+  std::string first;
+  std::getline(bvh, first);
+  EXPECT_EQ(first.rfind("HIERARCHY", 0), 0u);
+
+  std::printf("[ measured ] launch -> first frame %.2f s; Enter -> first sample playing %.2f s (3 samples, 120 frames)\n",
+              first_frame, enter_to_play);
+  std::printf("[ measured ] CPU over 10 s (%% of one core): idle %.1f, playing 8 skeletons %.1f, paused %.1f\n", idle,
+              playing, paused);
+  RecordProperty("first_frame_s", std::to_string(first_frame));
+  RecordProperty("enter_to_play_s", std::to_string(enter_to_play));
+  RecordProperty("cpu_idle_pct", std::to_string(idle));
+  RecordProperty("cpu_playing8_pct", std::to_string(playing));
+  RecordProperty("cpu_paused_pct", std::to_string(paused));
+}
