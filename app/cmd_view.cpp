@@ -120,13 +120,11 @@ void run_view(const ViewArgs& a) {
 
   using Clock = std::chrono::steady_clock;
   const double frame_interval = 1.0 / std::max(window.refresh_rate(), 1);
-  constexpr int kSettleFrames = 3;  // frames after an event: ImGui needs a frame or two to settle
   constexpr double kMaxWait = 60.0;
   const std::string state_file = !a.state_file.empty() ? a.state_file
                                  : std::getenv("T2M_VIEW_STATE_FILE") ? std::getenv("T2M_VIEW_STATE_FILE")
                                                                       : "";
   std::string last_state;
-  int settle = kSettleFrames;
   auto last = Clock::now();
   auto last_drawn = Clock::now() - std::chrono::seconds(1);
   for (int frame = 0; !window.should_close(); ++frame) {
@@ -134,7 +132,7 @@ void run_view(const ViewArgs& a) {
       window.poll_events();  // fixed frames for screenshots: no waiting
     } else {
       double wait = viewer.wait_seconds();
-      if (!queue.empty() || settle > 0) wait = 0.0;
+      if (!queue.empty()) wait = 0.0;
       if (wait > 0.0) {
         window.wait_events(std::min(wait, kMaxWait));
       } else {
@@ -144,7 +142,7 @@ void run_view(const ViewArgs& a) {
       }
       if (window.should_close()) break;
     }
-    if (window.take_damage()) settle = kSettleFrames;
+    if (window.take_damage()) viewer.note_input();
     last_drawn = Clock::now();
     const auto now = Clock::now();
     // Motion time follows the wall clock (20 fps motion whatever the display rate); a fixed step when
@@ -152,10 +150,7 @@ void run_view(const ViewArgs& a) {
     viewer.advance(a.quit_after > 0 ? 1.0 / 60.0 : std::chrono::duration<double>(now - last).count());
     last = now;
     const std::vector<render::InputEvent> events = queue.take_frame();
-    if (!events.empty())
-      settle = kSettleFrames;
-    else if (settle > 0)
-      --settle;
+    if (!events.empty()) viewer.note_input();
     ImGui_ImplOpenGL3_NewFrame();
     ImGui_ImplGlfw_NewFrame();
     input.apply(events);

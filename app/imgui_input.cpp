@@ -1,6 +1,8 @@
 #include "app/imgui_input.h"
 
 #include <cfloat>
+#include <cstdio>
+#include <cstdlib>
 
 #include <imgui.h>
 #define GLFW_INCLUDE_NONE
@@ -11,6 +13,13 @@ namespace t2m::app {
 void ImGuiInput::apply(const std::vector<render::InputEvent>& events) {
   using Kind = render::InputEvent::Kind;
   ImGuiIO& io = ImGui::GetIO();
+  static const bool trace = std::getenv("T2M_INPUT_TRACE") != nullptr;
+  if (trace && !events.empty()) {
+    std::fprintf(stderr, "frame %d:", ImGui::GetFrameCount());
+    for (const auto& e : events)
+      std::fprintf(stderr, " %d/%d/%d/%u", static_cast<int>(e.kind), e.code, e.down, e.codepoint);
+    std::fprintf(stderr, "\n");
+  }
   for (const render::InputEvent& e : events) {
     switch (e.kind) {
       case Kind::Key:

@@ -1,6 +1,7 @@
 // Hands the window's queued input events (render/input_queue.h) to Dear ImGui a frame at a time, in
 // place of the GLFW backend's callbacks (which write straight into ImGui's per-frame key state, so a
-// key pressed and released between two frames is lost in ImGui 1.86).
+// key pressed and released between two frames is lost in ImGui 1.86). T2M_INPUT_TRACE=1 prints each
+// frame's events to stderr (kind/code/down/codepoint), for debugging input.
 #pragma once
 
 #include <array>

@@ -386,7 +386,9 @@ std::string Viewer::state_json() const {
   j["num_frames"] = clock_.num_frames();
   j["message"] = message_;
   j["export_message"] = export_message_;
+  j["export_dir"] = std::string(export_dir_);
   j["history"] = history_.size();
+  j["idle"] = wait_seconds() > 0.0;  // settled: nothing will change until an event
   json captions = json::array();
   for (const auto& c : captions_) captions.push_back({{"caption", c.caption}, {"frames", c.frames}});
   j["dataset_captions"] = captions;
@@ -739,7 +741,8 @@ void Viewer::export_widget() {
   ImGui::SameLine();
   ImGui::Checkbox("GIF", &export_gif_);
   note_rect("export_gif");
-  if (ImGui::Button("Export")) export_requested_ = true;  // runs in draw_scene, where GL may be used
+  // "##write": the header above is also "Export", and one ID for both made the button dead.
+  if (ImGui::Button("Export##write")) export_requested_ = true;  // runs in draw_scene, where GL may be used
   note_rect("export_button");
   if (!export_message_.empty()) ImGui::TextWrapped("%s", export_message_.c_str());
 }
@@ -776,6 +779,8 @@ void Viewer::generate_panel(glm::ivec2 window) {
   ImGui::SetNextWindowPos(ImVec2(window.x - w - kPanelMargin, kPanelMargin), ImGuiCond_Always);
   ImGui::SetNextWindowSize(ImVec2(w, window.y - kPlaybackHeight - 3.0f * kPanelMargin), ImGuiCond_Always);
   ImGui::Begin("Generate", nullptr, ImGuiWindowFlags_NoResize | ImGuiWindowFlags_NoMove | ImGuiWindowFlags_NoCollapse);
+  rects_["generate_panel"] = UiRect{ImGui::GetWindowPos().x, ImGui::GetWindowPos().y, ImGui::GetWindowSize().x,
+                                    ImGui::GetWindowSize().y};
   const GenerationStatus status = worker_ ? worker_->status() : GenerationStatus{GenerationPhase::Unavailable,
                                                                                   "no model bundle was given"};
   const bool available = status.phase != GenerationPhase::Unavailable;
@@ -849,6 +854,8 @@ void Viewer::generate_panel(glm::ivec2 window) {
     if (ImGui::CollapsingHeader("Words attended now", ImGuiTreeNodeFlags_DefaultOpen)) attention_widget();
     const bool export_open = ImGui::CollapsingHeader("Export");
     note_rect("export_header");
+    // Opened at the foot of a full panel, its controls would be below the fold: bring them up.
+    if (export_open && ImGui::IsItemToggledOpen()) ImGui::SetScrollHereY(0.0f);
     if (export_open) export_widget();
   }
   if (ImGui::CollapsingHeader("History")) history_widget();

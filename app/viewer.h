@@ -15,6 +15,7 @@
 // with one whose bundle failed to load, the panel says why and the loaded motions still play.
 #pragma once
 
+#include <algorithm>
 #include <chrono>
 #include <cstdint>
 #include <filesystem>
@@ -105,6 +106,9 @@ class Viewer {
   // ImGui settles after a change, the time left until a due estimate, a slow tick while the worker
   // runs (the progress bar), infinity when nothing will change without an event.
   double wait_seconds() const;
+  // An input event reached the UI this frame: draw a few more frames while ImGui settles (hover,
+  // scrolling, windows sizing themselves).
+  void note_input() { settle_frames_ = std::max(settle_frames_, 3); }
 
   // The UI's state as JSON (text, tokens, histogram, lengths, samples, export, the panels' widget
   // rectangles), for scripted users and tests: t2m view rewrites it whenever it changes.

@@ -148,7 +148,8 @@ void GlfwContext::queue_input(InputQueue* queue) {
     Callbacks& cb = Callbacks::of(win);
     if (cb.key) cb.key(win, key, scancode, action, mods);
     // Repeats are left out: ImGui makes its own from how long a key is held.
-    if (key >= 0 && action != GLFW_REPEAT) cb.push(InputEvent::key(key, action == GLFW_PRESS, mods));
+    const bool modifier = key >= GLFW_KEY_LEFT_SHIFT && key <= GLFW_KEY_RIGHT_SUPER;
+    if (key >= 0 && action != GLFW_REPEAT) cb.push(InputEvent::key(key, action == GLFW_PRESS, mods, modifier));
   });
   c.character = glfwSetCharCallback(w, [](GLFWwindow* win, unsigned int codepoint) {
     Callbacks& cb = Callbacks::of(win);

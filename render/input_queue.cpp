@@ -8,7 +8,7 @@ std::vector<InputEvent> InputQueue::take_frame() {
   using Kind = InputEvent::Kind;
   std::vector<InputEvent> out;
   std::set<int> keys_changed, buttons_changed;
-  bool text = false, moved = false, scrolled = false;
+  bool text = false, moved = false, scrolled = false, modifier_changed = false;
   while (!pending_.empty()) {
     const InputEvent& e = pending_.front();
     bool defer = false;
@@ -16,7 +16,8 @@ std::vector<InputEvent> InputQueue::take_frame() {
       case Kind::Key:
         // Same key twice (press + release), or a key after typed text: the text field must see the
         // characters before the key that acts on them (BackSpace, Enter), one frame apart.
-        defer = keys_changed.count(e.code) > 0 || text || !buttons_changed.empty();
+        defer = keys_changed.count(e.code) > 0 || text || !buttons_changed.empty() ||
+                ((e.modifier || modifier_changed) && !keys_changed.empty());
         break;
       case Kind::Char: defer = !keys_changed.empty() || !buttons_changed.empty() || moved || scrolled; break;
       case Kind::MouseButton:
@@ -32,7 +33,10 @@ std::vector<InputEvent> InputQueue::take_frame() {
     }
     if (defer && !out.empty()) break;
     switch (e.kind) {
-      case Kind::Key: keys_changed.insert(e.code); break;
+      case Kind::Key:
+        keys_changed.insert(e.code);
+        modifier_changed |= e.modifier;
+        break;
       case Kind::Char: text = true; break;
       case Kind::MouseButton: buttons_changed.insert(e.code); break;
       case Kind::MouseMove:

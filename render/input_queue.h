@@ -5,7 +5,9 @@
 // shows as down, and is lost. ImGui 1.87's input queue fixes that by "trickling" events: a frame takes
 // events in order until one would change something this frame already changed (the same key or
 // button again, a key after text or text after a key, a mouse move after a button change), and the
-// rest waits for the next frame. This is that rule, without ImGui or GLFW: the GLFW callbacks push
+// rest waits for the next frame. One rule more than ImGui 1.87's: a modifier (Ctrl, Shift, Alt, Super)
+// never changes in the frame of another key, because xdotool and fast fingers release Ctrl right
+// after pressing A, and in one frame "A down, Ctrl up" reads as a plain A. This is that rule, without ImGui or GLFW: the GLFW callbacks push
 // (render/glfw_context.h), the viewer's frame takes and applies (app/imgui_input.h).
 #pragma once
 
@@ -23,14 +25,17 @@ struct InputEvent {
   int mods = 0;        // GLFW modifier bits at a key or button event
   unsigned codepoint = 0;  // Char
   double x = 0.0, y = 0.0;  // MouseMove: position in window units; Scroll: offsets
+  bool modifier = false;    // Key: Ctrl, Shift, Alt or Super
 
-  static InputEvent key(int key, bool down, int mods = 0) { return {Kind::Key, key, down, mods, 0, 0, 0}; }
-  static InputEvent character(unsigned c) { return {Kind::Char, 0, false, 0, c, 0, 0}; }
-  static InputEvent button(int b, bool down, int mods = 0) { return {Kind::MouseButton, b, down, mods, 0, 0, 0}; }
-  static InputEvent move(double x, double y) { return {Kind::MouseMove, 0, false, 0, 0, x, y}; }
-  static InputEvent leave() { return {Kind::MouseLeave, 0, false, 0, 0, 0, 0}; }
-  static InputEvent scroll(double dx, double dy) { return {Kind::Scroll, 0, false, 0, 0, dx, dy}; }
-  static InputEvent focus(bool gained) { return {Kind::Focus, 0, gained, 0, 0, 0, 0}; }
+  static InputEvent key(int key, bool down, int mods = 0, bool modifier = false) {
+    return {Kind::Key, key, down, mods, 0, 0, 0, modifier};
+  }
+  static InputEvent character(unsigned c) { return {Kind::Char, 0, false, 0, c, 0, 0, false}; }
+  static InputEvent button(int b, bool down, int mods = 0) { return {Kind::MouseButton, b, down, mods, 0, 0, 0, false}; }
+  static InputEvent move(double x, double y) { return {Kind::MouseMove, 0, false, 0, 0, x, y, false}; }
+  static InputEvent leave() { return {Kind::MouseLeave, 0, false, 0, 0, 0, 0, false}; }
+  static InputEvent scroll(double dx, double dy) { return {Kind::Scroll, 0, false, 0, 0, dx, dy, false}; }
+  static InputEvent focus(bool gained) { return {Kind::Focus, 0, gained, 0, 0, 0, 0, false}; }
 };
 
 class InputQueue {

@@ -21,6 +21,7 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <map>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -147,6 +148,8 @@ class ScriptedViewer : public ::testing::Test {
   }
   // A left click at the centre of the widget `name` (or at fraction fx, fy of it).
   void click(const std::string& name, float fx = 0.5f, float fy = 0.5f) {
+    // Where the widget is once the UI has settled (while playing it never sleeps, but holds still).
+    until([](const json& st) { return st["idle"] == true || st["playing"] == true; }, 30.0);
     const json s = state();
     ASSERT_TRUE(s["rects"].contains(name)) << "no widget '" << name << "' on screen";
     const auto r = s["rects"][name];
@@ -161,17 +164,36 @@ class ScriptedViewer : public ::testing::Test {
     if (const char* keep = std::getenv("T2M_RENDER_KEEP")) fs::copy_file(p, fs::path(keep) / ("viewer_" + name + ".png"), fs::copy_options::overwrite_existing);
     return render::read_png(p);
   }
-  // Distinct colours inside a widget's rectangle: a blank region has one or two.
-  int colours_in(const render::Image& img, const json& r) {
-    std::vector<std::uint32_t> seen;
+  // The share (%) of a rectangle's pixels that differ clearly from its most common colour: a blank
+  // region has none; the histogram's bars, a figure, text have some.
+  double drawn_in(const render::Image& img, const json& r) {
+    std::map<std::uint32_t, int> count;
+    std::vector<std::uint32_t> px;
     for (int y = static_cast<int>(r[1].get<float>()); y < static_cast<int>(r[1].get<float>() + r[3].get<float>()); ++y)
       for (int x = static_cast<int>(r[0].get<float>()); x < static_cast<int>(r[0].get<float>() + r[2].get<float>()); ++x) {
         const auto c = img.at(x, y);
-        const std::uint32_t v = (c.r << 16) | (c.g << 8) | c.b;
-        if (std::find(seen.begin(), seen.end(), v) == seen.end()) seen.push_back(v);
-        if (seen.size() > 50) return 50;
+        px.push_back((c.r << 16) | (c.g << 8) | c.b);
+        ++count[px.back()];
       }
-    return static_cast<int>(seen.size());
+    if (px.empty()) return 0.0;
+    std::uint32_t bg = 0;
+    int most = 0;
+    for (const auto& [v, n] : count)
+      if (n > most) most = n, bg = v;
+    auto channel = [](std::uint32_t v, int k) { return static_cast<int>((v >> (8 * k)) & 255); };
+    int differ = 0;
+    for (std::uint32_t v : px) {
+      int d = 0;
+      for (int k = 0; k < 3; ++k) d += std::abs(channel(v, k) - channel(bg, k));
+      differ += d > 60;
+    }
+    return 100.0 * differ / static_cast<double>(px.size());
+  }
+  // True when the widget's rectangle lies inside the Generate panel (not scrolled out of sight).
+  static bool visible(const json& st, const std::string& name) {
+    if (!st["rects"].contains(name) || !st["rects"].contains("generate_panel")) return false;
+    const auto r = st["rects"][name], p = st["rects"]["generate_panel"];
+    return r[1].get<float>() >= p[1].get<float>() && r[1].get<float>() + r[3].get<float>() <= p[1].get<float>() + p[3].get<float>();
   }
   double cpu_over(double seconds) {
     const double c0 = cpu_seconds(viewer_pid_);
@@ -214,7 +236,7 @@ TEST_F(ScriptedViewer, EveryKeyAndClickHasItsEffect) {
   EXPECT_TRUE(s["samples"].empty());
   EXPECT_EQ(s["history"], 0);
   EXPECT_EQ(s["estimate"]["tokens"][0], "a/DET");
-  EXPECT_GT(colours_in(screenshot("typed"), s["rects"]["histogram"]), 3) << "the histogram region is blank";
+  EXPECT_GT(drawn_in(screenshot("typed"), s["rects"]["histogram"]), 5.0) << "the histogram region is blank";
 
   // A click on bar 30 fixes 30 codes (120 frames).
   const int bars = s["histogram"]["bars"], unit = s["histogram"]["unit_length"];
@@ -232,7 +254,7 @@ TEST_F(ScriptedViewer, EveryKeyAndClickHasItsEffect) {
   s = state();
   EXPECT_EQ(s["samples"].size(), 3u);
   for (const auto& smp : s["samples"]) EXPECT_EQ(smp["frames"], 30 * unit);
-  EXPECT_GT(colours_in(screenshot("generated"), json::array({20, 20, 600, 400})), 20) << "the scene is blank";
+  EXPECT_GT(drawn_in(screenshot("generated"), json::array({20, 40, 400, 260})), 1.0) << "the scene shows no figure";
 
   // 8 samples: the slider's right end, then Generate.
   click("samples", 0.99f);
@@ -247,11 +269,15 @@ TEST_F(ScriptedViewer, EveryKeyAndClickHasItsEffect) {
 
   // Export: the panel opens, the folder typed, BVH and PNG (on by default) written.
   click("export_header");
-  ASSERT_TRUE(until([](const json& st) { return st["rects"].contains("export_button"); }, 30.0));
+  ASSERT_TRUE(until([](const json& st) {
+    return st["idle"] == true && visible(st, "export_button") && visible(st, "export_folder");
+  }, 30.0))
+      << "the Export panel did not open in sight";
   click("export_folder");
   xdo({"key", "--delay", "1", "ctrl+a"});
   xdo({"type", "--delay", "1", out.string()});
-  ASSERT_TRUE(until([](const json& st) { return st["rects"].contains("export_button"); }, 5.0));
+  ASSERT_TRUE(until([&](const json& st) { return st["export_dir"] == out.string() && visible(st, "export_button"); }, 30.0))
+      << "the typed folder did not arrive: " << state()["export_dir"];
   click("export_button");
   ASSERT_TRUE(until([](const json& st) {
     return st["export_message"].get<std::string>().find("files written") != std::string::npos;
