@@ -15,13 +15,17 @@
 //   BM_MemoryRead            the machine's memory read bandwidth, 1 and 2 threads (GB/s)
 //   BM_PrecisionDeviation    one fixed-noise generation in fp32 and in fp16 / int8 / bf16: max
 //                            |feature| and joint (metres) differences as counters
-// Counters: threads (the Sampler's intra-op threads), motions/s. Wall time ("Time") and the CPU time
-// of the whole process ("CPU", all threads) are both reported.
+// Counters: threads (the Sampler's intra-op threads), motions/s, and the memory-bandwidth bound of
+// the step loop: bound_ms = bytes of step weights read per step (in the precision run) x 49 steps /
+// the read bandwidth measured in this run on as many threads (BM_MemoryRead's loop, measured once),
+// and x_bound = the mean wall time / bound_ms. Wall time ("Time") and the CPU time of the whole
+// process ("CPU", all threads) are both reported. Repetitions: --benchmark_repetitions (default 1).
 #include <ATen/CPUGeneratorImpl.h>
 #include <benchmark/benchmark.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -33,6 +37,7 @@
 #include <glm/geometric.hpp>
 
 #include "model/bundle.h"
+#include "model/runtime/thread_pool.h"
 #include "model/safetensors_torch.h"
 #include "model/sampler.h"
 #include "model/t2m_nets.h"
@@ -126,16 +131,105 @@ sampler::SampleRequest request(int n) {
   return r;
 }
 
+// Sums `threads` shares of a 512 MB float array (far beyond the caches): the read bandwidth the step
+// loop's weight reads meet. Returns the time of one pass in seconds.
+double read_pass(int threads) {
+  constexpr std::size_t kFloats = 128u << 20;  // 512 MB
+  static std::vector<float> data(kFloats, 1.0f);
+  std::vector<double> sums(static_cast<std::size_t>(threads));
+  const auto start = std::chrono::steady_clock::now();
+  std::vector<std::thread> pool;
+  for (int t = 0; t < threads; ++t)
+    pool.emplace_back([&, t] {
+      const std::size_t begin = kFloats / threads * t, end = kFloats / threads * (t + 1);
+      float acc[8] = {};
+      for (std::size_t i = begin; i < end; i += 8)
+        for (int l = 0; l < 8; ++l) acc[l] += data[i + l];
+      sums[static_cast<std::size_t>(t)] = acc[0] + acc[7];
+    });
+  for (auto& th : pool) th.join();
+  benchmark::DoNotOptimize(sums.data());
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+constexpr double kReadBytes = static_cast<double>(sizeof(float)) * (128u << 20);
+
+// Bytes per second read on `threads` threads: the median of 5 passes, measured once per count.
+double read_bandwidth(int threads) {
+  static std::map<int, double> cache;
+  auto& bw = cache[threads];
+  if (bw == 0) {
+    read_pass(threads);  // pages in
+    std::vector<double> t;
+    for (int i = 0; i < 5; ++i) t.push_back(read_pass(threads));
+    std::sort(t.begin(), t.end());
+    bw = kReadBytes / t[2];
+  }
+  return bw;
+}
+
+// Bytes of weights (and biases, int8's row scales) the step loop reads per step in `precision`.
+double step_bytes(const nets::NetConfig& config, sampler::Precision precision) {
+  static std::map<std::string, std::pair<double, double>> cache;  // weights, rows
+  const std::string key = std::to_string(config.dim_dec_hidden) + "/" + std::to_string(config.dim_pri_hidden) + "/" +
+                          std::to_string(config.dim_movement_latent) + "/" + std::to_string(config.n_layers);
+  auto& [weights, rows] = cache[key];
+  if (weights == 0) {
+    torch::NoGradGuard no_grad;
+    nets::T2MGenerator g(config);
+    auto add = [&](const torch::Tensor& w) {
+      weights += static_cast<double>(w.numel());
+      rows += static_cast<double>(w.size(0));
+    };
+    add(g->att_layer->W_q->weight);
+    for (auto* seq : {&g->seq_pri->emb, &g->seq_dec->emb}) add((*seq)[0]->as<torch::nn::Linear>()->weight);
+    add(g->seq_pri->mu_net->weight);
+    add(g->seq_pri->logvar_net->weight);
+    add(g->seq_dec->output[0]->as<torch::nn::Linear>()->weight);
+    add(g->seq_dec->output[3]->as<torch::nn::Linear>()->weight);
+    for (auto* list : {&g->seq_pri->gru, &g->seq_dec->gru})
+      for (std::size_t i = 0; i < (*list)->size(); ++i) {
+        const auto* cell = (*list)[i]->as<torch::nn::GRUCell>();
+        add(cell->weight_ih);
+        add(cell->weight_hh);
+      }
+  }
+  switch (precision) {
+    case sampler::Precision::kFp16:
+    case sampler::Precision::kBf16: return 2 * weights + 4 * rows;
+    case sampler::Precision::kInt8: return weights + 8 * rows;
+    default: return 4 * weights + 4 * rows;
+  }
+}
+
+// The counters bound_ms and x_bound for `seconds` of wall time per iteration.
+void bandwidth_counters(benchmark::State& state, const nets::NetConfig& config, sampler::Precision precision,
+                        int threads, double seconds) {
+  const double bound = step_bytes(config, precision) * 49 / read_bandwidth(threads);
+  state.counters["bound_ms"] = bound * 1e3;
+  state.counters["x_bound"] = seconds / bound;
+}
+
 void run_sampler(benchmark::State& state, const fs::path& dir) {
   const int batch = static_cast<int>(state.range(0));
   const int threads = state.range(1) > 0 ? static_cast<int>(state.range(1)) : all_threads();
   const auto precision = kPrecisions[state.range(2)];
   sampler::Sampler& s = sampler_for(dir, threads, precision);
   const sampler::SampleRequest r = request(batch);
+  s.sample(r);  // the pool sized for this sampler's threads before the clock starts
+  const auto before = t2m::runtime::pool().stats();
+  const auto start = std::chrono::steady_clock::now();
   for (auto _ : state) {
     const sampler::SampleResult result = s.sample(r);
     benchmark::DoNotOptimize(result.samples.back().joints.positions.data());
   }
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() /
+                         static_cast<double>(std::max<benchmark::IterationCount>(1, state.iterations()));
+  const auto after = t2m::runtime::pool().stats();
+  bandwidth_counters(state, s.bundle().info.network, s.precision(), s.threads(), seconds);
+  // The share of the pool's stages the caller ran alone (overload after a stall, or one chunk).
+  state.counters["solo"] = after.stages > before.stages ? static_cast<double>(after.solo - before.solo) /
+                                                              static_cast<double>(after.stages - before.stages)
+                                                        : 0.0;
   state.counters["threads"] = s.threads();
   state.counters["motions/s"] = benchmark::Counter(static_cast<double>(batch), benchmark::Counter::kIsRate);
   state.SetLabel(sampler::precision_name(s.precision()));  // auto: as resolved
@@ -149,7 +243,6 @@ BENCHMARK(BM_Sample_RandomT2M)
     ->Args({1, 1, 1})
     ->Args({4, 1, 1})
     ->Unit(benchmark::kMillisecond)
-    ->Repetitions(5)
     ->ReportAggregatesOnly(true)
     ->MeasureProcessCPUTime()
     ->UseRealTime();
@@ -168,7 +261,6 @@ BENCHMARK(BM_Sample_Bundled)
     ->ArgNames({"batch", "threads", "precision"})
     ->ArgsProduct({{1, 4}, {0}, {0, 1, 3}})
     ->Unit(benchmark::kMillisecond)
-    ->Repetitions(5)
     ->ReportAggregatesOnly(true)
     ->MeasureProcessCPUTime()
     ->UseRealTime();
@@ -214,7 +306,6 @@ BENCHMARK(BM_GenerateModules)
     ->Args({1, 0})
     ->Args({4, 0})
     ->Unit(benchmark::kMillisecond)
-    ->Repetitions(5)
     ->ReportAggregatesOnly(true)
     ->MeasureProcessCPUTime()
     ->UseRealTime();
@@ -223,7 +314,6 @@ BENCHMARK(BM_GenerateLoop)
     ->Args({1, 0})
     ->Args({4, 0})
     ->Unit(benchmark::kMillisecond)
-    ->Repetitions(5)
     ->ReportAggregatesOnly(true)
     ->MeasureProcessCPUTime()
     ->UseRealTime();
@@ -321,7 +411,6 @@ void BM_MemoryRead(benchmark::State& state) {
   state.counters["GB/s"] = benchmark::Counter(static_cast<double>(kFloats * sizeof(float)) * 1e-9,
                                               benchmark::Counter::kIsIterationInvariantRate);
 }
-BENCHMARK(BM_MemoryRead)->ArgName("threads")->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->Repetitions(5)
-    ->ReportAggregatesOnly(true)->UseRealTime();
+BENCHMARK(BM_MemoryRead)->ArgName("threads")->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->ReportAggregatesOnly(true)->UseRealTime();
 
 }  // namespace

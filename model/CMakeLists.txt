@@ -21,8 +21,11 @@ add_library(safetensors STATIC safetensors.cpp)
 target_include_directories(safetensors PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(safetensors PUBLIC skeleton PRIVATE nlohmann_json::nlohmann_json)
 
+# The inference runtime (model/runtime/): torch-free; its thread pool and the CPU/library facts.
+add_subdirectory(runtime)
+
 # Batched matrix-vector products for the generator's step loop (batched_gemv.h), torch-free. No
-# contraction of a*b+c into FMA: the AVX2 and the portable code must round the same way.
+# contraction of a*b+c into FMA: the AVX2, AVX-512 and portable code must round the same way.
 add_library(t2m_gemv STATIC batched_gemv.cpp)
 target_include_directories(t2m_gemv PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(t2m_gemv PUBLIC skeleton PRIVATE safetensors)
@@ -42,6 +45,7 @@ set(T2M_MODEL_SOURCES
   bundle_metrics.cpp
   bundle_weights.cpp
   sampler.cpp
+  library_info.cpp
 )
 
 if(T2M_MODEL_SOURCES)
@@ -51,20 +55,17 @@ if(T2M_MODEL_SOURCES)
   target_link_libraries(model PUBLIC skeleton nlohmann_json::nlohmann_json PRIVATE ${TORCH_LIBRARIES})
   target_precompile_headers(model PRIVATE <torch/torch.h>)
   # The torch-free units of the library skip the torch header: it would triple their compile time.
-  set_source_files_properties(bundle.cpp bundle_metrics.cpp eval_table.cpp net_config.cpp PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
-  target_link_libraries(model PUBLIC safetensors PRIVATE t2m_gemv)
+  set_source_files_properties(bundle.cpp bundle_metrics.cpp eval_table.cpp net_config.cpp library_info.cpp PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
+  target_link_libraries(model PUBLIC safetensors t2m_runtime t2m_gemv)
   # SHA-256 of bundle files (model/bundle.cpp).
   find_package(OpenSSL REQUIRED)
   target_link_libraries(model PRIVATE OpenSSL::Crypto)
-  # The step loop's at::parallel_for (model/t2m_nets.cpp) is inline OpenMP in this libtorch
-  # (AT_PARALLEL_OPENMP): without -fopenmp it silently runs on one thread. Its own flags, so the
-  # shared torch header is left out for this file.
+  # decode_each (model/t2m_nets.cpp) holds libtorch's OpenMP loops (AT_PARALLEL_OPENMP) to the pool
+  # thread decoding a sample: omp_set_num_threads. Its own flags, so the shared torch header is left
+  # out for this file.
   find_package(OpenMP REQUIRED)
   set_source_files_properties(t2m_nets.cpp PROPERTIES COMPILE_OPTIONS "${OpenMP_CXX_FLAGS}" SKIP_PRECOMPILE_HEADERS ON)
   target_link_libraries(model PRIVATE ${OpenMP_CXX_LIBRARIES})
-  # The generator step loop calls BLAS gemv itself (model/t2m_nets.cpp): the BLAS torch links, and dlsym.
-  find_package(BLAS REQUIRED)
-  target_link_libraries(model PRIVATE BLAS::BLAS ${CMAKE_DL_LIBS})
   # The sampler's text front end (torch-free).
   target_link_libraries(model PUBLIC t2m_text)
 endif()

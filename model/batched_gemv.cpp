@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <limits>
 
@@ -20,11 +21,39 @@ const char* weight_type_name(WeightType type) {
     case WeightType::kF32: return "f32";
     case WeightType::kF16: return "f16";
     case WeightType::kI8: return "i8";
+    case WeightType::kBF16: return "bf16";
   }
   return "?";
 }
 
-const char* isa_name(Isa isa) { return isa == Isa::kAvx2 ? "avx2" : "portable"; }
+const char* isa_name(Isa isa) {
+  switch (isa) {
+    case Isa::kPortable: return "portable";
+    case Isa::kAvx2: return "avx2";
+    case Isa::kAvx512: return "avx512";
+  }
+  return "?";
+}
+
+std::uint16_t float_to_bf16(float x) {
+  std::uint32_t u;
+  std::memcpy(&u, &x, sizeof u);
+  if ((u & 0x7fffffffu) > 0x7f800000u) return static_cast<std::uint16_t>((u >> 16) | 0x40u);  // quiet NaN
+  u += 0x7fffu + ((u >> 16) & 1u);
+  return static_cast<std::uint16_t>(u >> 16);
+}
+
+float bf16_to_float(std::uint16_t h) {
+  const std::uint32_t u = static_cast<std::uint32_t>(h) << 16;
+  float x;
+  std::memcpy(&x, &u, sizeof x);
+  return x;
+}
+
+void round_bf16_input(const float* x, std::int64_t x_stride, std::int64_t batch, std::int64_t cols, float* out) {
+  for (std::int64_t s = 0; s < batch; ++s)
+    for (std::int64_t k = 0; k < cols; ++k) out[s * cols + k] = bf16_to_float(float_to_bf16(x[s * x_stride + k]));
+}
 
 Weights PackedWeights::view() const {
   Weights w;
@@ -32,8 +61,8 @@ Weights PackedWeights::view() const {
   w.rows = rows;
   w.cols = cols;
   w.data = type == WeightType::kF32 ? static_cast<const void*>(f32.data())
-           : type == WeightType::kF16 ? static_cast<const void*>(f16.data())
-                                      : static_cast<const void*>(i8.data());
+           : type == WeightType::kI8 ? static_cast<const void*>(i8.data())
+                                     : static_cast<const void*>(f16.data());
   w.row_scale = type == WeightType::kI8 ? row_scale.data() : nullptr;
   w.bias = bias.empty() ? nullptr : bias.data();
   return w;
@@ -60,6 +89,10 @@ PackedWeights pack(const float* weights, const float* bias, std::int64_t rows, s
     case WeightType::kF16:
       p.f16.resize(n);
       for (std::size_t i = 0; i < n; ++i) p.f16[i] = safetensors::float_to_half(weights[i]);
+      break;
+    case WeightType::kBF16:
+      p.f16.resize(n);
+      for (std::size_t i = 0; i < n; ++i) p.f16[i] = float_to_bf16(weights[i]);
       break;
     case WeightType::kI8:
       p.i8.resize(n);
@@ -91,6 +124,7 @@ void Job::validate(const std::string& source) const {
   if (batch < 1) fail(source, "batch", "needs at least one sample");
   if ((xq.q == nullptr) != (xq.scale == nullptr)) fail(source, "xq", "a rounded input needs both its values and its scales");
   if (xq.q != nullptr && w.type != WeightType::kI8) fail(source, "xq", "a rounded input is for int8 weights only");
+  if (xr != nullptr && w.type != WeightType::kBF16) fail(source, "xr", "a bfloat16-rounded input is for bfloat16 weights only");
   if (x == nullptr) fail(source, "x", "no input");
   if (y == nullptr) fail(source, "y", "no output");
   if (batch > 1 && x_stride < w.cols)
@@ -109,6 +143,7 @@ float weight_at(const Weights& w, std::int64_t index) {
   switch (w.type) {
     case WeightType::kF32: return static_cast<const float*>(w.data)[index];
     case WeightType::kF16: return safetensors::half_to_float(static_cast<const std::uint16_t*>(w.data)[index]);
+    case WeightType::kBF16: return bf16_to_float(static_cast<const std::uint16_t*>(w.data)[index]);
     case WeightType::kI8: break;  // the integer path (below)
   }
   return 0.0f;
@@ -192,13 +227,28 @@ void run_portable_int8(const Job& j) {
   }
 }
 
+// The job's input as the kernels read it: x itself, or for bfloat16 weights x rounded to bfloat16
+// (given, or rounded here into a per-thread buffer). Returns the input and sets its stride.
+const float* float_inputs(const Job& j, std::int64_t& stride) {
+  stride = j.x_stride;
+  if (j.weights.type != WeightType::kBF16) return j.x;
+  stride = j.weights.cols;
+  if (j.xr != nullptr) return j.xr;
+  thread_local std::vector<float> rounded;
+  rounded.resize(static_cast<std::size_t>(j.batch * j.weights.cols));
+  round_bf16_input(j.x, j.x_stride, j.batch, j.weights.cols, rounded.data());
+  return rounded.data();
+}
+
 // The same arithmetic one lane at a time (CPUs without AVX2, and the tests' reference).
 void run_portable(const Job& j) {
   const Weights& w = j.weights;
   if (w.type == WeightType::kI8) return run_portable_int8(j);
   const std::int64_t body = w.cols - w.cols % kStep;
+  std::int64_t x_stride = 0;
+  const float* xs = float_inputs(j, x_stride);
   for (std::int64_t s = 0; s < j.batch; ++s) {
-    const float* x = j.x + s * j.x_stride;
+    const float* x = xs + s * x_stride;
     float* y = j.y + s * j.y_stride;
     for (std::int64_t r = j.row_begin; r < j.row_end; ++r) {
       float acc[2][kLanes] = {};
@@ -227,6 +277,9 @@ template <WeightType T>
 T2M_AVX2 inline __m256 load8(const void* data, std::int64_t index) {
   if constexpr (T == WeightType::kF32) {
     return _mm256_loadu_ps(static_cast<const float*>(data) + index);
+  } else if constexpr (T == WeightType::kBF16) {
+    const __m128i h = _mm_loadu_si128(reinterpret_cast<const __m128i*>(static_cast<const std::uint16_t*>(data) + index));
+    return _mm256_castsi256_ps(_mm256_slli_epi32(_mm256_cvtepu16_epi32(h), 16));
   } else {
     static_assert(T == WeightType::kF16, "int8 weights take the integer path");
     return _mm256_cvtph_ps(_mm_loadu_si128(reinterpret_cast<const __m128i*>(static_cast<const std::uint16_t*>(data) + index)));
@@ -268,12 +321,12 @@ T2M_AVX2 void tile(const Weights& w, std::int64_t r0, const float* x, std::int64
 
 // Rows in tiles of R for S samples, the last rows one at a time.
 template <WeightType T, int R, int S>
-T2M_AVX2 void rows_of(const Job& j, std::int64_t s0) {
-  const float* x = j.x + s0 * j.x_stride;
+T2M_AVX2 void rows_of(const Job& j, const float* xs, std::int64_t x_stride, std::int64_t s0) {
+  const float* x = xs + s0 * x_stride;
   float* y = j.y + s0 * j.y_stride;
   std::int64_t r = j.row_begin;
-  for (; r + R <= j.row_end; r += R) tile<T, R, S>(j.weights, r, x, j.x_stride, y, j.y_stride);
-  for (; r < j.row_end; ++r) tile<T, 1, S>(j.weights, r, x, j.x_stride, y, j.y_stride);
+  for (; r + R <= j.row_end; r += R) tile<T, R, S>(j.weights, r, x, x_stride, y, j.y_stride);
+  for (; r < j.row_end; ++r) tile<T, 1, S>(j.weights, r, x, x_stride, y, j.y_stride);
 }
 
 // The rounding of quantize_portable, 8 inputs at a time (cvtps rounds to nearest even, as
@@ -384,12 +437,14 @@ T2M_AVX2 void run_avx2_int8(const Job& j) {
 
 template <WeightType T>
 T2M_AVX2 void run_avx2_typed(const Job& j) {
+  std::int64_t x_stride = 0;
+  const float* xs = float_inputs(j, x_stride);
   std::int64_t s = 0;
-  for (; s + 4 <= j.batch; s += 4) rows_of<T, 1, 4>(j, s);
+  for (; s + 4 <= j.batch; s += 4) rows_of<T, 1, 4>(j, xs, x_stride, s);
   switch (j.batch - s) {
-    case 3: rows_of<T, 1, 3>(j, s); break;
-    case 2: rows_of<T, 2, 2>(j, s); break;
-    case 1: rows_of<T, 4, 1>(j, s); break;
+    case 3: rows_of<T, 1, 3>(j, xs, x_stride, s); break;
+    case 2: rows_of<T, 2, 2>(j, xs, x_stride, s); break;
+    case 1: rows_of<T, 4, 1>(j, xs, x_stride, s); break;
     default: break;
   }
 }
@@ -398,45 +453,222 @@ void run_avx2(const Job& j) {
   switch (j.weights.type) {
     case WeightType::kF32: run_avx2_typed<WeightType::kF32>(j); break;
     case WeightType::kF16: run_avx2_typed<WeightType::kF16>(j); break;
+    case WeightType::kBF16: run_avx2_typed<WeightType::kBF16>(j); break;
     case WeightType::kI8: run_avx2_int8(j); break;
   }
 }
 
-bool cpu_has_avx2() {
+// ---- AVX-512 ----------------------------------------------------------------------------------
+// One 16-lane accumulator per (row, sample): lanes 0-7 hold the AVX2 code's first accumulator
+// (columns k..k+7 of each 16), lanes 8-15 its second, so adding the halves gives the AVX2 code's
+// acc0 + acc1 and the rest of the reduction is the same: the same bits.
+
+#define T2M_AVX512 __attribute__((target("avx512f,avx512bw,avx512vl,avx512vnni,avx2,fma,f16c")))
+
+template <WeightType T>
+T2M_AVX512 inline __m512 load16(const void* data, std::int64_t index) {
+  if constexpr (T == WeightType::kF32) {
+    return _mm512_loadu_ps(static_cast<const float*>(data) + index);
+  } else {
+    const __m256i h = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(static_cast<const std::uint16_t*>(data) + index));
+    if constexpr (T == WeightType::kBF16) {
+      return _mm512_castsi512_ps(_mm512_slli_epi32(_mm512_cvtepu16_epi32(h), 16));
+    } else {
+      static_assert(T == WeightType::kF16, "int8 weights take the integer path");
+      return _mm512_cvtph_ps(h);
+    }
+  }
+}
+
+T2M_AVX512 inline float reduce512(__m512 acc) {
+  return reduce(_mm512_castps512_ps256(acc), _mm256_castpd_ps(_mm512_extractf64x4_pd(_mm512_castps_pd(acc), 1)));
+}
+
+template <WeightType T, int R, int S>
+T2M_AVX512 void tile512(const Weights& w, std::int64_t r0, const float* x, std::int64_t x_stride, float* y,
+                        std::int64_t y_stride) {
+  const std::int64_t cols = w.cols, body = cols - cols % kStep;
+  __m512 acc[R][S];
+  for (int r = 0; r < R; ++r)
+    for (int s = 0; s < S; ++s) acc[r][s] = _mm512_setzero_ps();
+  for (std::int64_t k = 0; k < body; k += kStep) {
+    for (int r = 0; r < R; ++r) {
+      const __m512 wv = load16<T>(w.data, (r0 + r) * cols + k);
+      for (int s = 0; s < S; ++s) acc[r][s] = _mm512_fmadd_ps(wv, _mm512_loadu_ps(x + s * x_stride + k), acc[r][s]);
+    }
+  }
+  for (int r = 0; r < R; ++r)
+    for (int s = 0; s < S; ++s)
+      y[s * y_stride + r0 + r] = finish_row(w, r0 + r, reduce512(acc[r][s]), x + s * x_stride);
+}
+
+template <WeightType T, int R, int S>
+T2M_AVX512 void rows_of512(const Job& j, const float* xs, std::int64_t x_stride, std::int64_t s0) {
+  const float* x = xs + s0 * x_stride;
+  float* y = j.y + s0 * j.y_stride;
+  std::int64_t r = j.row_begin;
+  for (; r + R <= j.row_end; r += R) tile512<T, R, S>(j.weights, r, x, x_stride, y, j.y_stride);
+  for (; r < j.row_end; ++r) tile512<T, 1, S>(j.weights, r, x, x_stride, y, j.y_stride);
+}
+
+template <WeightType T>
+T2M_AVX512 void run_avx512_typed(const Job& j) {
+  std::int64_t x_stride = 0;
+  const float* xs = float_inputs(j, x_stride);
+  std::int64_t s = 0;
+  for (; s + 4 <= j.batch; s += 4) rows_of512<T, 2, 4>(j, xs, x_stride, s);
+  switch (j.batch - s) {
+    case 3: rows_of512<T, 2, 3>(j, xs, x_stride, s); break;
+    case 2: rows_of512<T, 4, 2>(j, xs, x_stride, s); break;
+    case 1: rows_of512<T, 4, 1>(j, xs, x_stride, s); break;
+    default: break;
+  }
+}
+
+// int8 by vpdpwssd: 32 int16 products a instruction, summed in pairs into 16 int32 lanes (exact:
+// kIntChunk columns are at most 128 products of 127 * 32767 a lane), a last 16 columns in 8 lanes.
+template <int R, int S>
+T2M_AVX512 void int8_tile512(const Weights& w, std::int64_t r0, const std::int16_t* q, const float* x_scale, float* y,
+                             std::int64_t y_stride) {
+  const std::int64_t cols = w.cols, body = cols - cols % kStep;
+  const auto* data = static_cast<const std::int8_t*>(w.data);
+  __m512i acc64[R][S];
+  for (int r = 0; r < R; ++r)
+    for (int s = 0; s < S; ++s) acc64[r][s] = _mm512_setzero_si512();
+  for (std::int64_t k0 = 0; k0 < body; k0 += kIntChunk) {
+    const std::int64_t k1 = std::min(body, k0 + kIntChunk);
+    __m512i acc[R][S];
+    for (int r = 0; r < R; ++r)
+      for (int s = 0; s < S; ++s) acc[r][s] = _mm512_setzero_si512();
+    std::int64_t k = k0;
+    for (; k + 2 * kStep <= k1; k += 2 * kStep) {
+      for (int r = 0; r < R; ++r) {
+        const __m512i wv = _mm512_cvtepi8_epi16(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(data + (r0 + r) * cols + k)));
+        for (int s = 0; s < S; ++s)
+          acc[r][s] = _mm512_dpwssd_epi32(acc[r][s], wv, _mm512_loadu_si512(q + s * cols + k));
+      }
+    }
+    if (k < k1) {  // 16 columns left in this chunk
+      for (int r = 0; r < R; ++r) {
+        const __m256i wv = _mm256_cvtepi8_epi16(_mm_loadu_si128(reinterpret_cast<const __m128i*>(data + (r0 + r) * cols + k)));
+        for (int s = 0; s < S; ++s) {
+          const __m256i part = _mm256_dpwssd_epi32(_mm256_setzero_si256(), wv,
+                                                   _mm256_loadu_si256(reinterpret_cast<const __m256i*>(q + s * cols + k)));
+          acc[r][s] = _mm512_add_epi32(acc[r][s], _mm512_zextsi256_si512(part));
+        }
+      }
+    }
+    for (int r = 0; r < R; ++r)
+      for (int s = 0; s < S; ++s)
+        acc64[r][s] = _mm512_add_epi64(
+            acc64[r][s], _mm512_add_epi64(_mm512_cvtepi32_epi64(_mm512_castsi512_si256(acc[r][s])),
+                                          _mm512_cvtepi32_epi64(_mm512_extracti64x4_epi64(acc[r][s], 1))));
+  }
+  for (int r = 0; r < R; ++r)
+    for (int s = 0; s < S; ++s)
+      y[s * y_stride + r0 + r] =
+          finish_int_row(w, r0 + r, _mm512_reduce_add_epi64(acc64[r][s]), q + s * cols, x_scale[s]);
+}
+
+template <int R, int S>
+T2M_AVX512 void int8_rows_of512(const Job& j, const QuantizedInput& in, std::int64_t s0) {
+  const std::int16_t* q = in.q + s0 * j.weights.cols;
+  const float* scale = in.scale + s0;
+  float* y = j.y + s0 * j.y_stride;
+  std::int64_t r = j.row_begin;
+  for (; r + R <= j.row_end; r += R) int8_tile512<R, S>(j.weights, r, q, scale, y, j.y_stride);
+  for (; r < j.row_end; ++r) int8_tile512<1, S>(j.weights, r, q, scale, y, j.y_stride);
+}
+
+T2M_AVX512 void run_avx512_int8(const Job& j) {
+  const QuantizedInput in = quantized_inputs(j, quantize_avx2);
+  std::int64_t s = 0;
+  for (; s + 4 <= j.batch; s += 4) int8_rows_of512<2, 4>(j, in, s);
+  switch (j.batch - s) {
+    case 3: int8_rows_of512<2, 3>(j, in, s); break;
+    case 2: int8_rows_of512<4, 2>(j, in, s); break;
+    case 1: int8_rows_of512<4, 1>(j, in, s); break;
+    default: break;
+  }
+}
+
+void run_avx512(const Job& j) {
+  switch (j.weights.type) {
+    case WeightType::kF32: run_avx512_typed<WeightType::kF32>(j); break;
+    case WeightType::kF16: run_avx512_typed<WeightType::kF16>(j); break;
+    case WeightType::kBF16: run_avx512_typed<WeightType::kBF16>(j); break;
+    case WeightType::kI8: run_avx512_int8(j); break;
+  }
+}
+
+bool cpu_has(Isa isa) {
   __builtin_cpu_init();
-  return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma") && __builtin_cpu_supports("f16c");
+  const bool avx2 = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma") && __builtin_cpu_supports("f16c");
+  switch (isa) {
+    case Isa::kPortable: return true;
+    case Isa::kAvx2: return avx2;
+    case Isa::kAvx512:
+      return avx2 && __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
+             __builtin_cpu_supports("avx512vl") && __builtin_cpu_supports("avx512vnni");
+  }
+  return false;
 }
 
 #else
 
 void run_avx2(const Job&) { fail("", "isa", "AVX2 code is not built for this processor"); }
+void run_avx512(const Job&) { fail("", "isa", "AVX-512 code is not built for this processor"); }
 float quantize_avx2(const float* x, std::int64_t cols, std::int16_t* q) { return quantize_portable(x, cols, q); }
-bool cpu_has_avx2() { return false; }
+bool cpu_has(Isa isa) { return isa == Isa::kPortable; }
 
 #endif
 
+const char* lacks(Isa isa) {
+  return isa == Isa::kAvx512 ? "this CPU lacks AVX-512 F/BW/VL/VNNI (or AVX2, FMA, F16C)"
+                             : "this CPU lacks AVX2, FMA or F16C";
+}
+
 }  // namespace
 
+bool supports(Isa isa) {
+  static const bool has[3] = {true, cpu_has(Isa::kAvx2), cpu_has(Isa::kAvx512)};
+  return has[static_cast<int>(isa)];
+}
+
 Isa best_isa() {
-  static const Isa isa = cpu_has_avx2() ? Isa::kAvx2 : Isa::kPortable;
+  return supports(Isa::kAvx512) ? Isa::kAvx512 : supports(Isa::kAvx2) ? Isa::kAvx2 : Isa::kPortable;
+}
+
+Isa isa_from_setting(const char* value) {
+  if (value == nullptr || *value == '\0' || std::strcmp(value, "auto") == 0) return best_isa();
+  for (Isa isa : {Isa::kPortable, Isa::kAvx2, Isa::kAvx512})
+    if (std::strcmp(value, isa_name(isa)) == 0) {
+      if (!supports(isa)) fail("T2M_ISA", value, lacks(isa));
+      return isa;
+    }
+  fail("T2M_ISA", value, "not one of auto, portable, avx2, avx512");
+}
+
+Isa chosen_isa() {
+  static const Isa isa = isa_from_setting(std::getenv("T2M_ISA"));
   return isa;
 }
 
 void quantize_input(const float* x, std::int64_t x_stride, std::int64_t batch, std::int64_t cols, std::int16_t* q,
                     float* scale) {
-  const bool avx2 = best_isa() == Isa::kAvx2;
+  const bool avx2 = chosen_isa() != Isa::kPortable;
   for (std::int64_t s = 0; s < batch; ++s)
     scale[s] = avx2 ? quantize_avx2(x + s * x_stride, cols, q + s * cols) : quantize_portable(x + s * x_stride, cols, q + s * cols);
 }
 
-void Job::run() const { run(best_isa()); }
+void Job::run() const { run(chosen_isa()); }
 
 void Job::run(Isa isa) const {
-  if (isa == Isa::kAvx2) {
-    if (best_isa() != Isa::kAvx2) fail("", "isa", "this CPU lacks AVX2, FMA or F16C");
-    run_avx2(*this);
-  } else {
-    run_portable(*this);
+  if (!supports(isa)) fail("", "isa", lacks(isa));
+  switch (isa) {
+    case Isa::kAvx512: return run_avx512(*this);
+    case Isa::kAvx2: return run_avx2(*this);
+    case Isa::kPortable: return run_portable(*this);
   }
 }
 

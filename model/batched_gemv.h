@@ -10,8 +10,9 @@
 // input alone, bit for bit, and the AVX2 and the portable code agree bit for bit too.
 //
 // Weights: float32 (borrowed, e.g. a module's own tensor), or packed copies in IEEE half (F16C
-// converts 8 at a time, half the bytes to read) or int8 with one float scale per row (symmetric,
-// a quarter of the bytes). int8 is integer arithmetic: each sample's input is rounded to int16
+// converts 8 at a time, half the bytes to read), bfloat16 (the same bytes; each sample's input is
+// rounded to bfloat16 first, so every product is exact in float32 and the sums are the fixed-order
+// float32 FMA sums above) or int8 with one float scale per row (symmetric, a quarter of the bytes). int8 is integer arithmetic: each sample's input is rounded to int16
 // against its own peak (max |x| -> 32767), the products summed exactly in integers (vpmaddwd: 16
 // products per instruction, where converting the weights to float cost more than the multiply),
 // then scaled by row scale x input scale, then the bias. Exact sums have no order, so the same
@@ -24,14 +25,14 @@
 
 namespace t2m::gemv {
 
-enum class WeightType { kF32, kF16, kI8 };
-const char* weight_type_name(WeightType type);  // "f32", "f16", "i8"
+enum class WeightType { kF32, kF16, kI8, kBF16 };
+const char* weight_type_name(WeightType type);  // "f32", "f16", "i8", "bf16"
 
 // One linear layer's weights, row-major (rows, cols), not owned.
 struct Weights {
   WeightType type = WeightType::kF32;
   std::int64_t rows = 0, cols = 0;
-  const void* data = nullptr;        // rows * cols elements: float, uint16_t (half) or int8_t
+  const void* data = nullptr;        // rows * cols elements: float, uint16_t (half, bfloat16) or int8_t
   const float* row_scale = nullptr;  // kI8 only: W[r][k] = data[r][k] * row_scale[r]
   const float* bias = nullptr;       // rows values, or none
 };
@@ -41,7 +42,7 @@ struct PackedWeights {
   WeightType type = WeightType::kF32;
   std::int64_t rows = 0, cols = 0;
   std::vector<float> f32;           // kF32
-  std::vector<std::uint16_t> f16;   // kF16: round to nearest even
+  std::vector<std::uint16_t> f16;   // kF16, kBF16: round to nearest even
   std::vector<std::int8_t> i8;      // kI8: round(W / scale), scale = max |W[r]| / 127 (1 for a zero row)
   std::vector<float> row_scale;     // kI8
   std::vector<float> bias;          // copied, so the pack is a snapshot of one moment
@@ -52,9 +53,20 @@ struct PackedWeights {
 PackedWeights pack(const float* weights, const float* bias, std::int64_t rows, std::int64_t cols, WeightType type,
                    const std::string& source);
 
-enum class Isa { kPortable, kAvx2 };  // kAvx2: AVX2 + FMA + F16C
-const char* isa_name(Isa isa);        // "portable", "avx2"
-Isa best_isa();                       // what this CPU runs (checked once)
+// The kernel paths. Every path computes the same bits for every weight type (the sums' order is
+// fixed above; int8's sums are exact integers), so a path changes the speed only.
+//   kAvx2:   AVX2 + FMA + F16C, 8-lane vectors
+//   kAvx512: AVX-512 F/BW/VL + VNNI (and the AVX2 set): one 16-lane accumulator holds what the
+//            AVX2 code's two 8-lane ones hold (so the same sums), int8 products by vpdpwssd
+enum class Isa { kPortable, kAvx2, kAvx512 };
+const char* isa_name(Isa isa);        // "portable", "avx2", "avx512"
+bool supports(Isa isa);               // the CPU has what the path needs (checked once)
+Isa best_isa();                       // the fastest path this CPU runs
+// The path Job::run() takes: T2M_ISA=portable|avx2|avx512 if set (a path the CPU lacks, or another
+// value: t2m::Error naming T2M_ISA), else best_isa(). Read once, at the first call.
+Isa chosen_isa();
+// The environment setting's meaning, for a value read elsewhere (nullptr or "" or "auto": best_isa()).
+Isa isa_from_setting(const char* value);
 
 // int8 weights' inputs, rounded once for all the jobs of a layer: `batch` rows of `cols` int16
 // values (row s at q + s * cols) and one scale per sample (peak / 32767; 0 for a zero input, NaN
@@ -67,6 +79,11 @@ struct QuantizedInput {
 // What Job::run does itself when it is given no QuantizedInput; the ISA changes nothing.
 void quantize_input(const float* x, std::int64_t x_stride, std::int64_t batch, std::int64_t cols, std::int16_t* q,
                     float* scale);
+// bfloat16 weights' inputs: x_s rounded to the nearest bfloat16 (even on ties), kept as floats, into
+// out + s * cols (batch * cols values). What Job::run does itself when it is given no xr.
+void round_bf16_input(const float* x, std::int64_t x_stride, std::int64_t batch, std::int64_t cols, float* out);
+std::uint16_t float_to_bf16(float x);  // nearest even; NaN stays NaN
+float bf16_to_float(std::uint16_t h);
 
 // y[s * y_stride + r] = (W x_s)[r] + b[r] for r in [row_begin, row_end), s < batch, with
 // x_s = x + s * x_stride (cols floats). Rows of one layer may be split over threads as jobs.
@@ -79,11 +96,12 @@ struct Job {
   float* y = nullptr;
   std::int64_t y_stride = 0;
   QuantizedInput xq;  // kI8 only, optional: x already rounded by quantize_input (x is then not read)
+  const float* xr = nullptr;  // kBF16 only, optional: x rounded by round_bf16_input (row s at xr + s * cols)
 
   // Throws t2m::Error naming `source` and the field at fault. run() does not check (the hot path).
   void validate(const std::string& source) const;
-  void run() const;          // best_isa()
-  void run(Isa isa) const;   // kAvx2 on a CPU without it: t2m::Error
+  void run() const;          // chosen_isa()
+  void run(Isa isa) const;   // a path the CPU lacks: t2m::Error
 };
 
 }  // namespace t2m::gemv

@@ -2,7 +2,6 @@
 
 #include <ATen/CPUGeneratorImpl.h>
 #include <ATen/Parallel.h>
-#include <dlfcn.h>
 #include <omp.h>
 
 #include <algorithm>
@@ -12,14 +11,9 @@
 #include <vector>
 
 #include "model/batched_gemv.h"
+#include "model/runtime/system_info.h"
+#include "model/runtime/thread_pool.h"
 #include "skeleton/error.h"
-
-// BLAS (the library torch itself links, OpenBLAS here): the CBLAS single-precision gemv.
-extern "C" {
-enum { kCblasRowMajor = 101, kCblasNoTrans = 111 };
-void cblas_sgemv(int order, int trans, int m, int n, float alpha, const float* a, int lda, const float* x, int incx,
-                 float beta, float* y, int incy);
-}
 
 namespace t2m::nets {
 
@@ -35,30 +29,16 @@ const char* precision_name(StepPrecision precision) {
 
 namespace {
 
-// OpenBLAS's own thread pool (absent from other BLAS builds: then nothing to set).
-using BlasThreadsSetter = void (*)(int);
-using BlasThreadsGetter = int (*)();
-BlasThreadsSetter blas_set_threads() {
-  static const auto f = reinterpret_cast<BlasThreadsSetter>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads"));
-  return f;
-}
-BlasThreadsGetter blas_get_threads() {
-  static const auto f = reinterpret_cast<BlasThreadsGetter>(dlsym(RTLD_DEFAULT, "openblas_get_num_threads"));
-  return f;
-}
-
-// While our own threads share out the work (the step loop's weight blocks, decode_each's samples),
-// each BLAS call must stay on its thread.
+// While the runtime's threads share out the work (decode_each's samples), each BLAS call torch
+// makes must stay on its thread (OpenBLAS's own pool, absent from other BLAS builds: nothing to set).
 class SingleThreadedBlas {
  public:
   SingleThreadedBlas() {
-    if (blas_set_threads() && blas_get_threads()) {
-      saved_ = blas_get_threads()();
-      if (saved_ != 1) blas_set_threads()(1);
-    }
+    saved_ = runtime::blas_threads();
+    if (saved_ > 1) runtime::set_blas_threads(1);
   }
   ~SingleThreadedBlas() {
-    if (saved_ > 1) blas_set_threads()(saved_);
+    if (saved_ > 1) runtime::set_blas_threads(saved_);
   }
   SingleThreadedBlas(const SingleThreadedBlas&) = delete;
   SingleThreadedBlas& operator=(const SingleThreadedBlas&) = delete;
@@ -70,11 +50,15 @@ class SingleThreadedBlas {
 }  // namespace
 
 void set_num_threads(int threads) {
+  if (threads <= 0) threads = runtime::hardware_threads();
+  runtime::set_threads(threads);
   // torch::set_num_threads rebuilds libtorch's pthreadpool at every call, even for the same count,
   // and the new workers spin for milliseconds on the cores the next sampling needs: only on a change.
   if (torch::get_num_threads() != threads) torch::set_num_threads(threads);
-  if (blas_set_threads()) blas_set_threads()(threads);
+  runtime::set_blas_threads(threads);
 }
+
+int num_threads() { return runtime::threads(); }
 
 NoiseFn seeded_noise(at::Generator generator) {
   return [generator](std::int64_t, torch::IntArrayRef shape) {
@@ -162,9 +146,9 @@ Generation T2MGeneratorImpl::generate_modules(const torch::Tensor& word_embs, co
 // ---- the inference step loop -----------------------------------------------------------------
 
 // One linear layer of the step loop: the module's float32 weight (N, K) and bias, and for the
-// reduced precisions a copy: packed (fp16, int8) or bfloat16 (bf16).
+// reduced precisions a packed copy (fp16, int8, bf16).
 struct StepLinear {
-  torch::Tensor weight, bias, weight16;
+  torch::Tensor weight, bias;
   gemv::PackedWeights packed;
 
   gemv::Weights view() const {
@@ -200,21 +184,13 @@ StepLinear step_linear(const torch::Tensor& weight, const torch::Tensor& bias, S
   if (weight.scalar_type() != torch::kFloat32 || !weight.is_contiguous() || !bias.defined() ||
       !bias.is_contiguous())
     fail("", "generate", std::string("the step loop needs contiguous float32 weights with biases (") + name + ")");
-  StepLinear l{weight, bias, {}, {}};
-  switch (precision) {
-    case StepPrecision::kFp32:
-      break;
-    case StepPrecision::kFp16:
-    case StepPrecision::kInt8:
-      l.packed = gemv::pack(weight.data_ptr<float>(), bias.data_ptr<float>(), weight.size(0), weight.size(1),
-                            precision == StepPrecision::kFp16 ? gemv::WeightType::kF16 : gemv::WeightType::kI8, name);
-      l.weight = l.bias = torch::Tensor();  // the snapshot holds what it computes with, nothing more
-      break;
-    case StepPrecision::kBf16:
-      l.weight16 = weight.to(torch::kBFloat16).contiguous();
-      l.bias = bias.clone();  // the snapshot holds the bias of the same moment
-      break;
-  }
+  StepLinear l{weight, bias, {}};
+  if (precision == StepPrecision::kFp32) return l;
+  const gemv::WeightType type = precision == StepPrecision::kFp16   ? gemv::WeightType::kF16
+                                : precision == StepPrecision::kInt8 ? gemv::WeightType::kI8
+                                                                    : gemv::WeightType::kBF16;
+  l.packed = gemv::pack(weight.data_ptr<float>(), bias.data_ptr<float>(), weight.size(0), weight.size(1), type, name);
+  l.weight = l.bias = torch::Tensor();  // the snapshot holds what it computes with, nothing more
   return l;
 }
 
@@ -260,50 +236,36 @@ struct LinearCall {
   Rows x, y;
 };
 
-// Runs groups of independent linear layers for the step loop, called by every thread of the
-// step's OpenMP region with the same layers (the inputs may be each thread's own copy of the same
-// values). The weights are cut into blocks of rows, shared out over the threads (`omp for`, which
-// ends on a barrier); each block reads its rows once for the whole batch (model/batched_gemv.h). A
-// row's result does not depend on the batch, the block cut or the thread count. bf16 goes through
-// torch (oneDNN) instead, outside any region, and fp32 on a CPU without AVX2 through BLAS gemv,
-// one sample at a time.
+// Runs groups of independent linear layers for the step loop on the runtime's thread pool. The
+// weights are cut into blocks of rows, the chunks of one pool stage, taken by whichever thread is
+// free; each block reads its rows once for the whole batch (model/batched_gemv.h). A row's result
+// does not depend on the batch, the block cut, the thread that runs it or the thread count.
 class StepLinears {
  public:
-  StepLinears(StepPrecision precision, std::int64_t batch, int threads)
-      : precision_(precision),
-        blas_(precision == StepPrecision::kFp32 && gemv::best_isa() == gemv::Isa::kPortable),
-        batch_(batch),
-        rounded_(static_cast<std::size_t>(threads)) {}
+  StepLinears(StepPrecision precision, std::int64_t batch, runtime::ThreadPool& pool)
+      : precision_(precision), batch_(batch), pool_(pool) {}
 
   void run(std::initializer_list<LinearCall> calls) { run(calls.begin(), calls.size()); }
   void run(const LinearCall* calls, std::size_t count) {
-    if (precision_ == StepPrecision::kBf16) return run_torch(calls, count);
     round_inputs(calls, count);
     std::int64_t total = 0;
     for (std::size_t c = 0; c < count; ++c) total += blocks_of(calls[c].layer->view().rows, kRowBlock);
-#pragma omp for schedule(dynamic)
-    for (std::int64_t k = 0; k < total; ++k) {
+    pool_.run(total, [&](std::int64_t k, int) {
       std::size_t c = 0;
       std::int64_t first = k;  // block k is block `first` of call c
       for (; first >= blocks_of(calls[c].layer->view().rows, kRowBlock); ++c)
         first -= blocks_of(calls[c].layer->view().rows, kRowBlock);
       run_rows(calls[c], c, first * kRowBlock, std::min((first + 1) * kRowBlock, calls[c].layer->view().rows));
-    }
+    });
   }
 
   // Layers whose rows are consumed `width` at a time (the GRU's r, z, n gates; mu and logvar): the
   // block [a, b) of the width is rows p * width + [a, b) of every call and part p, then `after(a, b)`
-  // on the same thread, so it reads only rows this thread wrote (no barrier between).
+  // in the same chunk, so it reads only rows that chunk wrote (no stage between).
   template <typename After>
   void run_aligned(std::initializer_list<LinearCall> calls, std::int64_t width, After&& after) {
-    if (precision_ == StepPrecision::kBf16) {
-      run_torch(calls.begin(), calls.size());
-      return after(std::int64_t{0}, width);
-    }
     round_inputs(calls.begin(), calls.size());
-    const std::int64_t total = blocks_of(width, kAlignedBlock);
-#pragma omp for schedule(dynamic)
-    for (std::int64_t k = 0; k < total; ++k) {
+    pool_.run(blocks_of(width, kAlignedBlock), [&](std::int64_t k, int) {
       const std::int64_t a = k * kAlignedBlock, b = std::min(a + kAlignedBlock, width);
       std::size_t c = 0;
       for (const LinearCall& call : calls) {
@@ -312,46 +274,45 @@ class StepLinears {
         ++c;
       }
       after(a, b);
-    }
+    });
   }
 
  private:
-  // 128 rows of a 1024-wide float32 layer are 512 KB: one share of work big enough to hand to a
-  // thread, and the rows stay in a core's cache while each group of samples reads them.
+  // 128 rows of a 1024-wide float32 layer are 512 KB: a chunk of 10 to 50 us, small enough that a
+  // thread descheduled while it holds one delays the stage little, large enough to amortise the
+  // claim; the rows stay in a core's cache while each group of samples reads them.
   static constexpr std::int64_t kRowBlock = 128;
   // Aligned blocks take these rows from each of several parts (3 gates: 96 rows).
   static constexpr std::int64_t kAlignedBlock = 32;
 
   static std::int64_t blocks_of(std::int64_t rows, std::int64_t block) { return (rows + block - 1) / block; }
 
-  // This thread's int8 inputs: call c's samples rounded at q[at[c]], scales at scale[c * batch].
-  struct Rounded {
-    std::vector<std::int16_t> q;
-    std::vector<std::size_t> at;
-    std::vector<float> scale;
-  };
-
-  // int8: each thread rounds the group's inputs itself (a few microseconds) rather than waiting at
-  // a barrier for one copy; every thread gets the same values (gemv::quantize_input).
+  // int8 and bf16: the group's inputs rounded once, by the calling thread, before the stage (a few
+  // microseconds); call c's samples at q[at[c]] (scales at scale[c * batch]) or xr[at[c]].
   void round_inputs(const LinearCall* calls, std::size_t count) {
-    if (precision_ != StepPrecision::kInt8) return;
-    Rounded& r = rounded_[static_cast<std::size_t>(omp_get_thread_num())];
+    if (precision_ != StepPrecision::kInt8 && precision_ != StepPrecision::kBf16) return;
     const auto batch = static_cast<std::size_t>(batch_);
-    r.at.resize(count);
+    at_.resize(count);
     std::size_t total = 0;
     for (std::size_t c = 0; c < count; ++c) {
-      r.at[c] = total;
+      at_[c] = total;
       total += batch * static_cast<std::size_t>(calls[c].layer->view().cols);
     }
-    r.q.resize(total);
-    r.scale.resize(count * batch);
+    if (precision_ == StepPrecision::kBf16) {
+      xr_.resize(total);
+      for (std::size_t c = 0; c < count; ++c)
+        gemv::round_bf16_input(calls[c].x.data, calls[c].x.stride, batch_, calls[c].layer->view().cols, xr_.data() + at_[c]);
+      return;
+    }
+    q_.resize(total);
+    scale_.resize(count * batch);
     for (std::size_t c = 0; c < count; ++c)
       gemv::quantize_input(calls[c].x.data, calls[c].x.stride, batch_, calls[c].layer->view().cols,
-                           r.q.data() + r.at[c], r.scale.data() + c * batch);
+                           q_.data() + at_[c], scale_.data() + c * batch);
   }
 
   // Rows [begin, end) of call c (the c-th of its group, for its rounded input).
-  void run_rows(const LinearCall& call, std::size_t c, std::int64_t begin, std::int64_t end) {
+  void run_rows(const LinearCall& call, std::size_t c, std::int64_t begin, std::int64_t end) const {
     gemv::Job job;
     job.weights = call.layer->view();
     job.row_begin = begin;
@@ -361,40 +322,17 @@ class StepLinears {
     job.x_stride = call.x.stride;
     job.y = call.y.data;
     job.y_stride = call.y.stride;
-    if (precision_ == StepPrecision::kInt8) {
-      const Rounded& r = rounded_[static_cast<std::size_t>(omp_get_thread_num())];
-      job.xq = {r.q.data() + r.at[c], r.scale.data() + c * static_cast<std::size_t>(batch_)};
-    }
-    blas_ ? run_blas(job) : job.run();
-  }
-
-  void run_torch(const LinearCall* calls, std::size_t count) const {
-    const auto f32 = torch::TensorOptions().dtype(torch::kFloat32);
-    for (const LinearCall* c = calls; c != calls + count; ++c) {
-      const StepLinear& l = *c->layer;
-      const torch::Tensor x = torch::from_blob(c->x.data, {batch_, l.weight16.size(1)}, {c->x.stride, 1}, f32);
-      torch::from_blob(c->y.data, {batch_, l.weight16.size(0)}, {c->y.stride, 1}, f32)
-          .copy_(torch::linear(x.to(torch::kBFloat16), l.weight16))
-          .add_(l.bias);
-    }
-  }
-
-  static void run_blas(const gemv::Job& j) {
-    const gemv::Weights& w = j.weights;
-    const auto rows = j.row_end - j.row_begin;
-    const float* a = static_cast<const float*>(w.data) + j.row_begin * w.cols;
-    for (std::int64_t i = 0; i < j.batch; ++i) {
-      float* yi = j.y + i * j.y_stride + j.row_begin;
-      std::copy(w.bias + j.row_begin, w.bias + j.row_end, yi);
-      cblas_sgemv(kCblasRowMajor, kCblasNoTrans, static_cast<int>(rows), static_cast<int>(w.cols), 1.0f, a,
-                  static_cast<int>(w.cols), j.x + i * j.x_stride, 1, 1.0f, yi, 1);
-    }
+    if (precision_ == StepPrecision::kInt8) job.xq = {q_.data() + at_[c], scale_.data() + c * static_cast<std::size_t>(batch_)};
+    if (precision_ == StepPrecision::kBf16) job.xr = xr_.data() + at_[c];
+    job.run();
   }
 
   StepPrecision precision_;
-  bool blas_;
   std::int64_t batch_;
-  std::vector<Rounded> rounded_;  // per thread of the region
+  runtime::ThreadPool& pool_;
+  std::vector<std::int16_t> q_;
+  std::vector<float> scale_, xr_;
+  std::vector<std::size_t> at_;
 };
 
 float sigmoid(float x) { return 1.0f / (1.0f + std::exp(-x)); }
@@ -465,7 +403,7 @@ void reparameterise(const float* eps, const float* mu, const float* logvar, std:
 // The attention of one step, sample by sample: scaled dot products of the query with each word's
 // key, a softmax over the words (no padding mask, official) and the weighted sum of the values.
 // A handful of words: plain loops, not a BLAS call a step (whose idle threads then spin). Each
-// sample's sums run in one fixed order, in double. Threads of a region may run samples at once.
+// sample's sums run in one fixed order, in double. The pool's workers may run samples at once.
 class WordAttention {
  public:
   // keys, values: (1 or batch, words, dim) float32, contiguous; one text row serves every sample.
@@ -475,12 +413,14 @@ class WordAttention {
 
   std::int64_t words() const { return words_; }
 
-  // att_vec (dim) and weights[t * weight_stride] for sample s of the query (dim).
-  void run(std::int64_t s, const float* query, float* att_vec, float* weights, std::int64_t weight_stride) {
+  // att_vec (dim) and weights[t * weight_stride] for sample s of the query (dim), on pool worker
+  // `worker` (its scratch).
+  void run(std::int64_t s, const float* query, float* att_vec, float* weights, std::int64_t weight_stride,
+           int worker) {
     const std::int64_t row = keys_.size(0) == 1 ? 0 : s;
     const float* keys = keys_.data_ptr<float>() + row * words_ * dim_;
     const float* values = values_.data_ptr<float>() + row * words_ * dim_;
-    Scratch& mine = scratch_[static_cast<std::size_t>(omp_get_thread_num())];
+    Scratch& mine = scratch_[static_cast<std::size_t>(worker)];
     mine.logits.resize(static_cast<std::size_t>(words_));
     double peak = -std::numeric_limits<double>::infinity();
     for (std::int64_t t = 0; t < words_; ++t) {
@@ -518,7 +458,7 @@ class WordAttention {
   torch::Tensor keys_, values_;
   std::int64_t words_, dim_;
   double scale_;
-  std::vector<Scratch> scratch_;  // per thread of the region
+  std::vector<Scratch> scratch_;  // per worker of the pool
 };
 
 torch::Tensor rows_for(const torch::Tensor& t, std::int64_t batch) {
@@ -552,24 +492,22 @@ std::vector<torch::Tensor> T2MGeneratorImpl::decode_each(const torch::Tensor& co
     if (k < 1 || k > codes.size(1)) fail("", "decode_each", "a length outside 1.." + std::to_string(codes.size(1)));
   const auto n = static_cast<std::int64_t>(lengths.size());
   std::vector<torch::Tensor> out(lengths.size());
-  std::exception_ptr error;
   const SingleThreadedBlas one_thread_blas;
-  // A team of every thread even for one sample: inside an active region libtorch's and oneDNN's own
-  // loops run on the calling thread, so each sample's arithmetic is always the single-thread one.
-#pragma omp parallel num_threads(at::get_num_threads())
-  {
+  // The samples are the chunks of one pool stage. On each, libtorch's and oneDNN's own loops are
+  // held to the thread that runs it (OpenMP's thread count is a per-thread setting, restored after),
+  // so each sample's arithmetic is always the single-thread one.
+  runtime::pool().run(n, [&](std::int64_t k, int) {
     torch::NoGradGuard no_grad;  // grad mode is per thread
-#pragma omp for schedule(dynamic)
-    for (std::int64_t k = 0; k < n; ++k) {
-      try {
-        out[k] = mov_dec(codes.narrow(0, k, 1).narrow(1, 0, lengths[k])).squeeze(0);
-      } catch (...) {
-#pragma omp critical
-        error = std::current_exception();
-      }
+    const int saved = omp_get_max_threads();
+    omp_set_num_threads(1);
+    try {
+      out[static_cast<std::size_t>(k)] = mov_dec(codes.narrow(0, k, 1).narrow(1, 0, lengths[static_cast<std::size_t>(k)])).squeeze(0);
+    } catch (...) {
+      omp_set_num_threads(saved);
+      throw;
     }
-  }
-  if (error) std::rethrow_exception(error);
+    omp_set_num_threads(saved);
+  });
   return out;
 }
 
@@ -591,9 +529,9 @@ Generation T2MGeneratorImpl::generate(const torch::Tensor& word_embs, const torc
   const bool reduced = precision_ != StepPrecision::kFp32;
   const StepWeights fp32_weights = reduced ? StepWeights{} : step_weights(*this, StepPrecision::kFp32);
   const StepWeights& w = reduced ? *reduced_ : fp32_weights;
-  const SingleThreadedBlas one_thread_blas;
-  const int threads = at::get_num_threads();
-  StepLinears linears(precision_, batch, threads);
+  runtime::ThreadPool& pool = runtime::pool();
+  const int threads = pool.threads();
+  StepLinears linears(precision_, batch, pool);
 
   // What does not change over the steps: c0, the words' encoding and their attention keys and
   // values, the initial states (computed for one text row, shared by the samples).
@@ -633,13 +571,11 @@ Generation T2MGeneratorImpl::generate(const torch::Tensor& word_embs, const torc
     pri_gh.push_back(buffer(w.pri_hh[l]));
     dec_gh.push_back(buffer(w.dec_hh[l]));
   }
-  // The layer norms' outputs, each thread's own: every thread normalises all the samples itself
-  // (a few microseconds) instead of waiting at a barrier for one copy.
+  // The layer norms' outputs, computed by the calling thread between the stages (a few microseconds).
   struct Normalised {
     Rows pri_x, dec_x, o;
   };
-  std::vector<Normalised> normalised;
-  for (int t = 0; t < threads; ++t) normalised.push_back({buffer(w.pri_emb), buffer(w.dec_emb), buffer(w.dec_out0)});
+  const Normalised mine{buffer(w.pri_emb), buffer(w.dec_emb), buffer(w.dec_out0)};
   out.codes = torch::empty({batch, steps, lat}, f32);
   out.att_weights = torch::empty({batch, attention.words(), steps}, f32);
   out.mus_pri = torch::empty({steps * batch, dz}, f32);
@@ -662,13 +598,13 @@ Generation T2MGeneratorImpl::generate(const torch::Tensor& word_embs, const torc
   const std::int64_t hid_pri = h_pri[0].size(1), hid_dec = h_dec[0].size(1);
   const Rows weights = rows(out.att_weights);
 
-  // One step, run by every thread of its region: the layers' row blocks shared out, each stage
-  // ending on the barrier of its `omp for`; what is cheap is done by each thread for all samples.
+  // One step, on the calling thread: the layers' row blocks (and the attention's samples) are pool
+  // stages; what is cheap (layer norms, rounding of the inputs) the caller does between them.
   auto step = [&](std::int64_t i, Rows eps) {
-    const Normalised& mine = normalised[static_cast<std::size_t>(omp_get_thread_num())];
     linears.run(recurrent.data(), recurrent.size());
-#pragma omp for schedule(static)
-    for (std::int64_t s = 0; s < batch; ++s) attention.run(s, query.row(s), in_att.row(s), weights.row(s) + i, steps);
+    pool.run(batch, [&](std::int64_t s, int worker) {
+      attention.run(s, query.row(s), in_att.row(s), weights.row(s) + i, steps, worker);
+    });
 
     // Prior: every layer reads the same x (official).
     linears.run({{&w.pri_emb, in_pri, pri_e}});
@@ -710,12 +646,7 @@ Generation T2MGeneratorImpl::generate(const torch::Tensor& word_embs, const torc
     // The noise is drawn before the step's region: the NoiseFn may call torch or user code.
     const torch::Tensor eps = noise(i, {batch, dz}).to(torch::kFloat32).contiguous();
     if (eps.sizes() != torch::IntArrayRef{batch, dz}) fail("", "TextDecoder", "eps shape differs from mu");
-    if (precision_ == StepPrecision::kBf16) {
-      step(i, rows(eps));  // torch's own threads in each linear
-    } else {
-#pragma omp parallel num_threads(threads)
-      step(i, rows(eps));
-    }
+    step(i, rows(eps));
     for (std::int64_t s = 0; s < batch; ++s) std::copy(in_mov.row(s), in_mov.row(s) + lat, codes.row(s) + i * lat);
   }
   if (decode) out.motions = mov_dec(out.codes);

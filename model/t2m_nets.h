@@ -20,24 +20,27 @@ NoiseFn seeded_noise(at::Generator generator);
 // Given noise eps (steps, B, dim_z): eps[step] (the fixtures' way to pin the sampling).
 NoiseFn given_noise(torch::Tensor eps);
 
-// The arithmetic of generate()'s per-step linear layers (inference, NoGradGuard). All but bf16 run
-// model/batched_gemv.h: each weight row is read once for the whole batch, and every sample's sums
+// The arithmetic of generate()'s per-step linear layers (inference, NoGradGuard). All run
+// model/batched_gemv.h on the kernel path gemv::chosen_isa() (the same bits on every path): each weight row is read once for the whole batch, and every sample's sums
 // are taken in one fixed order, so sample k does not depend on the batch.
 //   kFp32: the modules' own float32 weights (always current).
 //   kFp16: an IEEE-half copy of the per-step weights (half the bytes to read per step), float32
 //          sums. Exact for weights a float16 bundle stored (step_weights_fit_half()).
 //   kInt8: int8 weights with one float scale per row (a quarter of the bytes); each layer's input
 //          rounded to int16 against each sample's own peak, the products summed exactly in integers.
-//   kBf16: a bfloat16 copy; the layers' inputs are rounded to bfloat16, products accumulate in
-//          float32 (oneDNN), everything between the layers stays float32. Fast only on CPUs with
-//          bf16 instructions.
+//   kBf16: a bfloat16 copy (half the bytes); the layers' inputs are rounded to bfloat16, so each
+//          product is exact in float32, and they are summed in float32 in the fixed order of the
+//          other precisions (model/batched_gemv.h); everything between the layers stays float32.
 // The copies are snapshots taken by set_step_precision: take them again after changing the weights.
 enum class StepPrecision { kFp32, kFp16, kInt8, kBf16 };
 const char* precision_name(StepPrecision precision);  // "fp32", "fp16", "int8", "bf16"
 
-// Sets the intra-op threads of torch and of the BLAS library torch calls (OpenBLAS keeps its own
-// pool, which torch::set_num_threads does not reach in this build).
+// The one setter of every thread count: the runtime's pool (model/runtime/thread_pool.h: the step
+// loop, the attention, decode_each), libtorch's intra-op threads (training, the text encoders) and
+// the BLAS library torch calls (OpenBLAS keeps its own pool, which torch::set_num_threads does not
+// reach in this build). threads <= 0: the hardware threads.
 void set_num_threads(int threads);
+int num_threads();  // the runtime's count
 
 struct StepWeights;  // the reduced-precision snapshot
 

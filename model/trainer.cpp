@@ -954,8 +954,7 @@ void log_line(std::FILE* log, const char* fmt, const std::string& a, double b, d
 
 StageResult train_stage(Stage stage, const TrainOptions& options) {
   std::unique_ptr<Context> ctx = make_context(stage, options);
-  at::set_num_threads(ctx->config.threads > 0 ? ctx->config.threads
-                                              : static_cast<int>(std::max(1u, std::thread::hardware_concurrency())));
+  nets::set_num_threads(ctx->config.threads);  // <= 0: the hardware threads
   torch::manual_seed(mix_seed(ctx->config.seed, kRngStream, 0x100 + static_cast<std::uint64_t>(stage)));
   std::unique_ptr<Runner> runner = make_runner(stage, *ctx);
   const fs::path dir = stage_dir(options, stage);
@@ -1145,7 +1144,7 @@ std::vector<StageResult> train_all(const TrainOptions& options) {
 
 double time_training_step(Stage stage, const TrainConfig& config, int steps, int schedule_len) {
   config.validate("config");
-  at::set_num_threads(config.threads > 0 ? config.threads : 1);
+  nets::set_num_threads(config.threads > 0 ? config.threads : 1);
   const nets::NetConfig& n = config.network;
   torch::manual_seed(0);
   at::Generator rng = at::make_generator<at::CPUGeneratorImpl>(1);

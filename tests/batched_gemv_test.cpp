@@ -24,7 +24,8 @@ using t2m::gemv::PackedWeights;
 using t2m::gemv::WeightType;
 using t2m::test::expect_error_with;
 
-constexpr WeightType kTypes[] = {WeightType::kF32, WeightType::kF16, WeightType::kI8};
+constexpr WeightType kTypes[] = {WeightType::kF32, WeightType::kF16, WeightType::kI8, WeightType::kBF16};
+constexpr Isa kIsas[] = {Isa::kPortable, Isa::kAvx2, Isa::kAvx512};
 
 std::vector<float> random_values(std::size_t n, std::uint32_t seed, float scale = 1.0f) {
   std::mt19937 rng(seed);
@@ -71,12 +72,18 @@ struct Case {
       case WeightType::kF32: return packed.f32[i];
       case WeightType::kF16: return t2m::safetensors::half_to_float(packed.f16[i]);
       case WeightType::kI8: return static_cast<double>(packed.i8[i]) * packed.row_scale[static_cast<std::size_t>(r)];
+      case WeightType::kBF16: return t2m::gemv::bf16_to_float(packed.f16[i]);
     }
     return 0;
   }
+  // The input the type's kernel multiplies: bfloat16 weights meet inputs rounded to bfloat16.
+  double input(std::int64_t s, std::int64_t k) const {
+    const float v = x[static_cast<std::size_t>(s * x_stride + k)];
+    return type == WeightType::kBF16 ? t2m::gemv::bf16_to_float(t2m::gemv::float_to_bf16(v)) : v;
+  }
   double reference(std::int64_t s, std::int64_t r) const {
     double sum = bias[static_cast<std::size_t>(r)];
-    for (std::int64_t k = 0; k < cols; ++k) sum += weight(r, k) * x[static_cast<std::size_t>(s * x_stride + k)];
+    for (std::int64_t k = 0; k < cols; ++k) sum += weight(r, k) * input(s, k);
     return sum;
   }
 };
@@ -230,26 +237,69 @@ TEST(BatchedGemvRun, SampleAndRowResultsDoNotDependOnTheBatchOrTheRowRange) {
   }
 }
 
-TEST(BatchedGemvRun, Avx2EqualsPortableBitForBit) {
-  if (t2m::gemv::best_isa() != Isa::kAvx2) GTEST_SKIP() << "this CPU has no AVX2/FMA/F16C";
+// Every kernel path the CPU has computes the portable code's bits, for every weight type, around
+// the edges of every path's tiling (16 and 32 columns, int8's 2048-column chunks, 1 to 4 samples).
+void expect_path_equals_portable(Isa isa) {
+  if (!t2m::gemv::supports(isa)) GTEST_SKIP() << "this CPU lacks what the " << isa_name(isa) << " path needs";
   for (WeightType type : kTypes)
-    for (std::int64_t cols : {5, 16, 48, 1152, 4111})
-      for (std::int64_t batch : {1, 2, 3, 4, 6}) {
+    for (std::int64_t cols : {5, 16, 32, 48, 1152, 2064, 4111})
+      for (std::int64_t batch : {1, 2, 3, 4, 6, 9}) {
         const Case c(13, cols, batch, type, static_cast<std::uint32_t>(cols + batch));
-        std::vector<float> y_avx, y_portable;
-        c.job(y_avx).run(Isa::kAvx2);
+        std::vector<float> y_path, y_portable;
+        c.job(y_path).run(isa);
         c.job(y_portable).run(Isa::kPortable);
-        EXPECT_EQ(std::memcmp(y_avx.data(), y_portable.data(), y_avx.size() * sizeof(float)), 0)
-            << t2m::gemv::weight_type_name(type) << " cols " << cols << " batch " << batch;
+        EXPECT_EQ(std::memcmp(y_path.data(), y_portable.data(), y_path.size() * sizeof(float)), 0)
+            << isa_name(isa) << " " << t2m::gemv::weight_type_name(type) << " cols " << cols << " batch " << batch;
       }
+}
+TEST(BatchedGemvRun, Avx2EqualsPortableBitForBit) { expect_path_equals_portable(Isa::kAvx2); }
+TEST(BatchedGemvRun, Avx512EqualsPortableBitForBit) { expect_path_equals_portable(Isa::kAvx512); }
+
+// T2M_ISA's values: auto (or unset) is the best path; a path the CPU lacks and any other word are
+// errors naming the setting.
+TEST(BatchedGemvIsa, SettingNamesAPathTheCpuHas) {
+  EXPECT_EQ(t2m::gemv::isa_from_setting(nullptr), t2m::gemv::best_isa());
+  EXPECT_EQ(t2m::gemv::isa_from_setting(""), t2m::gemv::best_isa());
+  EXPECT_EQ(t2m::gemv::isa_from_setting("auto"), t2m::gemv::best_isa());
+  expect_error_with([] { t2m::gemv::isa_from_setting("sse2"); }, {"T2M_ISA", "sse2"});
+  expect_error_with([] { t2m::gemv::isa_from_setting("AVX2"); }, {"not one of"});
+  for (Isa isa : kIsas) {
+    if (t2m::gemv::supports(isa)) {
+      EXPECT_EQ(t2m::gemv::isa_from_setting(isa_name(isa)), isa);
+    } else {
+      expect_error_with([&] { t2m::gemv::isa_from_setting(isa_name(isa)); }, {"lacks"});
+      std::vector<float> y;
+      expect_error_with([&] { Case(2, 16, 1, WeightType::kF32).job(y).run(isa); }, {"lacks"});
+    }
+  }
+  EXPECT_TRUE(t2m::gemv::supports(Isa::kPortable));
+  EXPECT_TRUE(t2m::gemv::supports(t2m::gemv::chosen_isa()));
+}
+
+// bfloat16 rounding: nearest, ties to even, NaN stays NaN, infinities and zeros kept.
+TEST(BatchedGemvBf16, RoundingIsNearestEven) {
+  using t2m::gemv::bf16_to_float;
+  using t2m::gemv::float_to_bf16;
+  EXPECT_EQ(bf16_to_float(float_to_bf16(1.0f)), 1.0f);
+  EXPECT_EQ(bf16_to_float(float_to_bf16(1.0f + 1.0f / 256)), 1.0f);             // tie: to even (1.0)
+  EXPECT_EQ(bf16_to_float(float_to_bf16(1.0f + 3.0f / 256)), 1.0f + 4.0f / 256);  // tie: to even (up)
+  EXPECT_EQ(bf16_to_float(float_to_bf16(1.0f + 1.0f / 256 + 1e-6f)), 1.0f + 2.0f / 256);
+  EXPECT_EQ(bf16_to_float(float_to_bf16(-0.0f)), 0.0f);
+  EXPECT_TRUE(std::signbit(bf16_to_float(float_to_bf16(-0.0f))));
+  EXPECT_EQ(bf16_to_float(float_to_bf16(INFINITY)), INFINITY);
+  EXPECT_TRUE(std::isnan(bf16_to_float(float_to_bf16(std::nanf("")))));
+  std::vector<float> x = {1.0f + 1.0f / 256 + 1e-6f, 3.0f}, out(2);
+  t2m::gemv::round_bf16_input(x.data(), 1, 2, 1, out.data());
+  EXPECT_EQ(out[0], 1.0f + 2.0f / 256);
+  EXPECT_EQ(out[1], 3.0f);
 }
 
 // int8 runs on integers: every weight 127 (scale 1/127 of a peak of 1) and every input at its
 // peak gives sums past int32 (cols * 127 * 32767 > 2^31 for cols > 516, and the lanes' chunk of
 // 2048 columns is crossed), which must come back exact: cols * 1.0 * peak.
 TEST(BatchedGemvInt8, SumsPastInt32AreExact) {
-  for (Isa isa : {Isa::kPortable, Isa::kAvx2}) {
-    if (isa == Isa::kAvx2 && t2m::gemv::best_isa() != Isa::kAvx2) continue;
+  for (Isa isa : kIsas) {
+    if (!t2m::gemv::supports(isa)) continue;
     for (std::int64_t cols : {517, 2048, 2049, 4111, 8192}) {
       const std::vector<float> w(static_cast<std::size_t>(3 * cols), 1.0f);
       const PackedWeights p = t2m::gemv::pack(w.data(), nullptr, 3, cols, WeightType::kI8, "l");
@@ -276,8 +326,8 @@ TEST(BatchedGemvInt8, SumsPastInt32AreExact) {
 // as float arithmetic would; the rounding of the input costs at most half a step of its peak / 32767
 // per column on top of the weights' rounding.
 TEST(BatchedGemvInt8, ZeroAndNonFiniteInputsAndTheInputRounding) {
-  for (Isa isa : {Isa::kPortable, Isa::kAvx2}) {
-    if (isa == Isa::kAvx2 && t2m::gemv::best_isa() != Isa::kAvx2) continue;
+  for (Isa isa : kIsas) {
+    if (!t2m::gemv::supports(isa)) continue;
     for (float bad : {std::nanf(""), INFINITY, -INFINITY}) {
       Case c(6, 40, 3, WeightType::kI8, 9);
       std::fill(c.x.begin(), c.x.begin() + c.cols, 0.0f);
@@ -323,8 +373,8 @@ TEST(BatchedGemvInt8, InputRoundedOnceEqualsRoundedPerJob) {
   std::vector<std::int16_t> q(static_cast<std::size_t>(c.batch * c.cols));
   std::vector<float> scale(static_cast<std::size_t>(c.batch));
   t2m::gemv::quantize_input(c.x.data(), c.x_stride, c.batch, c.cols, q.data(), scale.data());
-  for (Isa isa : {Isa::kPortable, Isa::kAvx2}) {
-    if (isa == Isa::kAvx2 && t2m::gemv::best_isa() != Isa::kAvx2) continue;
+  for (Isa isa : kIsas) {
+    if (!t2m::gemv::supports(isa)) continue;
     std::vector<float> y_self, y_given;
     c.job(y_self).run(isa);
     Job j = c.job(y_given);

@@ -28,7 +28,7 @@ namespace {
 // Single-threaded, so numbers do not depend on the machine's core count.
 class TorchThreads : public ::testing::Environment {
  public:
-  void SetUp() override { at::set_num_threads(1); }
+  void SetUp() override { t2m::nets::set_num_threads(1); }
 };
 [[maybe_unused]] const auto* const kThreads = ::testing::AddGlobalTestEnvironment(new TorchThreads);
 
@@ -386,13 +386,13 @@ TEST_F(OfficialModules, DecodeEachIsEachSampleAloneOnAnyThreadCount) {
   std::vector<std::vector<torch::Tensor>> runs;  // all samples, 1 and 2 threads
   std::vector<std::vector<torch::Tensor>> alone;  // each sample in a call of its own, 1 and 2 threads
   for (int threads : {1, 2}) {
-    at::set_num_threads(threads);
+    t2m::nets::set_num_threads(threads);
     runs.push_back(gen.decode_each(g.codes, lengths));
     alone.emplace_back();
     for (std::size_t k = 0; k < lengths.size(); ++k)
       alone.back().push_back(gen.decode_each(g.codes.narrow(0, static_cast<std::int64_t>(k), 1), {lengths[k]})[0]);
   }
-  at::set_num_threads(1);
+  t2m::nets::set_num_threads(1);
   for (std::size_t k = 0; k < lengths.size(); ++k) {
     ASSERT_EQ(runs[0][k].sizes(), (torch::IntArrayRef{lengths[k] * 4, 263})) << k;
     for (std::size_t r = 0; r < 2; ++r) {

@@ -1,0 +1,281 @@
+#include "model/runtime/thread_pool.h"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <climits>
+#include <exception>
+#include <mutex>
+#include <thread>
+#include <vector>
+
+#if defined(__linux__)
+#include <linux/futex.h>
+#include <sys/syscall.h>
+#include <unistd.h>
+#endif
+#if defined(__x86_64__) || defined(__i386__)
+#include <immintrin.h>
+#endif
+
+#include "skeleton/error.h"
+
+namespace t2m::runtime {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+// A stage follows the previous one within microseconds (the caller's cheap per-sample work in
+// between): spinning that long saves a futex wake per stage. Longer waits sleep.
+constexpr auto kWorkerSpin = std::chrono::microseconds(50);
+// The caller's wait for chunks other workers hold: a chunk takes 10 to 100 us; past this the
+// caller sleeps, so a descheduled worker can have its core.
+constexpr auto kCallerSpin = std::chrono::microseconds(50);
+// A wait this long for claimed chunks means a worker was descheduled mid-chunk (overload).
+constexpr auto kStall = std::chrono::microseconds(1000);
+// Stages run solo after a stall before the workers are tried again (about 50 generator steps).
+constexpr int kSoloStages = 512;
+
+inline void cpu_relax() {
+#if defined(__x86_64__) || defined(__i386__)
+  _mm_pause();
+#else
+  std::this_thread::yield();
+#endif
+}
+
+void futex_wait(std::atomic<std::uint32_t>& word, std::uint32_t expected) {
+#if defined(__linux__)
+  static_assert(sizeof(std::atomic<std::uint32_t>) == sizeof(std::uint32_t), "futex on a plain 32-bit word");
+  syscall(SYS_futex, reinterpret_cast<std::uint32_t*>(&word), FUTEX_WAIT_PRIVATE, expected, nullptr, nullptr, 0);
+#else
+  while (word.load() == expected) std::this_thread::yield();
+#endif
+}
+
+void futex_wake(std::atomic<std::uint32_t>& word, int count) {
+#if defined(__linux__)
+  syscall(SYS_futex, reinterpret_cast<std::uint32_t*>(&word), FUTEX_WAKE_PRIVATE, count, nullptr, nullptr, 0);
+#else
+  (void)word;
+  (void)count;
+#endif
+}
+
+// Spins with pauses until done() or `limit` has passed; returns done().
+template <typename Done>
+bool spin_until(Done done, Clock::duration limit) {
+  const auto start = Clock::now();
+  for (;;) {
+    for (int i = 0; i < 32; ++i) {
+      if (done()) return true;
+      cpu_relax();
+    }
+    if (Clock::now() - start > limit) return done();
+  }
+}
+
+thread_local bool t_in_chunk = false;  // nested runs go inline
+
+}  // namespace
+
+struct ThreadPool::State {
+  int threads = 1;
+  std::vector<std::thread> workers;
+  std::mutex run_mutex;  // one run at a time; others (and nested ones) go inline
+
+  // The stage: `claim` = epoch << 32 | next chunk. A chunk is claimed by a compare-exchange on the
+  // whole word, so a worker that read the stage late can never claim a chunk of a newer one. The
+  // stage's function and size sit in one of two slots (epoch & 1): slot e & 1 is rewritten only for
+  // epoch e + 2, after every chunk of e + 1 is done.
+  std::atomic<std::uint64_t> claim{0};
+  struct Slot {
+    std::atomic<const ChunkFn*> fn{nullptr};
+    std::atomic<std::int64_t> chunks{0};
+  } slots[2];
+  std::atomic<std::uint32_t> done{0};   // chunks finished in the current stage (the caller's futex)
+  std::atomic<std::uint32_t> caller_sleeping{0};
+  std::atomic<std::uint32_t> wake{0};   // bumped at each stage and at stop (the workers' futex)
+  std::atomic<int> sleepers{0};
+  std::atomic<bool> stop{false};
+  std::uint32_t epoch = 0;  // the caller's (under run_mutex)
+
+  std::mutex error_mutex;
+  std::exception_ptr error;
+
+  bool adaptive = true;
+  int solo_left = 0;
+  std::atomic<std::uint64_t> stages{0}, solo{0}, stalls{0};
+
+  // Claims and runs chunks of stage `e` until none is left (or the stage is gone).
+  void work(std::uint32_t e, int worker) {
+    const Slot& slot = slots[e & 1];
+    const ChunkFn* fn = slot.fn.load();
+    const std::int64_t chunks = slot.chunks.load();
+    std::uint64_t s = claim.load();
+    for (;;) {
+      if (static_cast<std::uint32_t>(s >> 32) != e) return;
+      const auto next = static_cast<std::int64_t>(s & 0xffffffffu);
+      if (next >= chunks) return;
+      if (!claim.compare_exchange_weak(s, s + 1)) continue;  // s reloaded
+      t_in_chunk = true;
+      try {
+        (*fn)(next, worker);
+      } catch (...) {
+        std::lock_guard<std::mutex> lock(error_mutex);
+        if (!error) error = std::current_exception();
+      }
+      t_in_chunk = false;
+      if (done.fetch_add(1) + 1 == static_cast<std::uint32_t>(chunks) && caller_sleeping.load())
+        futex_wake(done, 1);
+      s = claim.load();
+    }
+  }
+
+  void worker_loop(int worker) {
+    std::uint32_t seen = wake.load();
+    std::uint32_t last = static_cast<std::uint32_t>(claim.load() >> 32);
+    for (;;) {
+      // stop is checked too: a worker that starts after halt() bumped `wake` has seen the new value.
+      if (!spin_until([&] { return wake.load() != seen || stop.load(); }, kWorkerSpin)) {
+        sleepers.fetch_add(1);
+        while (wake.load() == seen && !stop.load()) futex_wait(wake, seen);
+        sleepers.fetch_sub(1);
+      }
+      seen = wake.load();
+      if (stop.load()) return;
+      const auto e = static_cast<std::uint32_t>(claim.load() >> 32);
+      if (e != last) {
+        work(e, worker);
+        last = e;
+      }
+    }
+  }
+
+  void start(int n) {
+    threads = n;
+    stop.store(false);
+    for (int w = 1; w < n; ++w) workers.emplace_back([this, w] { worker_loop(w); });
+  }
+
+  void halt() {
+    stop.store(true);
+    wake.fetch_add(1);
+    futex_wake(wake, INT_MAX);
+    for (std::thread& t : workers) t.join();
+    workers.clear();
+  }
+
+  void inline_run(std::int64_t chunks, const ChunkFn& fn) {
+    const bool nested = t_in_chunk;
+    t_in_chunk = true;
+    std::exception_ptr first;
+    for (std::int64_t c = 0; c < chunks; ++c) {
+      try {
+        fn(c, 0);
+      } catch (...) {
+        if (!first) first = std::current_exception();
+      }
+    }
+    t_in_chunk = nested;
+    if (first) std::rethrow_exception(first);
+  }
+};
+
+ThreadPool::ThreadPool(int threads) : state_(std::make_unique<State>()) {
+  if (threads < 1) fail("", "threads", "a pool needs at least one thread, got " + std::to_string(threads));
+  state_->start(threads);
+}
+
+ThreadPool::~ThreadPool() { state_->halt(); }
+
+int ThreadPool::threads() const { return state_->threads; }
+
+void ThreadPool::resize(int threads) {
+  if (threads < 1) fail("", "threads", "a pool needs at least one thread, got " + std::to_string(threads));
+  State& st = *state_;
+  std::lock_guard<std::mutex> lock(st.run_mutex);
+  if (threads == st.threads) return;
+  st.halt();
+  st.start(threads);
+}
+
+void ThreadPool::set_adaptive(bool adaptive) {
+  std::lock_guard<std::mutex> lock(state_->run_mutex);
+  state_->adaptive = adaptive;
+  state_->solo_left = 0;
+}
+
+ThreadPool::Stats ThreadPool::stats() const {
+  return {state_->stages.load(), state_->solo.load(), state_->stalls.load()};
+}
+
+void ThreadPool::run(std::int64_t chunks, const ChunkFn& fn) {
+  if (chunks <= 0) return;
+  if (chunks > INT_MAX) fail("", "chunks", "at most 2^31 - 1 chunks a stage");
+  State& st = *state_;
+  if (t_in_chunk) return st.inline_run(chunks, fn);
+  std::unique_lock<std::mutex> lock(st.run_mutex, std::try_to_lock);
+  if (!lock.owns_lock()) return st.inline_run(chunks, fn);
+  st.stages.fetch_add(1, std::memory_order_relaxed);
+  if (st.threads == 1 || chunks == 1 || st.solo_left > 0) {
+    if (st.solo_left > 0) --st.solo_left;
+    st.solo.fetch_add(1, std::memory_order_relaxed);
+    return st.inline_run(chunks, fn);
+  }
+
+  const std::uint32_t e = ++st.epoch;
+  State::Slot& slot = st.slots[e & 1];
+  slot.fn.store(&fn);
+  slot.chunks.store(chunks);
+  st.done.store(0);
+  st.claim.store(static_cast<std::uint64_t>(e) << 32);
+  st.wake.fetch_add(1);
+  if (st.sleepers.load() > 0) futex_wake(st.wake, INT_MAX);
+
+  st.work(e, 0);
+  const auto total = static_cast<std::uint32_t>(chunks);
+  if (st.done.load() != total) {
+    const auto start = Clock::now();
+    if (!spin_until([&] { return st.done.load() == total; }, kCallerSpin)) {
+      st.caller_sleeping.store(1);
+      for (std::uint32_t d = st.done.load(); d != total; d = st.done.load()) futex_wait(st.done, d);
+      st.caller_sleeping.store(0);
+    }
+    if (Clock::now() - start > kStall) {
+      st.stalls.fetch_add(1, std::memory_order_relaxed);
+      if (st.adaptive) st.solo_left = kSoloStages;
+    }
+  }
+  std::exception_ptr error;
+  {
+    std::lock_guard<std::mutex> guard(st.error_mutex);
+    std::swap(error, st.error);
+  }
+  if (error) std::rethrow_exception(error);
+}
+
+int hardware_threads() { return static_cast<int>(std::max(1u, std::thread::hardware_concurrency())); }
+
+namespace {
+std::atomic<int> g_threads{0};  // 0: not set (the hardware threads)
+}
+
+ThreadPool& pool() {
+  static ThreadPool p(threads());
+  return p;
+}
+
+void set_threads(int n) {
+  if (n <= 0) n = hardware_threads();
+  g_threads.store(n);
+  pool().resize(n);
+}
+
+int threads() {
+  const int n = g_threads.load();
+  return n > 0 ? n : hardware_threads();
+}
+
+}  // namespace t2m::runtime
