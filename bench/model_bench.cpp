@@ -239,9 +239,7 @@ void run_sampler(benchmark::State& state, const fs::path& dir) {
 void BM_Sample_RandomT2M(benchmark::State& state) { run_sampler(state, random_bundle().dir); }
 BENCHMARK(BM_Sample_RandomT2M)
     ->ArgNames({"batch", "threads", "precision"})
-    ->ArgsProduct({{1, 4}, {0}, {1, 2, 3, 4}})
-    ->Args({1, 1, 1})
-    ->Args({4, 1, 1})
+    ->ArgsProduct({{1, 4}, {0, 1}, {1, 2, 3, 4}})
     ->Unit(benchmark::kMillisecond)
     ->ReportAggregatesOnly(true)
     ->MeasureProcessCPUTime()

@@ -32,10 +32,15 @@ constexpr auto kWorkerSpin = std::chrono::microseconds(50);
 // The caller's wait for chunks other workers hold: a chunk takes 10 to 100 us; past this the
 // caller sleeps, so a descheduled worker can have its core.
 constexpr auto kCallerSpin = std::chrono::microseconds(50);
-// A wait this long for claimed chunks means a worker was descheduled mid-chunk (overload).
-constexpr auto kStall = std::chrono::microseconds(1000);
-// Stages run solo after a stall before the workers are tried again (about 50 generator steps).
+// A wait this long for claimed chunks (ten times a chunk) means a worker was descheduled mid-chunk:
+// the machine is overloaded.
+constexpr auto kStall = std::chrono::microseconds(500);
+// Stages run solo after a stall before the workers are tried again: 512 (about 50 generator steps),
+// doubled at each stall within the first kProbeStages after a solo spell (the load is still there),
+// up to kMaxSoloStages (a few seconds of generation), back to 512 after a probe without a stall.
 constexpr int kSoloStages = 512;
+constexpr int kMaxSoloStages = 8192;
+constexpr int kProbeStages = 512;
 
 inline void cpu_relax() {
 #if defined(__x86_64__) || defined(__i386__)
@@ -106,6 +111,8 @@ struct ThreadPool::State {
 
   bool adaptive = true;
   int solo_left = 0;
+  int solo_length = kSoloStages;  // the next solo spell
+  int since_solo = kProbeStages;  // shared stages since the last solo spell
   std::atomic<std::uint64_t> stages{0}, solo{0}, stalls{0};
 
   // Claims and runs chunks of stage `e` until none is left (or the stage is gone).
@@ -205,6 +212,8 @@ void ThreadPool::set_adaptive(bool adaptive) {
   std::lock_guard<std::mutex> lock(state_->run_mutex);
   state_->adaptive = adaptive;
   state_->solo_left = 0;
+  state_->solo_length = kSoloStages;
+  state_->since_solo = kProbeStages;
 }
 
 ThreadPool::Stats ThreadPool::stats() const {
@@ -220,10 +229,11 @@ void ThreadPool::run(std::int64_t chunks, const ChunkFn& fn) {
   if (!lock.owns_lock()) return st.inline_run(chunks, fn);
   st.stages.fetch_add(1, std::memory_order_relaxed);
   if (st.threads == 1 || chunks == 1 || st.solo_left > 0) {
-    if (st.solo_left > 0) --st.solo_left;
+    if (st.solo_left > 0 && --st.solo_left == 0) st.since_solo = 0;
     st.solo.fetch_add(1, std::memory_order_relaxed);
     return st.inline_run(chunks, fn);
   }
+  if (st.since_solo < kProbeStages && ++st.since_solo == kProbeStages) st.solo_length = kSoloStages;  // a probe without a stall
 
   const std::uint32_t e = ++st.epoch;
   State::Slot& slot = st.slots[e & 1];
@@ -245,7 +255,10 @@ void ThreadPool::run(std::int64_t chunks, const ChunkFn& fn) {
     }
     if (Clock::now() - start > kStall) {
       st.stalls.fetch_add(1, std::memory_order_relaxed);
-      if (st.adaptive) st.solo_left = kSoloStages;
+      if (st.adaptive) {
+        if (st.since_solo < kProbeStages) st.solo_length = std::min(2 * st.solo_length, kMaxSoloStages);
+        st.solo_left = st.solo_length;
+      }
     }
   }
   std::exception_ptr error;
