@@ -41,6 +41,10 @@ constexpr auto kStall = std::chrono::microseconds(500);
 constexpr int kSoloStages = 512;
 constexpr int kMaxSoloStages = 8192;
 constexpr int kProbeStages = 512;
+// The other sign of overload: over a window of shared stages, the caller spent more than this share
+// of their time waiting for chunks workers held (a worker sharing the caller's core, woken into it).
+constexpr int kWindowStages = 64;
+constexpr double kMaxWaitShare = 0.2;
 
 inline void cpu_relax() {
 #if defined(__x86_64__) || defined(__i386__)
@@ -113,6 +117,17 @@ struct ThreadPool::State {
   int solo_left = 0;
   int solo_length = kSoloStages;  // the next solo spell
   int since_solo = kProbeStages;  // shared stages since the last solo spell
+  int window = 0;                 // shared stages in the current window
+  Clock::duration window_wait{}, window_total{};
+
+  void go_solo() {
+    stalls.fetch_add(1, std::memory_order_relaxed);
+    if (!adaptive) return;
+    if (since_solo < kProbeStages) solo_length = std::min(2 * solo_length, kMaxSoloStages);
+    solo_left = solo_length;
+    window = 0;
+    window_wait = window_total = Clock::duration{};
+  }
   std::atomic<std::uint64_t> stages{0}, solo{0}, stalls{0};
 
   // Claims and runs chunks of stage `e` until none is left (or the stage is gone).
@@ -235,6 +250,7 @@ void ThreadPool::run(std::int64_t chunks, const ChunkFn& fn) {
   }
   if (st.since_solo < kProbeStages && ++st.since_solo == kProbeStages) st.solo_length = kSoloStages;  // a probe without a stall
 
+  const auto stage_start = Clock::now();
   const std::uint32_t e = ++st.epoch;
   State::Slot& slot = st.slots[e & 1];
   slot.fn.store(&fn);
@@ -246,6 +262,7 @@ void ThreadPool::run(std::int64_t chunks, const ChunkFn& fn) {
 
   st.work(e, 0);
   const auto total = static_cast<std::uint32_t>(chunks);
+  Clock::duration waited{};
   if (st.done.load() != total) {
     const auto start = Clock::now();
     if (!spin_until([&] { return st.done.load() == total; }, kCallerSpin)) {
@@ -253,12 +270,18 @@ void ThreadPool::run(std::int64_t chunks, const ChunkFn& fn) {
       for (std::uint32_t d = st.done.load(); d != total; d = st.done.load()) futex_wait(st.done, d);
       st.caller_sleeping.store(0);
     }
-    if (Clock::now() - start > kStall) {
-      st.stalls.fetch_add(1, std::memory_order_relaxed);
-      if (st.adaptive) {
-        if (st.since_solo < kProbeStages) st.solo_length = std::min(2 * st.solo_length, kMaxSoloStages);
-        st.solo_left = st.solo_length;
-      }
+    waited = Clock::now() - start;
+  }
+  if (waited > kStall) {
+    st.go_solo();
+  } else {
+    st.window_wait += waited;
+    st.window_total += Clock::now() - stage_start;
+    if (++st.window == kWindowStages) {
+      const bool waits = st.window_wait > kMaxWaitShare * st.window_total;
+      st.window = 0;
+      st.window_wait = st.window_total = Clock::duration{};
+      if (waits) st.go_solo();
     }
   }
   std::exception_ptr error;

@@ -11,9 +11,10 @@
 //     sleep on a futex, so they do not take a core another thread needs; a caller that has to wait
 //     for a chunk a worker holds sleeps as well, freeing its core for that worker;
 //   - overload is detected where it costs: a stage whose claimed chunks kept the caller waiting
-//     far longer than a chunk takes (a worker was descheduled) puts the pool into solo mode for the
-//     next stages (the caller runs them alone, workers sleep), and it tries the workers again later
-//     (after 512 stages, doubled while the stalls persist, up to 8192).
+//     far longer than a chunk takes (a worker was descheduled), or 64 stages in which such waits
+//     took over a fifth of the time (a worker sharing the caller's core), puts the pool into solo
+//     mode for the next stages (the caller runs them alone, workers sleep); it tries the workers
+//     again later (after 512 stages, doubled while the overload persists, up to 8192).
 // What a chunk computes must not depend on which thread runs it or on the thread count (the
 // callers' promise: sample k does not depend on N or threads); `worker` is for per-thread scratch.
 #pragma once
