@@ -205,6 +205,7 @@ double step_bytes(const nets::NetConfig& config, sampler::Precision precision) {
 void bandwidth_counters(benchmark::State& state, const nets::NetConfig& config, sampler::Precision precision,
                         int threads, double seconds) {
   const double bound = step_bytes(config, precision) * 49 / read_bandwidth(threads);
+  state.counters["step_MB"] = step_bytes(config, precision) * 1e-6;
   state.counters["bound_ms"] = bound * 1e3;
   state.counters["x_bound"] = seconds / bound;
 }

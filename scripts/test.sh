@@ -13,6 +13,17 @@ export T2M_BUILD_DIR=${T2M_BUILD_DIR:-$root/build}
 # Benchmarks are not needed to test (scripts/run.sh builds them).
 bash "$root/scripts/build.sh" -DT2M_BUILD_BENCH=OFF
 (cd "$T2M_BUILD_DIR" && ctest --output-on-failure -j "$(nproc)" --timeout 900)
+# The exactness tests (kernels, the official fixtures within 1e-5, sample k independent of N and
+# threads, auto = fp32 bit for bit) once more on each narrower kernel path forced (T2M_ISA), as a
+# CPU without AVX-512 or AVX2 would run them; the suite above ran the best path. About a minute.
+isas=(portable)
+if grep -qw avx512_vnni /proc/cpuinfo 2>/dev/null && grep -qw avx2 /proc/cpuinfo; then isas+=(avx2); fi
+for isa in "${isas[@]}"; do
+  for t in batched_gemv_test nets_test sampler_test; do
+    echo "T2M_ISA=$isa $t"
+    T2M_ISA=$isa "$T2M_BUILD_DIR/tests/$t" --gtest_brief=1
+  done
+done
 if [ "${T2M_ASAN:-1}" != 0 ]; then
   T2M_JOBS=${T2M_JOBS:-$(nproc)} bash "$root/scripts/test_sanitize.sh" asan
 fi

@@ -49,8 +49,8 @@ if [ "$what" = tsan ] || [ "$what" = all ]; then
   ninja -C "$root/build-tsan" -j "$jobs" t2m fault_test
   # The dataset builder's pool and the generation worker: model/ is configured (libtorch found);
   # only these tests are built (the worker's pulls in the model library, uninstrumented torch).
-  model_tests=(dataset_build_test)
-  model_filter='^DatasetBuild'
+  model_tests=(dataset_build_test thread_pool_test)
+  model_filter='^DatasetBuild|^ThreadPool|^RuntimeThreads'
   if [ -f "$root/tests/generation_worker_test.cpp" ]; then
     model_tests+=(generation_worker_test)
     model_filter+='|^GenerationWorker'
