@@ -15,6 +15,7 @@
 #include <ATen/CPUGeneratorImpl.h>
 
 #include "model/nets.h"
+#include "model/runtime/thread_pool.h"
 #include "model/safetensors_torch.h"
 #include "model/t2m_nets.h"
 #include "shared_data.h"
@@ -375,6 +376,35 @@ TEST_F(OfficialModules, SeededNoiseIsReproducibleAndShorterSamplesHoldTheirEnd) 
   EXPECT_EQ(a.codes.sizes(), (torch::IntArrayRef{3, 6, 20}));
   EXPECT_EQ(a.motions.sizes(), (torch::IntArrayRef{3, 24, 263}));
   EXPECT_EQ(a.att_weights.sizes(), (torch::IntArrayRef{3, 7, 6}));
+}
+
+// The step loop with the pool's workers taking part (overload detection off, so they do on a busy
+// machine too): every precision gives the one-thread bits, and fp32 the official numbers. The
+// kernel path is the process's (scripts/test.sh runs this file again with T2M_ISA forced).
+TEST_F(OfficialModules, GenerationOnTwoThreadsEqualsOneThreadBitForBit) {
+  auto& gen = *nets_->generator;
+  auto run = [&] {
+    return gen.generate(c("text.word_embs"), c("text.pos_ohot"), c("text.cap_lens"), c("generate.m_lens"),
+                        given_noise(c("generate.eps")));
+  };
+  t2m::runtime::pool().set_adaptive(false);
+  for (StepPrecision p : {StepPrecision::kFp32, StepPrecision::kFp16, StepPrecision::kInt8, StepPrecision::kBf16}) {
+    gen.set_step_precision(p);
+    t2m::nets::set_num_threads(1);
+    const Generation one = run();
+    t2m::nets::set_num_threads(2);
+    const Generation two = run();
+    EXPECT_TRUE(two.codes.equal(one.codes)) << precision_name(p);
+    EXPECT_TRUE(two.att_weights.equal(one.att_weights)) << precision_name(p);
+    EXPECT_TRUE(two.mus_pri.equal(one.mus_pri)) << precision_name(p);
+    if (p == StepPrecision::kFp32) {
+      expect_close(two.codes, c("generate.codes"), "generate.codes on 2 threads");
+      expect_close(two.motions, c("generate.motions"), "generate.motions on 2 threads");
+    }
+  }
+  gen.set_step_precision(StepPrecision::kFp32);
+  t2m::nets::set_num_threads(1);
+  t2m::runtime::pool().set_adaptive(true);
 }
 
 TEST_F(OfficialModules, DecodeEachIsEachSampleAloneOnAnyThreadCount) {

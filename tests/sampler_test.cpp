@@ -11,6 +11,7 @@
 #include <numeric>
 
 #include "bundle_fixture.h"
+#include "model/runtime/thread_pool.h"
 #include "skeleton/error.h"
 
 namespace t2m {
@@ -226,7 +227,9 @@ TEST_F(SamplerTest, SampleKDoesNotDependOnN) {
   }
   // The same on 2 threads and in the reduced precisions (int8 rounds each sample's input against
   // its own peak). Joints too: they are computed from each sample's features alone.
-  for (sampler::Precision p : {sampler::Precision::kFp32, sampler::Precision::kFp16, sampler::Precision::kInt8}) {
+  t2m::runtime::pool().set_adaptive(false);  // the workers take part even on a busy machine
+  for (sampler::Precision p : {sampler::Precision::kFp32, sampler::Precision::kFp16, sampler::Precision::kInt8,
+                               sampler::Precision::kBf16}) {
     sampler::SamplerOptions o;
     o.threads = 2;
     o.precision = p;
@@ -237,6 +240,7 @@ TEST_F(SamplerTest, SampleKDoesNotDependOnN) {
     EXPECT_EQ(r_one.samples[0].joints.positions, r_eight.samples[0].joints.positions) << sampler::precision_name(p);
     if (p != sampler::Precision::kFp32) EXPECT_NE(r_one.samples[0].features.values, one.samples[0].features.values);
   }
+  t2m::runtime::pool().set_adaptive(true);
 }
 
 TEST_F(SamplerTest, NoiseSeamReplacesTheGenerator) {
