@@ -635,9 +635,10 @@ bool supports(Isa isa) {
   return has[static_cast<int>(isa)];
 }
 
-Isa best_isa() {
-  return supports(Isa::kAvx512) ? Isa::kAvx512 : supports(Isa::kAvx2) ? Isa::kAvx2 : Isa::kPortable;
-}
+// AVX2 where the CPU has it, even with AVX-512: on the project's AMD EPYC (Zen 4) the AVX-512 path
+// took 1.2 to 1.6 times the CPU time of the AVX2 one for 4 motions (fp32, fp16, int8, bf16; one
+// thread, interleaved runs), and about 0.85 times for one motion in fp32. T2M_ISA=avx512 runs it.
+Isa best_isa() { return supports(Isa::kAvx2) ? Isa::kAvx2 : Isa::kPortable; }
 
 Isa isa_from_setting(const char* value) {
   if (value == nullptr || *value == '\0' || std::strcmp(value, "auto") == 0) return best_isa();

@@ -14,10 +14,13 @@ export T2M_BUILD_DIR=${T2M_BUILD_DIR:-$root/build}
 bash "$root/scripts/build.sh" -DT2M_BUILD_BENCH=OFF
 (cd "$T2M_BUILD_DIR" && ctest --output-on-failure -j "$(nproc)" --timeout 900)
 # The exactness tests (kernels, the official fixtures within 1e-5, sample k independent of N and
-# threads, auto = fp32 bit for bit) once more on each narrower kernel path forced (T2M_ISA), as a
-# CPU without AVX-512 or AVX2 would run them; the suite above ran the best path. About a minute.
+# threads, auto = fp32 bit for bit) once more on each other kernel path forced (T2M_ISA): portable,
+# as a CPU without AVX2 runs them, and avx512 where the CPU has it (auto, run above, is avx2 when the
+# CPU has AVX2). About a minute a path.
 isas=(portable)
-if grep -qw avx512_vnni /proc/cpuinfo 2>/dev/null && grep -qw avx2 /proc/cpuinfo; then isas+=(avx2); fi
+if grep -qw avx512_vnni /proc/cpuinfo 2>/dev/null && grep -qw avx512bw /proc/cpuinfo && grep -qw avx512vl /proc/cpuinfo; then
+  isas+=(avx512)
+fi
 for isa in "${isas[@]}"; do
   for t in batched_gemv_test nets_test sampler_test; do
     echo "T2M_ISA=$isa $t"
