@@ -15,6 +15,7 @@
 #include <ATen/CPUGeneratorImpl.h>
 
 #include "model/nets.h"
+#include "model/runtime/thread_pool.h"
 #include "model/safetensors_torch.h"
 #include "model/t2m_nets.h"
 #include "shared_data.h"
@@ -28,7 +29,7 @@ namespace {
 // Single-threaded, so numbers do not depend on the machine's core count.
 class TorchThreads : public ::testing::Environment {
  public:
-  void SetUp() override { at::set_num_threads(1); }
+  void SetUp() override { t2m::nets::set_num_threads(1); }
 };
 [[maybe_unused]] const auto* const kThreads = ::testing::AddGlobalTestEnvironment(new TorchThreads);
 
@@ -377,6 +378,35 @@ TEST_F(OfficialModules, SeededNoiseIsReproducibleAndShorterSamplesHoldTheirEnd) 
   EXPECT_EQ(a.att_weights.sizes(), (torch::IntArrayRef{3, 7, 6}));
 }
 
+// The step loop with the pool's workers taking part (overload detection off, so they do on a busy
+// machine too): every precision gives the one-thread bits, and fp32 the official numbers. The
+// kernel path is the process's (scripts/test.sh runs this file again with T2M_ISA forced).
+TEST_F(OfficialModules, GenerationOnTwoThreadsEqualsOneThreadBitForBit) {
+  auto& gen = *nets_->generator;
+  auto run = [&] {
+    return gen.generate(c("text.word_embs"), c("text.pos_ohot"), c("text.cap_lens"), c("generate.m_lens"),
+                        given_noise(c("generate.eps")));
+  };
+  t2m::runtime::pool().set_adaptive(false);
+  for (StepPrecision p : {StepPrecision::kFp32, StepPrecision::kFp16, StepPrecision::kInt8, StepPrecision::kBf16}) {
+    gen.set_step_precision(p);
+    t2m::nets::set_num_threads(1);
+    const Generation one = run();
+    t2m::nets::set_num_threads(2);
+    const Generation two = run();
+    EXPECT_TRUE(two.codes.equal(one.codes)) << precision_name(p);
+    EXPECT_TRUE(two.att_weights.equal(one.att_weights)) << precision_name(p);
+    EXPECT_TRUE(two.mus_pri.equal(one.mus_pri)) << precision_name(p);
+    if (p == StepPrecision::kFp32) {
+      expect_close(two.codes, c("generate.codes"), "generate.codes on 2 threads");
+      expect_close(two.motions, c("generate.motions"), "generate.motions on 2 threads");
+    }
+  }
+  gen.set_step_precision(StepPrecision::kFp32);
+  t2m::nets::set_num_threads(1);
+  t2m::runtime::pool().set_adaptive(true);
+}
+
 TEST_F(OfficialModules, DecodeEachIsEachSampleAloneOnAnyThreadCount) {
   torch::NoGradGuard no_grad;
   const Generation g = nets_->generator->generate(c("text.word_embs"), c("text.pos_ohot"), c("text.cap_lens"),
@@ -386,13 +416,13 @@ TEST_F(OfficialModules, DecodeEachIsEachSampleAloneOnAnyThreadCount) {
   std::vector<std::vector<torch::Tensor>> runs;  // all samples, 1 and 2 threads
   std::vector<std::vector<torch::Tensor>> alone;  // each sample in a call of its own, 1 and 2 threads
   for (int threads : {1, 2}) {
-    at::set_num_threads(threads);
+    t2m::nets::set_num_threads(threads);
     runs.push_back(gen.decode_each(g.codes, lengths));
     alone.emplace_back();
     for (std::size_t k = 0; k < lengths.size(); ++k)
       alone.back().push_back(gen.decode_each(g.codes.narrow(0, static_cast<std::int64_t>(k), 1), {lengths[k]})[0]);
   }
-  at::set_num_threads(1);
+  t2m::nets::set_num_threads(1);
   for (std::size_t k = 0; k < lengths.size(); ++k) {
     ASSERT_EQ(runs[0][k].sizes(), (torch::IntArrayRef{lengths[k] * 4, 263})) << k;
     for (std::size_t r = 0; r < 2; ++r) {
