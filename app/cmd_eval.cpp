@@ -31,6 +31,7 @@ struct EvalOptions {
   bool markdown = false;
   bool record = false;
   int generation_batch = eval::kDefaultGenerationBatch;
+  std::string precision = "auto";
   eval::EvalSettings settings;
 };
 
@@ -47,6 +48,11 @@ void run_eval(const EvalOptions& o) {
     const fs::path parent = fs::absolute(o.json).parent_path();
     if (!fs::is_directory(parent)) fail(o.json, "", "the folder " + parent.string() + " does not exist");
   }
+  if (!o.settings.motions_log.empty()) {
+    const fs::path parent = fs::absolute(o.settings.motions_log).parent_path();
+    if (!fs::is_directory(parent))
+      fail(o.settings.motions_log.string(), "", "the folder " + parent.string() + " does not exist");
+  }
   if (!fs::is_directory(o.data)) fail(o.data, "", "no such dataset folder");
   const bundle::Bundle b = bundle::load_bundle(resolve_bundle_dir(o.bundle));
   eval::Evaluator evaluator(b, o.data, o.settings);
@@ -54,11 +60,12 @@ void run_eval(const EvalOptions& o) {
   g.real_length = o.real_length;
   g.batch = o.generation_batch;
   g.threads = o.settings.threads;
+  g.precision = generation::parse_precision(o.precision, "--precision");
   eval::GeneratorSource source(b, g);
   const std::string name = o.real_length ? "Generated w/ real length" : "Generated";
-  std::fprintf(stderr, "t2m eval: %d test items (%d in whole batches of %d), %d replications, %d threads\n",
+  std::fprintf(stderr, "t2m eval: %d test items (%d in whole batches of %d), %d replications, %d threads, %s\n",
                evaluator.items(), evaluator.evaluated_items(), o.settings.batch_size, o.settings.replications,
-               o.settings.threads);
+               o.settings.threads, generation::precision_name(source.precision()));
   const eval::EvalResult r = evaluator.run({{name, &source}}, dataset_label(o.data));
   double seconds = 0;
   for (double s : r.replication_seconds) seconds += s;
@@ -109,6 +116,10 @@ void add_eval_command(CLI::App& root) {
   cmd->add_option("--mm-times", o->settings.mm_times, "Pairs per MultiModality text")->capture_default_str();
   cmd->add_option("--generation-batch", o->generation_batch, "Motions per generator call (results do not change)")
       ->capture_default_str();
+  cmd->add_option("--precision", o->precision, "Generator arithmetic, as t2m sample --precision")->capture_default_str();
+  cmd->add_option("--motions-log", o->settings.motions_log,
+                  "Also write every generated motion's caption, seed and length as JSON (t2m sample --text CAPTION "
+                  "--seed SEED makes it again)");
   cmd->callback([o] { run_eval(*o); });
 }
 

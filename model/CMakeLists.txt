@@ -41,7 +41,9 @@ set(T2M_MODEL_SOURCES
   bundle.cpp
   bundle_metrics.cpp
   bundle_weights.cpp
+  generation.cpp
   sampler.cpp
+  timeline.cpp
 )
 
 if(T2M_MODEL_SOURCES)
@@ -51,7 +53,7 @@ if(T2M_MODEL_SOURCES)
   target_link_libraries(model PUBLIC skeleton nlohmann_json::nlohmann_json PRIVATE ${TORCH_LIBRARIES})
   target_precompile_headers(model PRIVATE <torch/torch.h>)
   # The torch-free units of the library skip the torch header: it would triple their compile time.
-  set_source_files_properties(bundle.cpp bundle_metrics.cpp eval_table.cpp net_config.cpp PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
+  set_source_files_properties(bundle.cpp bundle_metrics.cpp eval_table.cpp net_config.cpp timeline.cpp PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
   target_link_libraries(model PUBLIC safetensors PRIVATE t2m_gemv)
   # SHA-256 of bundle files (model/bundle.cpp).
   find_package(OpenSSL REQUIRED)

@@ -8,11 +8,14 @@
 #include <numeric>
 #include <optional>
 
+#include <nlohmann/json.hpp>
+
 #include "model/safetensors_torch.h"
 #include "model/t2m_nets.h"
 #include "model/text/word_vectorizer.h"
 #include "model/text/word_vectors.h"
 #include "model/train_data.h"
+#include "skeleton/atomic_file.h"
 #include "skeleton/error.h"
 #include "skeleton/progress.h"
 
@@ -29,10 +32,12 @@ enum Stream : std::uint64_t {
   kReferenceOrderStream, // the FID reference pass's order
   kReferenceBatchStream, // its captions and crops
   kMultimodalStream,     // which items get repeated generations
-  kMotionStream,         // the seed of each requested motion
+  kMotionStream,         // the seed of each requested motion (documented in evaluation.h: keep it 6)
   kDiversityStream,      // Diversity's index draws
   kMultimodalityStream,  // MultiModality's index draws
 };
+
+static_assert(kMotionStream == 6, "evaluation.h documents the motion seeds with stream 6");
 
 std::int64_t i64(std::size_t v) { return static_cast<std::int64_t>(v); }
 
@@ -116,134 +121,47 @@ std::vector<Motion> RealMotionSource::make(const std::vector<MotionRequest>& req
 
 struct GeneratorSource::Impl {
   GeneratorOptions options;
-  bundle::BundleInfo info;
-  nets::T2MGenerator generator{nullptr};
-  nets::MotionLenEstimatorBiGRU estimator{nullptr};
-  int max_codes = 0;
+  std::unique_ptr<generation::Pipeline> pipeline;
 
-  // The requests' text as (B, L, D) tensors, rows in `rows` order.
-  struct Text {
-    torch::Tensor word_emb, pos_ohot, cap_lens;
-  };
-  static Text gather_text(const std::vector<MotionRequest>& requests, const std::vector<std::size_t>& rows) {
-    const MotionRequest& first = requests[rows.front()];
-    const std::int64_t n = i64(rows.size()), len = first.text_length, wd = first.word_dim;
-    const auto pos = i64(text::kPosCategories);
-    Text t;
-    t.word_emb = torch::empty({n, len, wd}, torch::kFloat32);
-    t.pos_ohot = torch::empty({n, len, pos}, torch::kFloat32);
-    t.cap_lens = torch::empty({n}, torch::kInt64);
-    float* w = t.word_emb.data_ptr<float>();
-    float* p = t.pos_ohot.data_ptr<float>();
-    std::int64_t* c = t.cap_lens.data_ptr<std::int64_t>();
-    for (std::int64_t k = 0; k < n; ++k) {
-      const MotionRequest& r = requests[rows[k]];
-      if (r.text_length != len || r.word_dim != wd) fail("", "motion request", "texts of different shapes");
-      std::copy(r.word_emb, r.word_emb + len * wd, w + k * len * wd);
-      std::copy(r.pos_ohot, r.pos_ohot + len * pos, p + k * len * pos);
-      c[k] = r.cap_len;
-    }
-    return t;
-  }
-
-  // Snippet codes per request: the crop's length, or a class drawn from the length estimator.
-  std::vector<int> lengths(const std::vector<MotionRequest>& requests, std::vector<at::Generator>& gens) {
-    const std::size_t n = requests.size();
-    std::vector<int> codes(n);
-    const int unit = info.unit_length;
-    if (options.real_length) {
-      for (std::size_t i = 0; i < n; ++i) codes[i] = std::clamp(requests[i].real_frames / unit, 1, max_codes);
-      return codes;
-    }
-    // One estimator row per distinct text (an item's repeats share it).
-    std::vector<std::size_t> unique_rows;
-    std::vector<std::int64_t> row_of(n);
-    for (std::size_t i = 0; i < n; ++i) {
-      std::int64_t found = -1;
-      if (!unique_rows.empty() && requests[unique_rows.back()].word_emb == requests[i].word_emb)
-        found = i64(unique_rows.size()) - 1;  // requests of one item are adjacent
-      if (found < 0) {
-        unique_rows.push_back(i);
-        found = i64(unique_rows.size()) - 1;
-      }
-      row_of[i] = found;
-    }
-    std::vector<torch::Tensor> parts;
-    const std::size_t chunk = static_cast<std::size_t>(std::max(1, options.batch)) * 4;
-    for (std::size_t a = 0; a < unique_rows.size(); a += chunk) {
-      const std::vector<std::size_t> rows(unique_rows.begin() + static_cast<std::ptrdiff_t>(a),
-                                          unique_rows.begin() + static_cast<std::ptrdiff_t>(std::min(a + chunk, unique_rows.size())));
-      const Text t = gather_text(requests, rows);
-      parts.push_back(torch::softmax(estimator(t.word_emb, t.pos_ohot, t.cap_lens), -1).to(torch::kFloat64));
-    }
-    const torch::Tensor probs = torch::cat(parts, 0);
-    for (std::size_t i = 0; i < n; ++i) {
-      const torch::Tensor p = probs[row_of[i]];
-      int cls = 0;
-      for (int draw = 0; draw <= 2; ++draw) {  // the official two redraws below the minimum
-        cls = static_cast<int>(torch::multinomial(p, 1, true, gens[i]).item<std::int64_t>());
-        if (cls >= info.min_sample_codes) break;
-      }
-      codes[i] = std::clamp(cls, 1, max_codes);  // class 0 would be an empty motion
-    }
-    return codes;
-  }
-
+  // Through the one generation pipeline: request r is sample r.repeat of seed r.seed for its caption
+  // (its encoded rows), the length given (real_length) or drawn; `t2m sample --text CAPTION --seed
+  // SEED` makes the same motion as sample 0 (and -n R the repeats).
   std::vector<Motion> make(const std::vector<MotionRequest>& requests) {
     std::vector<Motion> out(requests.size());
     if (requests.empty()) return out;
-    nets::set_num_threads(options.threads);
-    torch::NoGradGuard no_grad;
-    std::vector<at::Generator> gens;
-    gens.reserve(requests.size());
-    for (const MotionRequest& r : requests) gens.push_back(at::make_generator<at::CPUGeneratorImpl>(r.seed));
-    const std::vector<int> codes = lengths(requests, gens);
-
-    std::vector<std::size_t> order(requests.size());
-    std::iota(order.begin(), order.end(), 0);
-    // Batches of one caption length (the attention has no padding mask, so padded word features would
-    // change a shorter caption's motion), sorted by motion length within.
-    std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
-      if (requests[a].cap_len != requests[b].cap_len) return requests[a].cap_len < requests[b].cap_len;
-      return codes[a] < codes[b];
-    });
-    const std::size_t batch = static_cast<std::size_t>(std::max(1, options.batch));
-    const int unit = info.unit_length;
-    const auto dim_z = info.network.dim_z;
-    for (std::size_t a = 0, next = 0; a < order.size(); a = next) {
-      next = a;
-      while (next < order.size() && next - a < batch && requests[order[next]].cap_len == requests[order[a]].cap_len)
-        ++next;
-      const std::vector<std::size_t> rows(order.begin() + static_cast<std::ptrdiff_t>(a),
-                                          order.begin() + static_cast<std::ptrdiff_t>(next));
-      const Text t = gather_text(requests, rows);
-      std::vector<std::int64_t> m_lens;
-      for (std::size_t r : rows) m_lens.push_back(static_cast<std::int64_t>(codes[r]) * unit);
-      const auto n = i64(rows.size());
-      auto noise = [&](std::int64_t, torch::IntArrayRef) {
-        torch::Tensor eps = torch::empty({n, dim_z}, torch::kFloat32);
-        for (std::int64_t k = 0; k < n; ++k) eps[k].copy_(torch::randn({dim_z}, gens[rows[k]], torch::kFloat32));
-        return eps;
-      };
-      const nets::Generation g = generator->generate(t.word_emb, t.pos_ohot, t.cap_lens,
-                                                     torch::tensor(m_lens, torch::kInt64), noise, codes[rows.back()]);
-      // Each group of equal length decoded on its own codes: the decoder's convolutions would see the
-      // surplus codes of a shorter motion otherwise.
-      for (std::size_t g0 = 0; g0 < rows.size();) {
-        std::size_t g1 = g0;
-        while (g1 < rows.size() && codes[rows[g1]] == codes[rows[g0]]) ++g1;
-        const int c = codes[rows[g0]];
-        const torch::Tensor motion =
-            generator->mov_dec(g.codes.index({Slice(i64(g0), i64(g1)), Slice(0, c)})).contiguous();
-        const std::size_t per = static_cast<std::size_t>(motion.size(1) * motion.size(2));
-        const float* src = motion.data_ptr<float>();
-        for (std::size_t k = g0; k < g1; ++k) {
-          Motion& m = out[rows[k]];
-          m.frames = c * unit;
-          m.features.assign(src + (k - g0) * per, src + (k - g0 + 1) * per);
-        }
-        g0 = g1;
+    std::vector<generation::TextInput> texts;
+    std::vector<generation::Item> items;
+    const float* last_text = nullptr;
+    for (const MotionRequest& r : requests) {
+      if (texts.empty() || r.word_emb != last_text) {  // the repeats of one item are adjacent
+        if (r.text_length != static_cast<int>(text::kTextSequence))
+          fail("", "motion request", "texts of " + std::to_string(r.text_length) + " rows, not 22");
+        generation::TextInput t;
+        t.text = r.caption;
+        t.cap_len = r.cap_len;
+        t.word_emb.assign(r.word_emb, r.word_emb + static_cast<std::size_t>(r.text_length) * r.word_dim);
+        t.pos_ohot.assign(r.pos_ohot, r.pos_ohot + static_cast<std::size_t>(r.text_length) * text::kPosCategories);
+        texts.push_back(std::move(t));
+        last_text = r.word_emb;
       }
+      generation::Item item;
+      item.seed = r.seed;
+      item.sample = r.repeat;
+      generation::Segment seg;
+      seg.text = static_cast<int>(texts.size()) - 1;
+      if (options.real_length) seg.length = generation::LengthSpec{static_cast<double>(r.real_frames), false};
+      seg.source = "test item " + std::to_string(r.slot);
+      item.segments.push_back(std::move(seg));
+      items.push_back(std::move(item));
+    }
+    generation::GenerateOptions o;
+    o.features = o.joints = o.attention = false;
+    o.normalised = true;
+    o.batch = options.batch;
+    std::vector<generation::ItemResult> made = pipeline->generate(texts, items, o);
+    for (std::size_t i = 0; i < made.size(); ++i) {
+      out[i].frames = made[i].frames;
+      out[i].features = std::move(made[i].normalised);
     }
     return out;
   }
@@ -253,7 +171,6 @@ GeneratorSource::GeneratorSource(const bundle::Bundle& b, const GeneratorOptions
     : impl_(std::make_unique<Impl>()) {
   Impl& m = *impl_;
   m.options = options;
-  m.info = b.info;
   if (options.threads < 1) fail("", "--threads", "must be at least 1");
   if (options.batch < 1) fail("", "generation batch", "must be at least 1");
   require_weights(b);
@@ -261,26 +178,15 @@ GeneratorSource::GeneratorSource(const bundle::Bundle& b, const GeneratorOptions
   if (!options.real_length)
     require_component(b, bundle::Component::LengthEstimator,
                       "lengths cannot be sampled; evaluate with the real lengths (--real-length)");
-  m.max_codes = train::kMaxMotionLength / b.info.unit_length;
-  nets::set_num_threads(options.threads);
-  torch::NoGradGuard no_grad;
-  const nets::NetConfig& config = b.info.network;
-  const std::string source = (b.dir / bundle::kWeightsFile).string();
-  m.generator = nets::T2MGenerator(config);
-  nets::load_state(nets::state_entries(*m.generator), component_tensors(b, bundle::Component::Generator), source);
-  m.generator->eval();
-  // Exactly the float32 arithmetic for a float16 bundle, with half the bytes read per step.
-  if (m.generator->step_weights_fit_half()) m.generator->set_step_precision(nets::StepPrecision::kFp16);
-  if (!options.real_length) {
-    m.estimator = nets::MotionLenEstimatorBiGRU(config.dim_word, config.dim_pos_ohot, config.dim_len_hidden,
-                                                config.num_classes);
-    nets::load_state(nets::state_entries(*m.estimator, "estimator."),
-                     component_tensors(b, bundle::Component::LengthEstimator), source);
-    m.estimator->eval();
-  }
+  generation::PipelineOptions po;
+  po.threads = options.threads;
+  po.precision = options.precision;
+  m.pipeline = std::make_unique<generation::Pipeline>(b, po);
 }
 
 GeneratorSource::~GeneratorSource() = default;
+
+generation::Precision GeneratorSource::precision() const { return impl_->pipeline->precision(); }
 
 std::vector<Motion> GeneratorSource::make(const std::vector<MotionRequest>& requests) { return impl_->make(requests); }
 
@@ -463,6 +369,7 @@ EvalResult Evaluator::run(const std::vector<NamedSource>& sources, const std::st
     bar.emplace(static_cast<int>(units), count_motions ? "motions" : "batches", s.progress_out);
   }
   long long done = 0;
+  nlohmann::json log = nlohmann::json::array();  // EvalSettings::motions_log
 
   EvalResult result;
   result.items = m.items;
@@ -524,20 +431,35 @@ EvalResult Evaluator::run(const std::vector<NamedSource>& sources, const std::st
           q.real_frames = static_cast<int>(batch.m_lens[static_cast<std::size_t>(row)]);
           q.real_motion = batch.motion.data() + static_cast<std::size_t>(row) * batch.frames * batch.dim;
           q.dim = m.dim;
+          q.caption = batch.captions[static_cast<std::size_t>(row)];
+          q.key = batch.keys[static_cast<std::size_t>(row)];
           const std::uint64_t item_seed = m.stream(rep, kMotionStream, static_cast<std::uint64_t>(slot));
           if (full) regular[static_cast<std::size_t>(slot - w0 * bs)] = i64(requests.size());
           if (is_mm) mm_first.emplace_back(static_cast<int>(it - p.mm_slots.begin()), requests.size());
           for (int k = 0; k < (is_mm ? s.mm_repeats : 1); ++k) {
             q.repeat = k;
-            q.seed = train::mix_seed(item_seed, static_cast<std::uint64_t>(k));
+            q.seed = item_seed;  // repeat k is sample k of the item's seed
             requests.push_back(q);
           }
         }
       }
 
+      const std::size_t logged = log.size();
+      if (!s.motions_log.empty())
+        for (const MotionRequest& q : requests)
+          log.push_back({{"replication", rep},
+                         {"slot", q.slot},
+                         {"key", q.key},
+                         {"caption", q.caption},
+                         {"seed", q.seed},
+                         {"sample", q.repeat},
+                         {"real_frames", q.real_frames},
+                         {"frames", nlohmann::json::array()}});
       for (std::size_t si = 0; si < sources.size(); ++si) {
         const std::vector<Motion> motions = sources[si].source->make(requests);
         m.check_motions(motions, requests.size(), sources[si].name);
+        if (!s.motions_log.empty())
+          for (std::size_t q = 0; q < motions.size(); ++q) log[logged + q]["frames"].push_back(motions[q].frames);
         for (int b = w0; b < std::min(w1, m.full_batches); ++b) {
           const train::Batch& batch = batches[static_cast<std::size_t>(b - w0)];
           std::vector<const Motion*> set;
@@ -608,6 +530,21 @@ EvalResult Evaluator::run(const std::vector<NamedSource>& sources, const std::st
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
   }
   if (bar) bar->finish();
+  if (!s.motions_log.empty()) {
+    nlohmann::json doc;
+    doc["seed"] = s.seed;
+    doc["rule"] = "motion = sample `sample` of seed `seed` for `caption`: t2m sample --text CAPTION --seed SEED "
+                  "(-n for the MultiModality repeats; --length REAL_FRAMES with --real-length); seed = "
+                  "mix_seed(eval seed, replication, 6, slot) (model/evaluation.h)";
+    doc["threads"] = s.threads;
+    doc["sources"] = nlohmann::json::array();
+    for (const NamedSource& src : sources) doc["sources"].push_back(src.name);
+    doc["motions"] = std::move(log);
+    AtomicFile f(s.motions_log);
+    f.write(doc.dump(1));
+    f.write(std::string_view("\n"));
+    f.commit();
+  }
 
   result.table.dataset = dataset;
   result.table.rows.push_back(metrics::summarize(kRealRowName, result.runs[0]));

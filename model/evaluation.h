@@ -22,6 +22,16 @@
 // Randomness: every draw comes from a std::mt19937_64 or a torch CPU generator seeded by a SplitMix64
 // mix of (seed, replication, purpose, index), and each motion has its own generator; so results depend
 // on the seed and the thread count only, never on batching or the order of the work.
+//
+// The generated motions are `t2m sample`'s: the item in slot i of replication r (its caption drawn
+// as in step 1) gets the seed
+//     s = train::mix_seed(eval seed, r, 6 /* kMotionStream */, i)
+// and its motion is sample 0 of seed s for that caption through the one generation pipeline
+// (model/generation.h); its MultiModality repeats are samples 1.. of the same seed. So
+// `t2m sample --text CAPTION --seed s [-n R] [--length FRAMES]` (the length with --real-length)
+// writes exactly the motion eval measured, for a dataset whose tokens `t2m dataset build` made (the
+// sampler's tokenizer; eval reads the dataset's tokens). EvalSettings::motions_log records every
+// caption, seed and length.
 #pragma once
 
 #include <cstdint>
@@ -33,6 +43,7 @@
 
 #include "model/bundle.h"
 #include "model/eval_table.h"
+#include "model/generation.h"
 #include "model/metrics.h"
 
 namespace t2m::eval {
@@ -52,6 +63,9 @@ struct EvalSettings {
   int threads = 1;          // intra-op threads of every network call (explicit: results depend on it)
   std::uint64_t seed = 0;
   bool progress = true;     // a progress bar on `progress_out`
+  // When set: a JSON file of every generated motion's replication, slot, item key, caption, seed,
+  // sample index and frames (what `t2m sample` needs to make it again), written at the end.
+  std::filesystem::path motions_log;
   std::FILE* progress_out = stderr;
 
   // Throws t2m::Error naming the setting (CLI spelling) that is out of range.
@@ -62,7 +76,9 @@ struct EvalSettings {
 struct MotionRequest {
   int slot = 0;              // the item's position in this replication's order
   int repeat = 0;            // 0: the item's regular motion; 1..: its MultiModality repeats
-  std::uint64_t seed = 0;    // the motion's own random generator
+  std::uint64_t seed = 0;    // the item's seed: the motion is sample `repeat` of it
+  std::string caption;       // the caption's text (for the record)
+  std::string key;           // the test item's key
   int cap_len = 0;           // valid text rows (sos and eos included)
   int text_length = 0;       // rows of word_emb / pos_ohot (22)
   int word_dim = 0;
@@ -97,19 +113,16 @@ struct GeneratorOptions {
   bool real_length = false;  // use the item's crop length instead of sampling one
   int batch = kDefaultGenerationBatch;  // motions per generator call (results do not depend on it)
   int threads = 1;
+  generation::Precision precision = generation::Precision::kAuto;  // as `t2m sample --precision`
 };
 
-// The bundle's text2length + temporal VAE (digest §3): per request a length class drawn from the
-// length estimator's softmax with the request's generator (redrawn at most twice while below
-// min_sample_codes; class 0, kept by the third draw, becomes one code), then prior noise step by
-// step from the same generator. Batching: requests are grouped by caption length (the official
-// generation runs one caption at a time, and its word attention has no padding mask, so captions of
-// different lengths must not share a batch), sorted by motion length within, and cut into batches of
-// at most `batch`; a batch runs the step loop to its longest member with the shorter ones masked
-// (their time-to-arrival held at 0 past their end and the surplus codes cropped), and each group of
-// equal length is decoded on its own codes. So a motion equals the one generated alone up to the
-// float rounding of batched matrix products. Needs the generator (and, without real_length, the
-// length estimator) in the bundle.
+// The bundle's text2length + temporal VAE (digest §3) through the one generation pipeline
+// (model/generation.h), the same as `t2m sample`: per request sample `repeat` of its seed for its
+// caption, each caption encoded alone, the length drawn from the length estimator (redrawn at most
+// twice while below min_sample_codes; class 0, kept by the third draw, becomes one code) or the
+// crop's (real_length), then the step loop and each motion decoded alone. A motion depends on its
+// request only, bit for bit, however the requests are batched. Needs the generator (and, without
+// real_length, the length estimator) in the bundle.
 class GeneratorSource : public MotionSource {
  public:
   GeneratorSource(const bundle::Bundle& bundle, const GeneratorOptions& options);
@@ -117,6 +130,7 @@ class GeneratorSource : public MotionSource {
   GeneratorSource(const GeneratorSource&) = delete;
   GeneratorSource& operator=(const GeneratorSource&) = delete;
   std::vector<Motion> make(const std::vector<MotionRequest>& requests) override;
+  generation::Precision precision() const;  // as resolved
 
  private:
   struct Impl;

@@ -1,13 +1,15 @@
-// Sampling motions from text with a model bundle (digest §3):
+// Sampling motions from text with a model bundle (digest §3): N samples of one text, through the one
+// generation pipeline (model/generation.h), which `t2m eval`, the timelines and the benchmarks use too:
 //   text -> tokens (model/text front end) -> length distribution (50 classes) -> a length, sampled or
-//   given -> N samples generated together in one batch (prior, generator, attention step by step, then
-//   the snippet decoder) -> de-normalised features -> joints (recover_from_ric).
+//   given -> the step loop (prior, generator, attention) -> the snippet decoder -> de-normalised
+//   features -> joints (recover_from_ric).
 // Torch-free header: the networks live behind a pimpl.
 //
-// Determinism: every sample k has its own random generator seeded from (seed, k); it draws that
-// sample's length, then its prior noise step by step. The network calls are batched, but nothing a
-// sample draws depends on the others, so sample k of a seed is the same for N = 1 and N = 8 (up to
-// the float rounding of batched matrix products), for a given thread count and bundle.
+// Determinism: sample k's random generator is seeded from (seed, k); it draws that sample's length,
+// then its prior noise step by step. Sample k of a seed is a function of (text, seed, k, length,
+// bundle, precision) only: the same for N = 1 and N = 8 and any thread count, bit for bit in fp32,
+// fp16 and int8 (model/generation.h says why), and the same motion `t2m eval` generates for that
+// caption and seed (model/evaluation.h).
 #pragma once
 
 #include <cstdint>
@@ -18,62 +20,31 @@
 #include <vector>
 
 #include "model/bundle.h"
+#include "model/generation.h"
 #include "skeleton/motion.h"
 
 namespace t2m::sampler {
 
-inline constexpr int kMinFrames = 4;    // one snippet code
-inline constexpr int kMaxFrames = 196;  // 49 codes, max_motion_length
-inline constexpr int kMaxRedraws = 2;   // a sampled length below the minimum is redrawn at most twice
+using generation::kMaxFrames;
+using generation::kMaxRedraws;
+using generation::kMinFrames;
 inline constexpr int kMaxSamples = 64;  // per call
 
-// The arithmetic of the generator's per-step linear layers (model/t2m_nets.h StepPrecision).
-//   auto: fp16 when the bundle's generator weights are float16 values (a float16 bundle, such as
-//         the bundled model): exactly the fp32 result, reading half the bytes; fp32 otherwise.
-//   fp32: the official float32 arithmetic.
-//   fp16: weights rounded to IEEE half, float32 sums (F16C converts them; half the memory traffic).
-//   int8: weights as int8 with a float scale per row (a quarter of the traffic), each layer's input
-//         rounded to int16 per sample, integer sums (model/batched_gemv.h).
-//   bf16: bfloat16 weights and layer inputs, float32 accumulation (oneDNN); fast only with bf16 hardware.
-// The reduced ones deviate from fp32 by rounding (bench/model_bench and tests/sampler_test show how much).
-enum class Precision { kAuto, kFp32, kFp16, kInt8, kBf16 };
-const char* precision_name(Precision precision);  // "auto", "fp32", "fp16", "int8", "bf16"
-// One of those names; throws t2m::Error naming `source` otherwise.
-Precision parse_precision(const std::string& text, const std::string& source = "--precision");
+using generation::LengthDistribution;
+using generation::LengthSpec;
+using generation::parse_length;
+using generation::parse_precision;
+using generation::Precision;
+using generation::precision_name;
+using generation::resolve_length_frames;
+using generation::sample_seed;
+using generation::TextInput;
 
 struct SamplerOptions {
   int threads = 0;  // intra-op threads for the networks; 0 = all hardware threads
   Precision precision = Precision::kAuto;
   std::string wordnet_dir = "/usr/share/wordnet";  // for the caption tokenizer (Debian wordnet-base)
 };
-
-// The text as the networks see it.
-struct TextInput {
-  std::string text;
-  std::vector<std::string> tokens;  // "word/UPOS" caption tokens actually used (at most 20)
-  int dropped_tokens = 0;           // tokens beyond 20 that were cut
-  int cap_len = 0;                  // tokens + sos + eos
-  std::vector<std::string> unknown_words;  // not in the vocabulary (they use the 'unk' vector)
-};
-
-struct LengthDistribution {
-  std::vector<double> probabilities;  // num_classes entries; class c = c codes = c * unit_length frames
-  int unit_length = 4;
-  double fps = 20.0;
-  int most_likely_class() const;
-  double seconds_of(int cls) const { return cls * unit_length / fps; }
-};
-
-// A length given by the user: "64" (frames), "3.2s" (seconds) or "3.2 s". Throws t2m::Error naming
-// `source` for anything else.
-struct LengthSpec {
-  double value = 0.0;
-  bool seconds = false;
-};
-LengthSpec parse_length(const std::string& text, const std::string& source = "--length");
-// Frames for a given length: rounded to the nearest multiple of unit_length; the length before rounding
-// must lie within [4, 196] frames. Throws t2m::Error naming `source` otherwise.
-int resolve_length_frames(const LengthSpec& spec, double fps, int unit_length, const std::string& source = "--length");
 
 // Fills `out` (dim values) with the prior noise of `sample` at `step` (a seam for tests and for
 // reproducing the official fixtures); unset: N(0, I) from the sample's own generator.
@@ -131,14 +102,12 @@ class Sampler {
   const bundle::Bundle& bundle() const;
   int threads() const;
   Precision precision() const;  // as resolved: never kAuto
+  // The pipeline underneath (timelines and other batches of items).
+  generation::Pipeline& pipeline();
 
  private:
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
-
-// The seed of sample k's generator: a SplitMix64 mix of (seed, k), so neighbouring seeds and samples
-// get unrelated streams.
-std::uint64_t sample_seed(std::uint64_t seed, int k);
 
 }  // namespace t2m::sampler

@@ -468,29 +468,35 @@ void reparameterise(const float* eps, const float* mu, const float* logvar, std:
 // sample's sums run in one fixed order, in double. Threads of a region may run samples at once.
 class WordAttention {
  public:
-  // keys, values: (1 or batch, words, dim) float32, contiguous; one text row serves every sample.
-  WordAttention(torch::Tensor keys, torch::Tensor values, int threads)
-      : keys_(keys.contiguous()), values_(values.contiguous()), words_(keys_.size(1)), dim_(keys_.size(2)),
-        scale_(1.0 / std::sqrt(static_cast<double>(dim_))), scratch_(static_cast<std::size_t>(threads)) {}
+  // keys[r], values[r]: text r's (words_r, dim) float32, contiguous; sample s attends over the words
+  // of text text_of[s] (one text may serve every sample).
+  WordAttention(std::vector<torch::Tensor> keys, std::vector<torch::Tensor> values,
+                std::vector<std::int64_t> text_of, int threads)
+      : keys_(std::move(keys)), values_(std::move(values)), text_of_(std::move(text_of)),
+        dim_(keys_.front().size(1)), scale_(1.0 / std::sqrt(static_cast<double>(dim_))),
+        scratch_(static_cast<std::size_t>(threads)) {
+    for (const torch::Tensor& k : keys_) words_ = std::max(words_, k.size(0));
+  }
 
-  std::int64_t words() const { return words_; }
+  std::int64_t words() const { return words_; }  // the most words of any text
 
-  // att_vec (dim) and weights[t * weight_stride] for sample s of the query (dim).
+  // att_vec (dim) and weights[t * weight_stride] (t below the text's words) for sample s of the query (dim).
   void run(std::int64_t s, const float* query, float* att_vec, float* weights, std::int64_t weight_stride) {
-    const std::int64_t row = keys_.size(0) == 1 ? 0 : s;
-    const float* keys = keys_.data_ptr<float>() + row * words_ * dim_;
-    const float* values = values_.data_ptr<float>() + row * words_ * dim_;
+    const auto text = static_cast<std::size_t>(text_of_[static_cast<std::size_t>(s)]);
+    const std::int64_t words = keys_[text].size(0);
+    const float* keys = keys_[text].data_ptr<float>();
+    const float* values = values_[text].data_ptr<float>();
     Scratch& mine = scratch_[static_cast<std::size_t>(omp_get_thread_num())];
-    mine.logits.resize(static_cast<std::size_t>(words_));
+    mine.logits.resize(static_cast<std::size_t>(words));
     double peak = -std::numeric_limits<double>::infinity();
-    for (std::int64_t t = 0; t < words_; ++t) {
+    for (std::int64_t t = 0; t < words; ++t) {
       mine.logits[t] = dot(keys + t * dim_, query) * scale_;
       peak = std::max(peak, mine.logits[t]);
     }
     double total = 0.0;
     for (double& l : mine.logits) total += (l = std::exp(l - peak));
     mine.sums.assign(static_cast<std::size_t>(dim_), 0.0);
-    for (std::int64_t t = 0; t < words_; ++t) {
+    for (std::int64_t t = 0; t < words; ++t) {
       const double w = mine.logits[t] / total;
       weights[t * weight_stride] = static_cast<float>(w);
       const float* v = values + t * dim_;
@@ -515,8 +521,9 @@ class WordAttention {
     std::vector<double> logits, sums;
   };
 
-  torch::Tensor keys_, values_;
-  std::int64_t words_, dim_;
+  std::vector<torch::Tensor> keys_, values_;
+  std::vector<std::int64_t> text_of_;
+  std::int64_t words_ = 0, dim_;
   double scale_;
   std::vector<Scratch> scratch_;  // per thread of the region
 };
@@ -573,6 +580,18 @@ std::vector<torch::Tensor> T2MGeneratorImpl::decode_each(const torch::Tensor& co
   return out;
 }
 
+// What generate() computes before its steps: per sample its text's keys and values, its start
+// state and its codes.
+struct T2MGeneratorImpl::Prologue {
+  std::int64_t batch = 0;
+  std::vector<std::int64_t> codes;        // per sample (the old interface allows 0)
+  std::vector<torch::Tensor> keys, values;  // per text: (words, dim)
+  std::vector<std::int64_t> text_of;      // per sample
+  std::vector<torch::Tensor> h_pri, h_dec;  // per layer: (B, hidden), contiguous, owned
+  torch::Tensor mov_in0;                  // (B, latent)
+  bool snapshot = false;                  // fill Generation::end
+};
+
 Generation T2MGeneratorImpl::generate(const torch::Tensor& word_embs, const torch::Tensor& pos_ohot,
                                       const torch::Tensor& cap_lens, const torch::Tensor& m_lens,
                                       const NoiseFn& noise, std::int64_t steps, bool decode) {
@@ -584,7 +603,94 @@ Generation T2MGeneratorImpl::generate(const torch::Tensor& word_embs, const torc
     fail("", "generate", "the text tensors must have one row per sample, or one row for all");
   const torch::Tensor codes_left =
       torch::div(m_lens.to(torch::kCPU, torch::kInt64), config.unit_length, "floor").contiguous();
-  const std::int64_t most_codes = codes_left.max().item<std::int64_t>();
+  const SingleThreadedBlas one_thread_blas;  // the prologue's products too: one order whatever the threads
+
+  // The texts encoded together, as the official batched call does: every row attends over the
+  // batch's padded width (no padding mask). c0 and the initial states for one text row are shared.
+  Prologue p;
+  p.batch = batch;
+  p.codes.assign(codes_left.data_ptr<std::int64_t>(), codes_left.data_ptr<std::int64_t>() + batch);
+  p.mov_in0 = rows_for(initial_code(1), batch);
+  auto [word_hids, sentence] = text_enc(word_embs.to(torch::kFloat32), pos_ohot.to(torch::kFloat32), cap_lens);
+  const auto [key_set, values] = att_layer->project_keys(word_hids);
+  for (std::int64_t r = 0; r < key_set.size(0); ++r) {
+    p.keys.push_back(key_set[r].contiguous());
+    p.values.push_back(values[r].contiguous());
+  }
+  for (std::int64_t s = 0; s < batch; ++s) p.text_of.push_back(key_set.size(0) == 1 ? 0 : s);
+  p.h_pri = seq_pri->get_init_hidden(sentence);
+  p.h_dec = seq_dec->get_init_hidden(sentence);
+  for (auto& h : p.h_pri) h = rows_for(h, batch);
+  for (auto& h : p.h_dec) h = rows_for(h, batch);
+  Generation out = run_steps(p, noise, steps);
+  if (decode) out.motions = mov_dec(out.codes);
+  return out;
+}
+
+Generation T2MGeneratorImpl::generate(const Conditions& c, const NoiseFn& noise, std::int64_t steps) {
+  torch::NoGradGuard no_grad;
+  const auto batch = static_cast<std::int64_t>(c.codes.size());
+  if (batch < 1 || c.text_of.size() != c.codes.size())
+    fail("", "generate", "conditions need one text and one code count per sample");
+  if (!c.word_embs.defined() || c.word_embs.dim() != 3 || !c.pos_ohot.defined() || !c.cap_lens.defined() ||
+      c.pos_ohot.size(0) != c.word_embs.size(0) || c.cap_lens.numel() != c.word_embs.size(0))
+    fail("", "generate", "the text tensors must have one row per text");
+  const std::int64_t texts = c.word_embs.size(0);
+  for (std::size_t s = 0; s < c.codes.size(); ++s) {
+    if (c.codes[s] < 1) fail("", "generate", "sample " + std::to_string(s) + " has no code to make");
+    if (c.text_of[s] < 0 || c.text_of[s] >= texts)
+      fail("", "generate", "sample " + std::to_string(s) + " names no text of the call");
+  }
+  const SingleThreadedBlas one_thread_blas;  // the prologue's products too: one order whatever the threads
+  Prologue p;
+  p.batch = batch;
+  p.codes = c.codes;
+  p.text_of = c.text_of;
+  p.snapshot = true;
+  // Each text alone (batch 1): its encoding, keys, values and initial states are those of a caption
+  // generated by itself, whatever else shares the call.
+  const torch::Tensor lens = c.cap_lens.to(torch::kCPU, torch::kInt64).contiguous();
+  std::vector<std::vector<torch::Tensor>> init_pri, init_dec;
+  for (std::int64_t t = 0; t < texts; ++t) {
+    auto [word_hids, sentence] = text_enc(c.word_embs.narrow(0, t, 1).to(torch::kFloat32),
+                                          c.pos_ohot.narrow(0, t, 1).to(torch::kFloat32), lens.narrow(0, t, 1));
+    const auto [key_set, values] = att_layer->project_keys(word_hids);
+    p.keys.push_back(key_set[0].contiguous());
+    p.values.push_back(values[0].contiguous());
+    if (!c.start) {
+      init_pri.push_back(seq_pri->get_init_hidden(sentence));
+      init_dec.push_back(seq_dec->get_init_hidden(sentence));
+    }
+  }
+  auto gather = [&](const std::vector<std::vector<torch::Tensor>>& per_text, std::size_t layer) {
+    std::vector<torch::Tensor> picked;
+    for (std::int64_t t : c.text_of) picked.push_back(per_text[static_cast<std::size_t>(t)][layer]);
+    return torch::cat(picked, 0).contiguous();
+  };
+  if (c.start) {
+    const GenerationState& st = *c.start;
+    auto check = [&](const torch::Tensor& t, const char* what) {
+      if (!t.defined() || t.dim() != 2 || t.size(0) != batch)
+        fail("", "generate", std::string("the start state's ") + what + " must have one row per sample");
+      return t.to(torch::kFloat32).contiguous().clone();
+    };
+    if (static_cast<std::int64_t>(st.h_pri.size()) != config.n_layers ||
+        static_cast<std::int64_t>(st.h_dec.size()) != config.n_layers)
+      fail("", "generate", "the start state needs one hidden state per GRU layer");
+    for (const auto& h : st.h_pri) p.h_pri.push_back(check(h, "prior state"));
+    for (const auto& h : st.h_dec) p.h_dec.push_back(check(h, "generator state"));
+    p.mov_in0 = check(st.mov_in, "code");
+  } else {
+    for (std::size_t l = 0; l < init_pri.front().size(); ++l) p.h_pri.push_back(gather(init_pri, l));
+    for (std::size_t l = 0; l < init_dec.front().size(); ++l) p.h_dec.push_back(gather(init_dec, l));
+    p.mov_in0 = rows_for(initial_code(1), batch);
+  }
+  return run_steps(p, noise, steps);
+}
+
+Generation T2MGeneratorImpl::run_steps(const Prologue& p, const NoiseFn& noise, std::int64_t steps) {
+  const std::int64_t batch = p.batch;
+  const std::int64_t most_codes = *std::max_element(p.codes.begin(), p.codes.end());
   if (steps < 0) steps = most_codes;
   if (steps < 1) fail("", "generate", "no step to run (m_lens below one unit)");
 
@@ -595,16 +701,14 @@ Generation T2MGeneratorImpl::generate(const torch::Tensor& word_embs, const torc
   const int threads = at::get_num_threads();
   StepLinears linears(precision_, batch, threads);
 
-  // What does not change over the steps: c0, the words' encoding and their attention keys and
-  // values, the initial states (computed for one text row, shared by the samples).
+  // What does not change over the steps: c0 (or the start's code), the words' attention keys and
+  // values, the initial states (the prologue's).
   Generation out;
-  out.mov_in0 = rows_for(initial_code(1), batch);
-  auto [word_hids, sentence] = text_enc(word_embs.to(torch::kFloat32), pos_ohot.to(torch::kFloat32), cap_lens);
-  const auto [key_set, values] = att_layer->project_keys(word_hids);
-  WordAttention attention(key_set, values, threads);
-  std::vector<torch::Tensor> h_pri = seq_pri->get_init_hidden(sentence), h_dec = seq_dec->get_init_hidden(sentence);
-  for (auto& h : h_pri) h = rows_for(h, batch);
-  for (auto& h : h_dec) h = rows_for(h, batch);
+  out.mov_in0 = p.mov_in0;
+  WordAttention attention(p.keys, p.values, p.text_of, threads);
+  std::vector<torch::Tensor> h_pri, h_dec;  // updated in place by the steps
+  for (const auto& h : p.h_pri) h_pri.push_back(h.clone());
+  for (const auto& h : p.h_dec) h_dec.push_back(h.clone());
   const torch::Tensor pe_pri = seq_pri->positional_encoder->pe.contiguous();
   const torch::Tensor pe_dec = seq_dec->positional_encoder->pe.contiguous();
   if (most_codes >= std::min(pe_pri.size(0), pe_dec.size(0)))
@@ -641,7 +745,7 @@ Generation T2MGeneratorImpl::generate(const torch::Tensor& word_embs, const torc
   std::vector<Normalised> normalised;
   for (int t = 0; t < threads; ++t) normalised.push_back({buffer(w.pri_emb), buffer(w.dec_emb), buffer(w.dec_out0)});
   out.codes = torch::empty({batch, steps, lat}, f32);
-  out.att_weights = torch::empty({batch, attention.words(), steps}, f32);
+  out.att_weights = torch::zeros({batch, attention.words(), steps}, f32);  // a shorter text's rows stay 0
   out.mus_pri = torch::empty({steps * batch, dz}, f32);
   out.logvars_pri = torch::empty({steps * batch, dz}, f32);
 
@@ -656,7 +760,7 @@ Generation T2MGeneratorImpl::generate(const torch::Tensor& word_embs, const torc
   }
 
   // Per sample: the positional row of step i, tta = m_len / unit_length - i held at 0 past the end.
-  const std::int64_t* left = codes_left.data_ptr<std::int64_t>();
+  const std::int64_t* left = p.codes.data();
   const Rows pe_pri_rows = rows(pe_pri), pe_dec_rows = rows(pe_dec);
   auto tta = [&](std::int64_t s, std::int64_t i) { return std::max<std::int64_t>(left[s] - i, 0); };
   const std::int64_t hid_pri = h_pri[0].size(1), hid_dec = h_dec[0].size(1);
@@ -706,6 +810,11 @@ Generation T2MGeneratorImpl::generate(const torch::Tensor& word_embs, const torc
   };
 
   const Rows codes = rows(out.codes);
+  if (p.snapshot) {
+    for (const auto& h : h_pri) out.end.h_pri.push_back(torch::empty_like(h));
+    for (const auto& h : h_dec) out.end.h_dec.push_back(torch::empty_like(h));
+    out.end.mov_in = torch::empty({batch, lat}, f32);
+  }
   for (std::int64_t i = 0; i < steps; ++i) {
     // The noise is drawn before the step's region: the NoiseFn may call torch or user code.
     const torch::Tensor eps = noise(i, {batch, dz}).to(torch::kFloat32).contiguous();
@@ -717,8 +826,14 @@ Generation T2MGeneratorImpl::generate(const torch::Tensor& word_embs, const torc
       step(i, rows(eps));
     }
     for (std::int64_t s = 0; s < batch; ++s) std::copy(in_mov.row(s), in_mov.row(s) + lat, codes.row(s) + i * lat);
+    // The state of each sample whose last step this was, for a later call to continue from.
+    for (std::int64_t s = 0; p.snapshot && s < batch; ++s) {
+      if (left[s] != i + 1) continue;
+      for (std::size_t l = 0; l < h_pri.size(); ++l) out.end.h_pri[l][s].copy_(h_pri[l][s]);
+      for (std::size_t l = 0; l < h_dec.size(); ++l) out.end.h_dec[l][s].copy_(h_dec[l][s]);
+      out.end.mov_in[s].copy_(out.codes[s][i]);
+    }
   }
-  if (decode) out.motions = mov_dec(out.codes);
   return out;
 }
 

@@ -41,13 +41,34 @@ void set_num_threads(int threads);
 
 struct StepWeights;  // the reduced-precision snapshot
 
+// What a generation carries from one call into the next (a timeline's segment boundary): the
+// prior's and the generator's GRU states and the last snippet code, per sample.
+struct GenerationState {
+  std::vector<torch::Tensor> h_pri, h_dec;  // per GRU layer, (B, hidden)
+  torch::Tensor mov_in;                     // (B, latent): the code the next step reads
+};
+
+// The inputs of generate(const Conditions&): several texts, each encoded alone (batch 1: its words,
+// keys, values and initial states never depend on the other texts of the call), and per sample
+// its text, its codes and optionally the state it continues from.
+struct Conditions {
+  torch::Tensor word_embs, pos_ohot, cap_lens;  // (T, L, 300), (T, L, 15), (T,): one row per text
+  std::vector<std::int64_t> text_of;            // per sample: its text's row
+  std::vector<std::int64_t> codes;              // per sample, >= 1: tta = codes - i counts down to 1
+  // Per-sample start (B rows): the state after an earlier call. Null: c0 and the text's own initial
+  // states (z2init of its sentence), as in the official generation.
+  const GenerationState* start = nullptr;
+};
+
 struct Generation {
-  torch::Tensor mov_in0;      // (B, latent) the code of four all-zero frames, c0
+  torch::Tensor mov_in0;      // (B, latent) the code of four all-zero frames, c0 (or the start's code)
   torch::Tensor codes;        // (B, T, latent)
   torch::Tensor motions;      // (B, unit_length*T, dim_pose), normalised features
   torch::Tensor mus_pri;      // (T*B, dim_z), steps stacked (official order)
   torch::Tensor logvars_pri;  // (T*B, dim_z)
-  torch::Tensor att_weights;  // (B, max cap_len, T)
+  torch::Tensor att_weights;  // (B, max cap_len, T); zero past a sample's own words
+  // generate(const Conditions&) only: each sample's state after its own codes[s] steps.
+  GenerationState end;
 };
 
 // CompTrainerV6's generator modules under their checkpoint names.
@@ -70,6 +91,13 @@ class T2MGeneratorImpl : public torch::nn::Module {
   Generation generate(const torch::Tensor& word_embs, const torch::Tensor& pos_ohot,
                       const torch::Tensor& cap_lens, const torch::Tensor& m_lens, const NoiseFn& noise,
                       std::int64_t steps = -1, bool decode = true);
+  // The same step loop for several texts in one call (inference; runs under its own NoGradGuard).
+  // Each text is encoded alone and each sample attends over its own text's cap_len words only (as a
+  // caption generated alone), so with the fixed-order sums of the step loop a sample's numbers do
+  // not depend on the other samples or texts of the call. Runs max(codes) steps unless `steps` is
+  // larger; past its codes a sample's tta is held at 0 (crop those codes). `end` holds each sample's
+  // state after its own steps, for a later call's `start`.
+  Generation generate(const Conditions& conditions, const NoiseFn& noise, std::int64_t steps = -1);
   // mov_dec of each sample's first lengths[k] codes of `codes` (B, T, latent): (lengths[k] *
   // unit_length, dim_pose) each. Each sample is decoded on one thread, the samples shared out over
   // the threads: its numbers then do not depend on the batch or the thread count (libtorch splits a
@@ -97,6 +125,9 @@ class T2MGeneratorImpl : public torch::nn::Module {
   MovementConvDecoder mov_dec{nullptr};
 
  private:
+  struct Prologue;  // what generate() computes before its steps
+  Generation run_steps(const Prologue& p, const NoiseFn& noise, std::int64_t steps);
+
   StepPrecision precision_ = StepPrecision::kFp32;
   std::shared_ptr<const StepWeights> reduced_;
 };

@@ -250,6 +250,7 @@ Batch text_batch(const DataSplit& split, const std::vector<int>& chosen, CropKin
     text::EncodedText text;
     Crop crop;
     int item;
+    const Caption* caption;
   };
   std::vector<Sample> samples;
   samples.reserve(chosen.size());
@@ -259,6 +260,7 @@ Batch text_batch(const DataSplit& split, const std::vector<int>& chosen, CropKin
         item.captions[std::uniform_int_distribution<std::size_t>(0, item.captions.size() - 1)(rng)];
     Sample s;
     s.item = index;
+    s.caption = &caption;
     s.crop = kind == CropKind::Evaluator ? eval_crop(item.length, rng) : train_crop(item.length, max_length, rng);
     s.text = text::encode_tokens(vectorizer, caption.tokens);
     samples.push_back(std::move(s));
@@ -281,6 +283,8 @@ Batch text_batch(const DataSplit& split, const std::vector<int>& chosen, CropKin
     b.word_emb.insert(b.word_emb.end(), s.text.word_emb.begin(), s.text.word_emb.end());
     b.pos_ohot.insert(b.pos_ohot.end(), s.text.pos_ohot.begin(), s.text.pos_ohot.end());
     b.cap_lens.push_back(static_cast<std::int64_t>(s.text.cap_len));
+    b.captions.push_back(s.caption->text);
+    b.keys.push_back(split.items[s.item].key);
     b.m_lens.push_back(s.crop.m_len);
     if (b.frames == 0) continue;
     const TextItem& item = split.items[s.item];

@@ -152,6 +152,7 @@ struct Batch {
   std::vector<float> word_emb;   // size x text_length x word_dim
   std::vector<float> pos_ohot;   // size x text_length x 15
   std::vector<std::int64_t> cap_lens;
+  std::vector<std::string> captions, keys;  // per row: the caption's text and its item's key
   // Motion (absent for the length estimator), in the same sample order as the text.
   int frames = 0;
   int dim = 0;

@@ -11,6 +11,7 @@ add_library(skeleton STATIC
   progress.cpp
   motion_file.cpp
   motion_descriptors.cpp
+  transitions.cpp
 )
 target_include_directories(skeleton PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(skeleton PUBLIC glm::glm ZLIB::ZLIB)

@@ -33,9 +33,13 @@ PromptLength parse_prompt_length(const std::string& text, const std::string& sou
   return spec;
 }
 
-std::vector<Prompt> read_prompt_file(const std::filesystem::path& path) {
+namespace {
+
+// One reader for prompt files and timelines; `what` names the file's kind and its lines in messages.
+std::vector<Prompt> read_lines(const std::filesystem::path& path, const char* file_kind, const char* line_kind,
+                               const char* empty) {
   std::ifstream in(path);
-  if (!in) fail(path.string(), "", "cannot open the prompt file");
+  if (!in) fail(path.string(), "", std::string("cannot open the ") + file_kind);
   std::vector<Prompt> out;
   std::string line;
   for (int n = 1; std::getline(in, line); ++n) {
@@ -52,11 +56,22 @@ std::vector<Prompt> read_prompt_file(const std::filesystem::path& path) {
       len.erase(len.find_last_not_of(" \t") + 1);
       if (!len.empty() && len != "NA" && len != "na") p.length = parse_prompt_length(len, p.where);
     }
-    if (p.text.find_first_not_of(" \t") == std::string::npos) fail(p.where, "", "the prompt has no text");
+    if (p.text.find_first_not_of(" \t") == std::string::npos)
+      fail(p.where, "", std::string("the ") + line_kind + " has no text");
     out.push_back(std::move(p));
   }
-  if (out.empty()) fail(path.string(), "", "no prompts in the file");
+  if (out.empty()) fail(path.string(), "", empty);
   return out;
+}
+
+}  // namespace
+
+std::vector<Prompt> read_prompt_file(const std::filesystem::path& path) {
+  return read_lines(path, "prompt file", "prompt", "no prompts in the file");
+}
+
+std::vector<Prompt> read_timeline_file(const std::filesystem::path& path) {
+  return read_lines(path, "timeline file", "segment", "the timeline has no segment (one 'text#length' a line)");
 }
 
 }  // namespace t2m::text

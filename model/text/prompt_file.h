@@ -1,5 +1,6 @@
 // Prompt files for `t2m sample --prompts FILE`: one `text#frames` or `text#NA` per line (MoMask's
-// format). Torch-free so the fuzzer and the tests read them through the same code as the program.
+// format), and timelines in the same grammar. Torch-free so the fuzzer and the tests read them
+// through the same code as the program.
 #pragma once
 
 #include <filesystem>
@@ -30,5 +31,10 @@ struct Prompt {
 // newline is dropped. Throws t2m::Error naming the file (and the line) when the file cannot be
 // opened, a line has no text before its '#', a length does not parse, or there is no prompt.
 std::vector<Prompt> read_prompt_file(const std::filesystem::path& path);
+
+// Timelines for `t2m sample|render --timeline FILE`: the same grammar, one segment a line, in order
+// (`text#3.2s`, `text#64`, `text#NA`). Throws as read_prompt_file does, naming the file and line;
+// a file without a segment is an error of its own.
+std::vector<Prompt> read_timeline_file(const std::filesystem::path& path);
 
 }  // namespace t2m::text

@@ -1,0 +1,542 @@
+#include "model/generation.h"
+
+#include <ATen/CPUGeneratorImpl.h>
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <map>
+#include <mutex>
+#include <numeric>
+#include <thread>
+#include <utility>
+
+#include "model/safetensors_torch.h"
+#include "model/t2m_nets.h"
+#include "model/text/caption_tokenizer.h"
+#include "model/text/prompt_file.h"
+#include "model/text/word_vectorizer.h"
+#include "model/text/word_vectors.h"
+#include "skeleton/error.h"
+#include "skeleton/features.h"
+#include "skeleton/skeleton_def.h"
+
+namespace t2m::generation {
+
+std::uint64_t sample_seed(std::uint64_t seed, int k) {
+  // SplitMix64 finaliser over seed and k, each mixed once.
+  auto mix = [](std::uint64_t z) {
+    z += 0x9E3779B97F4A7C15ull;
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    return z ^ (z >> 31);
+  };
+  return mix(mix(seed) ^ (static_cast<std::uint64_t>(k) * 0xD1B54A32D192ED03ull + 1));
+}
+
+namespace {
+constexpr std::pair<Precision, const char*> kPrecisionNames[] = {{Precision::kAuto, "auto"},
+                                                                {Precision::kFp32, "fp32"},
+                                                                {Precision::kFp16, "fp16"},
+                                                                {Precision::kInt8, "int8"},
+                                                                {Precision::kBf16, "bf16"}};
+}  // namespace
+
+const char* precision_name(Precision precision) {
+  for (const auto& [p, name] : kPrecisionNames)
+    if (p == precision) return name;
+  return "?";
+}
+
+Precision parse_precision(const std::string& text, const std::string& source) {
+  for (const auto& [p, name] : kPrecisionNames)
+    if (text == name) return p;
+  fail(source, "", "\"" + text + "\" is not a precision: give auto, fp32, fp16, int8 or bf16");
+}
+
+int LengthDistribution::most_likely_class() const {
+  return static_cast<int>(std::max_element(probabilities.begin(), probabilities.end()) - probabilities.begin());
+}
+
+LengthSpec parse_length(const std::string& text, const std::string& source) {
+  // One grammar for --length, prompt files and timelines: the torch-free parser the fuzzer exercises.
+  const t2m::text::PromptLength p = t2m::text::parse_prompt_length(text, source);
+  return LengthSpec{p.value, p.seconds};
+}
+
+int resolve_length_frames(const LengthSpec& spec, double fps, int unit_length, const std::string& source) {
+  const double frames = spec.seconds ? spec.value * fps : spec.value;
+  constexpr double kSlack = 1e-9;  // 9.8 s * 20 fps is 195.99999...
+  if (!(frames >= kMinFrames - kSlack) || !(frames <= kMaxFrames + kSlack)) {
+    char what[64], buf[256];
+    if (spec.seconds)
+      std::snprintf(what, sizeof what, "%g s = %g frames", spec.value, frames);
+    else
+      std::snprintf(what, sizeof what, "%g frames", frames);
+    std::snprintf(buf, sizeof buf, "%s is outside %d..%d frames (%.2f..%.2f s at %g fps)", what, kMinFrames, kMaxFrames,
+                  kMinFrames / fps, kMaxFrames / fps, fps);
+    fail(source, "", buf);
+  }
+  const int units = static_cast<int>(std::lround(frames / unit_length));
+  return std::clamp(units * unit_length, kMinFrames, kMaxFrames);
+}
+
+namespace {
+
+using torch::indexing::Slice;
+
+// A tensor over a float32 view's bytes in the mapped file, without copying; other dtypes are
+// copied (float16 decoded to float32). Valid while the file is mapped. The bytes need no alignment:
+// the copy into the parameters reads them with unaligned loads.
+torch::Tensor mapped_tensor(const safetensors::TensorView& view) {
+  if (view.dtype != safetensors::Dtype::F32) return safetensors::to_tensor(view);  // F16: decoded to float32
+  // from_blob wants a mutable pointer; the tensor is only ever read (copied from).
+  return torch::from_blob(const_cast<std::byte*>(view.data), view.shape, torch::kFloat32);
+}
+
+nets::StepPrecision step_precision(Precision p) {
+  switch (p) {
+    case Precision::kFp16: return nets::StepPrecision::kFp16;
+    case Precision::kInt8: return nets::StepPrecision::kInt8;
+    case Precision::kBf16: return nets::StepPrecision::kBf16;
+    default: return nets::StepPrecision::kFp32;
+  }
+}
+
+constexpr auto kRows = static_cast<std::int64_t>(text::kTextSequence);
+constexpr auto kPos = static_cast<std::int64_t>(text::kPosCategories);
+
+}  // namespace
+
+struct Pipeline::Impl {
+  bundle::Bundle bundle;
+  PipelineOptions options;
+  int threads = 1;
+  const SkeletonDef* skeleton = nullptr;
+  text::WordVectors vectors;
+  std::unique_ptr<text::WordVectorizer> vectorizer;
+  mutable std::once_flag tokenizer_once;
+  mutable std::unique_ptr<text::CaptionTokenizer> tokenizer;
+  std::unique_ptr<nets::T2MNets> nets;
+  torch::Tensor mean, std;  // (dim,)
+
+  void use_threads() const { nets::set_num_threads(threads); }
+
+  // The text's 22 rows as (1, 22, ·) tensors (views of its vectors: valid while `in` lives).
+  std::pair<torch::Tensor, torch::Tensor> text_rows(const TextInput& in) const {
+    auto* w = const_cast<float*>(in.word_emb.data());
+    auto* p = const_cast<float*>(in.pos_ohot.data());
+    return {torch::from_blob(w, {1, kRows, bundle.info.network.dim_word}, torch::kFloat32),
+            torch::from_blob(p, {1, kRows, kPos}, torch::kFloat32)};
+  }
+
+  void check_text(const TextInput& in, const std::string& where) const {
+    const auto dim = static_cast<std::size_t>(bundle.info.network.dim_word);
+    if (in.word_emb.size() != kRows * dim || in.pos_ohot.size() != static_cast<std::size_t>(kRows * kPos) ||
+        in.cap_len < 2 || in.cap_len > kRows)
+      fail(where, "", "the text is not encoded for this bundle (22 rows of " + std::to_string(dim) +
+                          "-d word vectors and a cap_len within 2..22)");
+  }
+
+  std::vector<double> probabilities(const TextInput& in) {
+    const auto [w, p] = text_rows(in);
+    const torch::Tensor cap = torch::full({1}, static_cast<std::int64_t>(in.cap_len), torch::kInt64);
+    const torch::Tensor probs =
+        torch::softmax(nets->estimator(w, p, cap), -1).squeeze(0).to(torch::kFloat64).contiguous();
+    return {probs.data_ptr<double>(), probs.data_ptr<double>() + probs.numel()};
+  }
+
+  std::vector<ItemResult> generate(const std::vector<TextInput>& texts, const std::vector<Item>& items,
+                                   const GenerateOptions& o);
+};
+
+Pipeline::Pipeline(bundle::Bundle b, const PipelineOptions& options) : impl_(std::make_unique<Impl>()) {
+  Impl& m = *impl_;
+  m.bundle = std::move(b);
+  m.options = options;
+  if (!m.bundle.weights) fail(m.bundle.dir.string(), "weights", "the bundle has no weights loaded");
+  m.threads = options.threads > 0 ? options.threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  m.skeleton = &skeleton_by_name(m.bundle.info.skeleton);
+
+  m.vectors.dim = static_cast<std::size_t>(m.bundle.vocabulary.dim);
+  for (std::size_t i = 0; i < m.bundle.vocabulary.words.size(); ++i)
+    m.vectors.add(m.bundle.vocabulary.words[i], m.bundle.vocabulary.vectors.data() + i * m.vectors.dim, m.vectors.dim);
+  m.vectorizer = std::make_unique<text::WordVectorizer>(m.vectors);
+
+  m.use_threads();
+  torch::NoGradGuard no_grad;
+  unsigned parts = nets::kGenerator;
+  if (m.bundle.info.has(bundle::Component::LengthEstimator)) parts |= nets::kEstimator;
+  // Only the parts generation needs are built; the evaluator's tensors stay in the mapped file.
+  m.nets = std::make_unique<nets::T2MNets>(m.bundle.info.network, parts);
+  // float32 tensors as views of the mapped file: load_state copies them once, into the parameters
+  // (float16 storage is decoded to float32 first).
+  nets::TensorMap tensors;
+  for (const auto& view : m.bundle.weights->tensors()) {
+    const std::string prefix = view.name.substr(0, view.name.find('.'));
+    auto in = [&](bundle::Component c) {
+      const auto& prefixes = bundle::component_prefixes(c);
+      return std::find(prefixes.begin(), prefixes.end(), prefix) != prefixes.end();
+    };
+    const bool wanted =
+        in(bundle::Component::Generator) || ((parts & nets::kEstimator) && in(bundle::Component::LengthEstimator));
+    if (wanted) tensors.emplace(view.name, mapped_tensor(view));
+  }
+  m.nets->load(tensors, (m.bundle.dir / bundle::kWeightsFile).string(), parts);
+  m.nets->eval();
+  if (m.options.precision == Precision::kAuto)
+    m.options.precision = m.nets->generator->step_weights_fit_half() ? Precision::kFp16 : Precision::kFp32;
+  m.nets->generator->set_step_precision(step_precision(m.options.precision));
+  m.mean = torch::from_blob(m.bundle.mean.data(), {static_cast<std::int64_t>(m.bundle.mean.size())}, torch::kFloat32)
+               .clone();
+  m.std = torch::from_blob(m.bundle.std.data(), {static_cast<std::int64_t>(m.bundle.std.size())}, torch::kFloat32)
+              .clone();
+}
+
+Pipeline::~Pipeline() = default;
+
+const bundle::Bundle& Pipeline::bundle() const { return impl_->bundle; }
+int Pipeline::threads() const { return impl_->threads; }
+Precision Pipeline::precision() const { return impl_->options.precision; }
+
+TextInput Pipeline::encode(const std::string& text, const std::string& source) const {
+  const bool blank = std::all_of(text.begin(), text.end(), [](unsigned char c) { return std::isspace(c); });
+  if (blank) fail(source, "", "the text is empty");
+  std::call_once(impl_->tokenizer_once, [this] {
+    text::CaptionTokenizerConfig cfg;
+    cfg.wordnet.dir = impl_->options.wordnet_dir;
+    impl_->tokenizer = std::make_unique<text::CaptionTokenizer>(cfg);
+  });
+  std::vector<std::string> tokens;
+  for (const text::CaptionToken& t : impl_->tokenizer->tokenize(text, source)) tokens.push_back(t.token());
+  return encode_tokens(text, tokens, source);
+}
+
+TextInput Pipeline::encode_tokens(const std::string& label, const std::vector<std::string>& tokens,
+                                  const std::string& source) const {
+  if (tokens.empty()) fail(source, "", "the text has no words");
+  TextInput in;
+  in.text = label;
+  const std::size_t kept = std::min(tokens.size(), text::kMaxTextTokens);
+  in.tokens.assign(tokens.begin(), tokens.begin() + static_cast<std::ptrdiff_t>(kept));
+  in.dropped_tokens = static_cast<int>(tokens.size() - kept);
+  text::EncodedText enc = text::encode_tokens(*impl_->vectorizer, in.tokens);
+  in.cap_len = static_cast<int>(enc.cap_len);
+  for (std::size_t i = 0; i < kept; ++i)
+    if (!enc.features[i + 1].known) in.unknown_words.push_back(in.tokens[i].substr(0, in.tokens[i].find('/')));
+  if (in.unknown_words.size() == kept) {
+    std::string words;
+    for (const auto& w : in.unknown_words) words += (words.empty() ? "" : ", ") + w;
+    fail(source, "", "none of its words is in the model's vocabulary (" + words + ")");
+  }
+  in.word_emb = std::move(enc.word_emb);
+  in.pos_ohot = std::move(enc.pos_ohot);
+  return in;
+}
+
+LengthDistribution Pipeline::length_distribution(const TextInput& in) {
+  Impl& m = *impl_;
+  if (!m.bundle.info.has(bundle::Component::LengthEstimator))
+    fail(m.bundle.dir.string(), "components",
+         "the bundle has no length estimator; give the length (--length 64 or --length 3.2s)");
+  m.check_text(in, in.text);
+  m.use_threads();
+  torch::NoGradGuard no_grad;
+  LengthDistribution d;
+  d.probabilities = m.probabilities(in);
+  d.unit_length = m.bundle.info.unit_length;
+  d.fps = m.bundle.info.fps;
+  return d;
+}
+
+std::vector<float> Pipeline::denormalise(const std::vector<float>& normalised) const {
+  const Impl& m = *impl_;
+  const auto dim = m.mean.size(0);
+  if (normalised.size() % static_cast<std::size_t>(dim) != 0)
+    fail("", "denormalise", "not a whole number of " + std::to_string(dim) + "-d frames");
+  torch::NoGradGuard no_grad;
+  const torch::Tensor v = torch::from_blob(const_cast<float*>(normalised.data()),
+                                           {static_cast<std::int64_t>(normalised.size()) / dim, dim}, torch::kFloat32);
+  const torch::Tensor f = (v * m.std + m.mean).contiguous();
+  return {f.data_ptr<float>(), f.data_ptr<float>() + f.numel()};
+}
+
+std::vector<ItemResult> Pipeline::generate(const std::vector<TextInput>& texts, const std::vector<Item>& items,
+                                           const GenerateOptions& options) {
+  return impl_->generate(texts, items, options);
+}
+
+std::vector<ItemResult> Pipeline::Impl::generate(const std::vector<TextInput>& texts, const std::vector<Item>& items,
+                                                 const GenerateOptions& o) {
+  const bundle::BundleInfo& info = bundle.info;
+  const int unit = info.unit_length;
+  const int max_codes = kMaxFrames / unit;
+  if (o.batch < 1) fail("", "generation batch", "must be at least 1");
+  if (o.crossfade_frames < 0 || o.crossfade_frames % unit != 0 || o.crossfade_frames > kMaxFrames / 2)
+    fail("", "cross-fade", std::to_string(o.crossfade_frames) + " frames: give a multiple of " +
+                               std::to_string(unit) + " up to " + std::to_string(kMaxFrames / 2));
+  const int extra_codes = o.boundary == Boundary::kRestart ? o.crossfade_frames / unit : 0;
+  for (std::size_t t = 0; t < texts.size(); ++t) check_text(texts[t], texts[t].text.empty() ? "text " + std::to_string(t) : texts[t].text);
+
+  // Every problem before any work: segments, text indices, given lengths, the estimator.
+  struct SegmentPlan {
+    int codes = 0;         // the segment's own codes
+    int run = 0;           // codes generated (+ the cross-fade's lead-in for a restarted later segment)
+    bool sampled = false;
+    int draws = 0;
+  };
+  std::vector<std::vector<SegmentPlan>> plan(items.size());
+  std::size_t rounds = 0;
+  for (std::size_t i = 0; i < items.size(); ++i) {
+    const Item& item = items[i];
+    if (item.segments.empty()) fail("", "generate", "item " + std::to_string(i) + " has no segment");
+    if (item.segments.size() > static_cast<std::size_t>(kMaxSegments))
+      fail(item.segments.front().source, "", std::to_string(item.segments.size()) + " segments: at most " +
+                                                 std::to_string(kMaxSegments));
+    rounds = std::max(rounds, item.segments.size());
+    plan[i].resize(item.segments.size());
+    for (std::size_t j = 0; j < item.segments.size(); ++j) {
+      const Segment& s = item.segments[j];
+      if (s.text < 0 || static_cast<std::size_t>(s.text) >= texts.size())
+        fail(s.source, "", "names text " + std::to_string(s.text) + " of " + std::to_string(texts.size()));
+      if (s.length) {
+        plan[i][j].codes = resolve_length_frames(*s.length, info.fps, unit, s.source) / unit;
+      } else if (!info.has(bundle::Component::LengthEstimator)) {
+        fail(bundle.dir.string(), "components",
+             "the bundle has no length estimator; give the length (--length 64 or --length 3.2s)");
+      }
+    }
+  }
+
+  use_threads();
+  torch::NoGradGuard no_grad;
+  std::vector<at::Generator> gens;
+  gens.reserve(items.size());
+  for (const Item& item : items) gens.push_back(at::make_generator<at::CPUGeneratorImpl>(sample_seed(item.seed, item.sample)));
+
+  std::map<int, torch::Tensor> probs;  // per text: the length estimator's softmax, float64
+  auto probabilities_of = [&](int text) -> const torch::Tensor& {
+    auto it = probs.find(text);
+    if (it == probs.end()) it = probs.emplace(text, torch::tensor(probabilities(texts[static_cast<std::size_t>(text)]), torch::kFloat64)).first;
+    return it->second;
+  };
+
+  nets::T2MGenerator gnet = nets->generator;
+  const std::int64_t lat = info.network.dim_movement_latent, dz = info.network.dim_z;
+  const auto dim_word = info.network.dim_word;
+  // Per item: each segment's generated codes (run x latent), attention, and the state it ends in.
+  struct ItemState {
+    std::vector<torch::Tensor> codes;      // per segment: (run, latent)
+    std::vector<std::vector<float>> attention;
+    nets::GenerationState end;             // rows (1, ·)
+    int steps_done = 0;                    // noise steps drawn so far
+  };
+  std::vector<ItemState> state(items.size());
+
+  for (std::size_t j = 0; j < rounds; ++j) {
+    std::vector<std::size_t> active;
+    for (std::size_t i = 0; i < items.size(); ++i) {
+      if (items[i].segments.size() <= j) continue;
+      active.push_back(i);
+      SegmentPlan& p = plan[i][j];
+      if (!items[i].segments[j].length) {
+        // The official rule: redrawn at most twice while below min_sample_codes; class 0 (which the
+        // third draw may keep) would be an empty motion, so one code is the least made.
+        p.sampled = true;
+        int cls = 0;
+        for (int draw = 0; draw <= kMaxRedraws; ++draw) {
+          cls = static_cast<int>(
+              torch::multinomial(probabilities_of(items[i].segments[j].text), 1, false, gens[i]).item<std::int64_t>());
+          p.draws = draw + 1;
+          if (cls >= info.min_sample_codes) break;
+        }
+        p.codes = std::clamp(cls, 1, max_codes);
+      }
+      p.run = p.codes + (j > 0 ? extra_codes : 0);
+      if (p.run > max_codes)
+        fail(items[i].segments[j].source, "", "with the cross-fade's " + std::to_string(o.crossfade_frames) +
+                                                  " frames the segment is longer than " + std::to_string(kMaxFrames) +
+                                                  " frames");
+    }
+    // Longest first, cut into calls of at most o.batch samples (results do not depend on the cut).
+    std::stable_sort(active.begin(), active.end(), [&](std::size_t a, std::size_t b) { return plan[a][j].run > plan[b][j].run; });
+    const bool carry = j > 0 && o.boundary == Boundary::kCarryOver;
+    for (std::size_t a = 0; a < active.size(); a += static_cast<std::size_t>(o.batch)) {
+      const std::vector<std::size_t> rows(active.begin() + static_cast<std::ptrdiff_t>(a),
+                                          active.begin() + static_cast<std::ptrdiff_t>(
+                                                               std::min(active.size(), a + static_cast<std::size_t>(o.batch))));
+      const auto n = static_cast<std::int64_t>(rows.size());
+      // The call's texts: each distinct one once.
+      std::vector<int> used;
+      nets::Conditions c;
+      for (std::size_t r : rows) {
+        const int t = items[r].segments[j].text;
+        auto at = std::find(used.begin(), used.end(), t);
+        if (at == used.end()) at = used.insert(used.end(), t);
+        c.text_of.push_back(at - used.begin());
+        c.codes.push_back(plan[r][j].run);
+      }
+      c.word_embs = torch::empty({static_cast<std::int64_t>(used.size()), kRows, dim_word}, torch::kFloat32);
+      c.pos_ohot = torch::empty({static_cast<std::int64_t>(used.size()), kRows, kPos}, torch::kFloat32);
+      c.cap_lens = torch::empty({static_cast<std::int64_t>(used.size())}, torch::kInt64);
+      for (std::size_t u = 0; u < used.size(); ++u) {
+        const TextInput& in = texts[static_cast<std::size_t>(used[u])];
+        std::copy(in.word_emb.begin(), in.word_emb.end(), c.word_embs[static_cast<std::int64_t>(u)].data_ptr<float>());
+        std::copy(in.pos_ohot.begin(), in.pos_ohot.end(), c.pos_ohot[static_cast<std::int64_t>(u)].data_ptr<float>());
+        c.cap_lens[static_cast<std::int64_t>(u)] = in.cap_len;
+      }
+      nets::GenerationState start;
+      if (carry) {
+        const std::size_t layers = state[rows.front()].end.h_pri.size();
+        for (std::size_t l = 0; l < layers; ++l) {
+          std::vector<torch::Tensor> p, d;
+          for (std::size_t r : rows) {
+            p.push_back(state[r].end.h_pri[l]);
+            d.push_back(state[r].end.h_dec[l]);
+          }
+          start.h_pri.push_back(torch::cat(p, 0));
+          start.h_dec.push_back(torch::cat(d, 0));
+        }
+        std::vector<torch::Tensor> codes;
+        for (std::size_t r : rows) codes.push_back(state[r].end.mov_in);
+        start.mov_in = torch::cat(codes, 0);
+        c.start = &start;
+      }
+      // Each item's noise from its own generator, only for its own steps: what it draws next (a
+      // later segment's length and noise) then never depends on the call's longest member.
+      torch::Tensor eps = torch::zeros({n, dz}, torch::kFloat32);
+      auto noise = [&](std::int64_t step, torch::IntArrayRef) {
+        for (std::int64_t k = 0; k < n; ++k) {
+          const std::size_t r = rows[static_cast<std::size_t>(k)];
+          if (step >= plan[r][j].run) {
+            eps[k].zero_();
+            continue;
+          }
+          const int global = state[r].steps_done + static_cast<int>(step);
+          if (o.noise)
+            o.noise(static_cast<int>(r), global, eps[k].data_ptr<float>(), static_cast<int>(dz));
+          else
+            eps[k].copy_(torch::randn({dz}, gens[r], torch::kFloat32));
+        }
+        return eps;
+      };
+      const nets::Generation g = gnet->generate(c, noise);
+      for (std::int64_t k = 0; k < n; ++k) {
+        const std::size_t r = rows[static_cast<std::size_t>(k)];
+        const SegmentPlan& p = plan[r][j];
+        ItemState& st = state[r];
+        st.codes.push_back(g.codes[k].narrow(0, 0, p.run).clone());
+        st.steps_done += p.run;
+        st.end.h_pri.clear();
+        st.end.h_dec.clear();
+        for (const auto& h : g.end.h_pri) st.end.h_pri.push_back(h.narrow(0, k, 1).clone());
+        for (const auto& h : g.end.h_dec) st.end.h_dec.push_back(h.narrow(0, k, 1).clone());
+        st.end.mov_in = g.end.mov_in.narrow(0, k, 1).clone();
+        if (o.attention) {
+          const int cap = texts[static_cast<std::size_t>(items[r].segments[j].text)].cap_len;
+          const int lead = p.run - p.codes;  // a cross-fade's lead-in steps are not the segment's own
+          const torch::Tensor att =
+              g.att_weights[k].index({Slice(0, cap), Slice(lead, p.run)}).t().contiguous();
+          st.attention.emplace_back(att.data_ptr<float>(), att.data_ptr<float>() + att.numel());
+        } else {
+          st.attention.emplace_back();
+        }
+      }
+    }
+  }
+
+  // Decoding, each sample alone on one thread (decode_each). Carried over: segment j's frames come
+  // from the codes of segments 0..j, none after (so appending a segment never changes the earlier
+  // ones); restarted: each segment's own codes.
+  const int dim = info.feature_dim;
+  std::vector<ItemResult> out(items.size());
+  for (std::size_t a = 0; a < items.size(); a += static_cast<std::size_t>(o.batch)) {
+    const std::size_t b = std::min(items.size(), a + static_cast<std::size_t>(o.batch));
+    struct Row {
+      std::size_t item, segment;
+      torch::Tensor codes;  // (T, latent)
+    };
+    std::vector<Row> decode_rows;
+    for (std::size_t i = a; i < b; ++i) {
+      const ItemState& st = state[i];
+      for (std::size_t j = 0; j < st.codes.size(); ++j) {
+        if (o.boundary == Boundary::kCarryOver) {
+          std::vector<torch::Tensor> prefix(st.codes.begin(), st.codes.begin() + static_cast<std::ptrdiff_t>(j + 1));
+          decode_rows.push_back({i, j, prefix.size() == 1 ? prefix[0] : torch::cat(prefix, 0)});
+        } else {
+          decode_rows.push_back({i, j, st.codes[j]});
+        }
+      }
+    }
+    std::int64_t longest = 0;
+    for (const Row& r : decode_rows) longest = std::max(longest, r.codes.size(0));
+    torch::Tensor codes = torch::zeros({static_cast<std::int64_t>(decode_rows.size()), longest, lat}, torch::kFloat32);
+    std::vector<std::int64_t> lengths;
+    for (std::size_t r = 0; r < decode_rows.size(); ++r) {
+      codes[static_cast<std::int64_t>(r)].narrow(0, 0, decode_rows[r].codes.size(0)).copy_(decode_rows[r].codes);
+      lengths.push_back(decode_rows[r].codes.size(0));
+    }
+    const std::vector<torch::Tensor> decoded = gnet->decode_each(codes, lengths);
+
+    for (std::size_t i = a; i < b; ++i) {
+      ItemResult& res = out[i];
+      int total = 0;
+      for (const SegmentPlan& p : plan[i]) total += p.codes * unit;
+      res.frames = total;
+      std::vector<float> normalised(static_cast<std::size_t>(total) * dim);
+      int at = 0;
+      for (std::size_t r = 0; r < decode_rows.size(); ++r) {
+        if (decode_rows[r].item != i) continue;
+        const std::size_t j = decode_rows[r].segment;
+        const SegmentPlan& p = plan[i][j];
+        const torch::Tensor& d = decoded[r];  // (frames, dim), contiguous
+        const float* src = d.data_ptr<float>();
+        const int own = p.codes * unit;
+        // Carried over: the prefix decoding's last `own` frames; restarted: the segment's frames
+        // after its cross-fade lead-in, whose frames are blended into the previous segment's end.
+        const int first = static_cast<int>(d.size(0)) - own;
+        std::copy(src + static_cast<std::size_t>(first) * dim, src + static_cast<std::size_t>(first + own) * dim,
+                  normalised.begin() + static_cast<std::ptrdiff_t>(at) * dim);
+        const int fade = std::min({first, at, own});
+        for (int f = 0; f < fade && o.boundary == Boundary::kRestart; ++f) {
+          const float w = (static_cast<float>(f) + 0.5f) / static_cast<float>(fade);
+          float* dst = normalised.data() + static_cast<std::size_t>(at - fade + f) * dim;
+          const float* lead = src + static_cast<std::size_t>(first - fade + f) * dim;
+          for (int c = 0; c < dim; ++c) dst[c] = (1.0f - w) * dst[c] + w * lead[c];
+        }
+        SegmentResult s;
+        s.text = items[i].segments[j].text;
+        s.start_frame = at;
+        s.codes = p.codes;
+        s.frames = own;
+        s.length_sampled = p.sampled;
+        s.length_draws = p.draws;
+        s.attention = std::move(state[i].attention[j]);
+        res.segments.push_back(std::move(s));
+        at += own;
+      }
+      if (o.features || o.joints) {
+        const std::vector<float> f = [&] {
+          const torch::Tensor v = torch::from_blob(normalised.data(), {total, dim}, torch::kFloat32);
+          const torch::Tensor x = (v * std + mean).contiguous();
+          return std::vector<float>(x.data_ptr<float>(), x.data_ptr<float>() + x.numel());
+        }();
+        res.features = FeatureMotion(total, dim, static_cast<float>(info.fps));
+        res.features.values = f;
+        if (o.joints) {
+          RecoverFromRicJob job;
+          job.features = &res.features;
+          job.skeleton = skeleton;
+          job.source = "sample " + std::to_string(items[i].sample);
+          res.joints = job.run();
+          res.joints.fps = static_cast<float>(info.fps);
+        }
+        if (!o.features) res.features = FeatureMotion();
+      }
+      if (o.normalised) res.normalised = std::move(normalised);
+    }
+  }
+  return out;
+}
+
+}  // namespace t2m::generation

@@ -1,0 +1,63 @@
+// A timeline of prompts (docs/timeline.md): segments in a row, each a text and a length (given in
+// frames or seconds, or drawn from that text's length distribution), generated as one motion through
+// the one generation pipeline (model/generation.h). At a boundary the text condition (the words'
+// encodings, attention keys and values) switches while the prior's and the generator's GRU states
+// and the last snippet code carry over; tta counts down within each segment. Sample k of a seed: its
+// segment j depends on segments 0..j only.
+//
+// Timeline files (`t2m sample|render --timeline FILE`): one segment a line, `text#3.2s`,
+// `text#64` or `text#NA`, the prompt-file grammar (model/text/prompt_file.h).
+// Torch-free header.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "model/generation.h"
+
+namespace t2m::timeline {
+
+inline constexpr int kMaxSamples = 64;
+
+struct SegmentSpec {
+  std::string text;
+  std::optional<generation::LengthSpec> length;  // unset: drawn
+  std::string where;  // "FILE: line N" (or a label), for messages about this segment
+};
+
+// The segments of a timeline file; t2m::Error naming the file and the line for anything it cannot use.
+std::vector<SegmentSpec> read_timeline(const std::filesystem::path& path);
+
+struct TimelineRequest {
+  std::vector<SegmentSpec> segments;
+  int num_samples = 1;
+  std::uint64_t seed = 0;
+  generation::Boundary boundary = generation::Boundary::kCarryOver;
+  int crossfade_frames = 0;  // kRestart only (generation::GenerateOptions)
+};
+
+struct TimelineSample {
+  int index = 0;  // k
+  int frames = 0;
+  std::vector<generation::SegmentResult> segments;  // start frame, length, attention of each
+  FeatureMotion features;
+  JointMotion joints;
+};
+
+struct TimelineResult {
+  std::vector<generation::TextInput> texts;  // per segment
+  // Per segment: its text's length distribution when its length is drawn.
+  std::vector<std::optional<generation::LengthDistribution>> lengths;
+  std::vector<TimelineSample> samples;
+  int threads = 0;
+  generation::Precision precision = generation::Precision::kFp32;
+};
+
+// Throws t2m::Error naming the segment's `where` for an empty text, a text without known words, a
+// length outside 4..196 frames; and for no segment or a sample count outside 1..64.
+TimelineResult generate(generation::Pipeline& pipeline, const TimelineRequest& request);
+
+}  // namespace t2m::timeline
