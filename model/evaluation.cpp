@@ -432,6 +432,7 @@ EvalResult Evaluator::run(const std::vector<NamedSource>& sources, const std::st
           q.real_motion = batch.motion.data() + static_cast<std::size_t>(row) * batch.frames * batch.dim;
           q.dim = m.dim;
           q.caption = batch.captions[static_cast<std::size_t>(row)];
+          q.tokens = batch.tokens[static_cast<std::size_t>(row)];
           q.key = batch.keys[static_cast<std::size_t>(row)];
           const std::uint64_t item_seed = m.stream(rep, kMotionStream, static_cast<std::uint64_t>(slot));
           if (full) regular[static_cast<std::size_t>(slot - w0 * bs)] = i64(requests.size());
@@ -451,6 +452,7 @@ EvalResult Evaluator::run(const std::vector<NamedSource>& sources, const std::st
                          {"slot", q.slot},
                          {"key", q.key},
                          {"caption", q.caption},
+                         {"tokens", q.tokens},
                          {"seed", q.seed},
                          {"sample", q.repeat},
                          {"real_frames", q.real_frames},

@@ -78,6 +78,7 @@ struct MotionRequest {
   int repeat = 0;            // 0: the item's regular motion; 1..: its MultiModality repeats
   std::uint64_t seed = 0;    // the item's seed: the motion is sample `repeat` of it
   std::string caption;       // the caption's text (for the record)
+  std::vector<std::string> tokens;  // its tokens (the dataset's)
   std::string key;           // the test item's key
   int cap_len = 0;           // valid text rows (sos and eos included)
   int text_length = 0;       // rows of word_emb / pos_ohot (22)

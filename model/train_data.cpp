@@ -284,6 +284,7 @@ Batch text_batch(const DataSplit& split, const std::vector<int>& chosen, CropKin
     b.pos_ohot.insert(b.pos_ohot.end(), s.text.pos_ohot.begin(), s.text.pos_ohot.end());
     b.cap_lens.push_back(static_cast<std::int64_t>(s.text.cap_len));
     b.captions.push_back(s.caption->text);
+    b.tokens.push_back(s.caption->tokens);
     b.keys.push_back(split.items[s.item].key);
     b.m_lens.push_back(s.crop.m_len);
     if (b.frames == 0) continue;

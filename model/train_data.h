@@ -153,6 +153,7 @@ struct Batch {
   std::vector<float> pos_ohot;   // size x text_length x 15
   std::vector<std::int64_t> cap_lens;
   std::vector<std::string> captions, keys;  // per row: the caption's text and its item's key
+  std::vector<std::vector<std::string>> tokens;  // per row: the caption's tokens
   // Motion (absent for the length estimator), in the same sample order as the text.
   int frames = 0;
   int dim = 0;

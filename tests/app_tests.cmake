@@ -6,3 +6,7 @@ if(TARGET t2m_generation)
   t2m_add_test(generation_worker_test SOURCES generation_worker_test.cpp LIBS t2m_generation)
   t2m_add_test(sample_export_test SOURCES sample_export_test.cpp LIBS t2m_generation)
 endif()
+# The one generation pipeline against Sampler, the worker and t2m eval's generator (model/generation.h).
+if(TARGET t2m_generation AND TARGET t2m_evaluation)
+  t2m_add_test(generation_test SOURCES generation_test.cpp LIBS t2m_generation t2m_evaluation model)
+endif()

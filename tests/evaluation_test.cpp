@@ -14,7 +14,10 @@
 #include <iterator>
 #include <random>
 
+#include <nlohmann/json.hpp>
+
 #include "bundle_fixture.h"
+#include "model/sampler.h"
 #include "model/text/word_vectorizer.h"
 #include "model/text/word_vectors.h"
 #include "model/train_data.h"
@@ -389,6 +392,64 @@ TEST_F(EvaluationTest, GeneratorSourceIndependentOfBatching) {
     // Different seeds give different motions.
     EXPECT_NE(a[0].features, a[2].features);
   }
+}
+
+// Every motion eval measures is `t2m sample`'s for the caption and seed it logs: a source that keeps
+// the generator's motions, and the sampler asked for each logged (caption tokens, seed, sample).
+class KeepingSource : public eval::MotionSource {
+ public:
+  explicit KeepingSource(eval::MotionSource& inner) : inner_(inner) {}
+  std::vector<eval::Motion> make(const std::vector<eval::MotionRequest>& requests) override {
+    std::vector<eval::Motion> out = inner_.make(requests);
+    for (std::size_t i = 0; i < requests.size(); ++i) kept.push_back({requests[i], out[i]});
+    return out;
+  }
+  std::vector<std::pair<eval::MotionRequest, eval::Motion>> kept;
+
+ private:
+  eval::MotionSource& inner_;
+};
+
+TEST_F(EvaluationTest, GeneratedMotionsAreTheSamplersForTheLoggedSeeds) {
+  EvalSettings s = small_settings();
+  s.replications = 1;
+  s.motions_log = tmp_->path / "motions.json";
+  Evaluator ev(*bundle_, data_->dir, s);
+  eval::GeneratorSource g(*bundle_, eval::GeneratorOptions{});
+  KeepingSource keep(g);
+  ev.run({{"Generated", &keep}}, "tiny");
+  std::ifstream in(s.motions_log);
+  const nlohmann::json log = nlohmann::json::parse(in);
+  EXPECT_EQ(log["seed"].get<std::uint64_t>(), s.seed);
+  ASSERT_EQ(log["motions"].size(), keep.kept.size());
+  sampler::SamplerOptions so;
+  so.threads = 1;
+  sampler::Sampler sampler(*bundle_, so);
+  int regular = 0, repeats = 0;  // three of each
+  for (std::size_t i = 0; i < keep.kept.size() && (regular < 3 || repeats < 3); ++i) {
+    const nlohmann::json& e = log["motions"][i];
+    const auto& [q, motion] = keep.kept[i];
+    if ((q.repeat == 0 ? regular : repeats) >= 3) continue;
+    EXPECT_EQ(e["caption"].get<std::string>(), q.caption);
+    EXPECT_EQ(e["seed"].get<std::uint64_t>(), q.seed);
+    EXPECT_EQ(e["sample"].get<int>(), q.repeat);
+    EXPECT_EQ(e["frames"][0].get<int>(), motion.frames);
+    // The documented seed rule.
+    EXPECT_EQ(q.seed, train::mix_seed(s.seed, 0, 6, static_cast<std::uint64_t>(q.slot)));
+    sampler::SampleRequest r;
+    r.text = e["caption"].get<std::string>();
+    r.tokens = e["tokens"].get<std::vector<std::string>>();
+    r.seed = e["seed"].get<std::uint64_t>();
+    r.num_samples = e["sample"].get<int>() + 1;
+    const sampler::SampleResult made = sampler.sample(r);
+    const sampler::Sample& smp = made.samples.back();
+    ASSERT_EQ(smp.frames, motion.frames) << i;
+    // Bit for bit in the features `t2m sample` writes: the eval's normalised motion de-normalised.
+    EXPECT_TRUE(sampler.pipeline().denormalise(motion.features) == smp.features.values) << "logged motion " << i;
+    ++(q.repeat == 0 ? regular : repeats);
+  }
+  EXPECT_EQ(regular, 3);
+  EXPECT_EQ(repeats, 3);
 }
 
 TEST_F(EvaluationTest, RealSourceReturnsTheCrops) {

@@ -412,6 +412,137 @@ TEST_F(OfficialModules, DecodeEachIsEachSampleAloneOnAnyThreadCount) {
   EXPECT_THROW(gen.decode_each(torch::Tensor(), {}), t2m::Error);
 }
 
+// ---- generate(Conditions): several texts in one call, start states, end snapshots ------------------
+
+// The fixture's texts as the rows of one Conditions (each is encoded alone by generate()).
+Conditions conditions_of(const std::function<torch::Tensor(const std::string&)>& c, std::vector<std::int64_t> text_of,
+                         std::vector<std::int64_t> codes) {
+  Conditions k;
+  k.word_embs = c("text.word_embs");
+  k.pos_ohot = c("text.pos_ohot");
+  k.cap_lens = c("text.cap_lens");
+  k.text_of = std::move(text_of);
+  k.codes = std::move(codes);
+  return k;
+}
+
+TEST_F(OfficialModules, ConditionsRejectInconsistentInputs) {
+  auto& gen = *nets_->generator;
+  const auto cc = [&](const std::string& n) { return c(n); };
+  const NoiseFn zero = [](std::int64_t, torch::IntArrayRef shape) { return torch::zeros(shape); };
+  EXPECT_NE(error_of([&] { gen.generate(conditions_of(cc, {}, {}), zero); }).find("one text and one code count"),
+            std::string::npos);
+  EXPECT_NE(error_of([&] { gen.generate(conditions_of(cc, {0, 1}, {3}), zero); }).find("one text and one code count"),
+            std::string::npos);
+  EXPECT_NE(error_of([&] { gen.generate(conditions_of(cc, {0}, {0}), zero); }).find("sample 0 has no code"),
+            std::string::npos);
+  EXPECT_NE(error_of([&] { gen.generate(conditions_of(cc, {0, 3}, {2, 2}), zero); }).find("sample 1 names no text"),
+            std::string::npos);
+  Conditions no_text = conditions_of(cc, {0}, {2});
+  no_text.pos_ohot = torch::Tensor();
+  EXPECT_NE(error_of([&] { gen.generate(no_text, zero); }).find("one row per text"), std::string::npos);
+  const Generation g = gen.generate(conditions_of(cc, {0, 1}, {2, 3}), zero);
+  GenerationState bad = g.end;
+  bad.mov_in = bad.mov_in.narrow(0, 0, 1);
+  Conditions k = conditions_of(cc, {0, 1}, {2, 2});
+  k.start = &bad;
+  EXPECT_NE(error_of([&] { gen.generate(k, zero); }).find("start state's code"), std::string::npos);
+  bad = g.end;
+  bad.h_pri.clear();
+  EXPECT_NE(error_of([&] { gen.generate(k, zero); }).find("one hidden state per GRU layer"), std::string::npos);
+}
+
+TEST_F(OfficialModules, ConditionsOfOneTextEqualTheOfficialCallOfThatText) {
+  torch::NoGradGuard no_grad;
+  auto& gen = *nets_->generator;
+  const auto eps = c("generate.eps");
+  for (std::int64_t b = 0; b < 3; ++b) {
+    const auto one = [&](const std::string& n) { return c(n).narrow(0, b, 1); };
+    const std::int64_t codes = c("generate.m_lens")[b].item<std::int64_t>() / 4;
+    const Generation official = gen.generate(one("text.word_embs"), one("text.pos_ohot"), one("text.cap_lens"),
+                                             one("generate.m_lens"), given_noise(eps.narrow(1, b, 1).contiguous()));
+    const Generation mine = gen.generate(conditions_of(one, {0}, {codes}), given_noise(eps.narrow(1, b, 1).contiguous()));
+    EXPECT_TRUE(mine.codes.equal(official.codes)) << b;
+    EXPECT_TRUE(mine.att_weights.equal(official.att_weights)) << b;
+    EXPECT_TRUE(mine.mus_pri.equal(official.mus_pri)) << b;
+    // The end state is the state after the last step: the last code, and states that make it.
+    EXPECT_TRUE(mine.end.mov_in.equal(mine.codes.select(1, codes - 1))) << b;
+  }
+}
+
+TEST_F(OfficialModules, SeveralTextsInOneCallEqualEachTextAlone) {
+  torch::NoGradGuard no_grad;
+  auto& gen = *nets_->generator;
+  const auto cc = [&](const std::string& n) { return c(n); };
+  const std::vector<std::int64_t> text_of{2, 0, 1, 0, 2}, codes{3, 6, 4, 5, 1};
+  at::Generator rng = at::make_generator<at::CPUGeneratorImpl>(5);
+  const torch::Tensor eps = torch::randn({6, 5, gen.config.dim_z}, rng);
+  const Generation all = gen.generate(conditions_of(cc, text_of, codes), given_noise(eps));
+  for (std::size_t s = 0; s < text_of.size(); ++s) {
+    const auto i = static_cast<std::int64_t>(s);
+    const Generation alone = gen.generate(conditions_of(cc, {text_of[s]}, {codes[s]}),
+                                          given_noise(eps.narrow(0, 0, codes[s]).narrow(1, i, 1).contiguous()));
+    EXPECT_TRUE(alone.codes[0].equal(all.codes[i].narrow(0, 0, codes[s]))) << s;
+    const std::int64_t words = c("text.cap_lens")[text_of[s]].item<std::int64_t>();
+    EXPECT_TRUE(alone.att_weights[0].narrow(0, 0, words).equal(all.att_weights[i].narrow(0, 0, words).narrow(1, 0, codes[s])))
+        << s;
+    // Each sample attends over its own words only: the rows past them stay zero.
+    if (words < all.att_weights.size(1))
+      EXPECT_EQ(all.att_weights[i].narrow(0, words, all.att_weights.size(1) - words).abs().sum().item<double>(), 0.0);
+    for (std::size_t l = 0; l < alone.end.h_dec.size(); ++l) {
+      EXPECT_TRUE(alone.end.h_dec[l][0].equal(all.end.h_dec[l][i])) << s;
+      EXPECT_TRUE(alone.end.h_pri[l][0].equal(all.end.h_pri[l][i])) << s;
+    }
+    EXPECT_TRUE(alone.end.mov_in[0].equal(all.end.mov_in[i])) << s;
+  }
+}
+
+// A two-segment timeline (text 1 for 3 codes, then text 2 for 4) continued through the start state,
+// against the same loop written with the official modules: the states and the last code carry over,
+// the words switch, tta counts down within each segment.
+TEST_F(OfficialModules, StartStateContinuesLikeTheModules) {
+  torch::NoGradGuard no_grad;
+  auto& gen = *nets_->generator;
+  const auto cc = [&](const std::string& n) { return c(n); };
+  at::Generator rng = at::make_generator<at::CPUGeneratorImpl>(9);
+  const torch::Tensor eps = torch::randn({7, 1, gen.config.dim_z}, rng);
+  const Generation first = gen.generate(conditions_of(cc, {1}, {3}), given_noise(eps.narrow(0, 0, 3).contiguous()));
+  Conditions second = conditions_of(cc, {2}, {4});
+  second.start = &first.end;
+  const Generation next = gen.generate(second, given_noise(eps.narrow(0, 3, 4).contiguous()));
+
+  auto text = [&](std::int64_t t) {
+    const auto len = c("text.cap_lens").narrow(0, t, 1);
+    return gen.text_enc(c("text.word_embs").narrow(0, t, 1), c("text.pos_ohot").narrow(0, t, 1), len);
+  };
+  auto [hids1, sentence1] = text(1);
+  auto [hids2, sentence2] = text(2);
+  std::vector<torch::Tensor> h_pri = gen.seq_pri->get_init_hidden(sentence1), h_dec = gen.seq_dec->get_init_hidden(sentence1);
+  torch::Tensor mov_in = gen.initial_code(1);
+  std::vector<torch::Tensor> codes;
+  for (int i = 0; i < 7; ++i) {
+    const torch::Tensor& hids = i < 3 ? hids1 : hids2;
+    const std::int64_t tta = i < 3 ? 3 - i : 7 - i;
+    const auto [keys, values] = gen.att_layer->project_keys(hids);
+    auto [att, w] = gen.att_layer->attend(h_dec.back(), keys, values);
+    PriorStep pri = gen.seq_pri(torch::cat({mov_in, att}, -1), h_pri, torch::tensor({tta}), eps[i]);
+    h_pri = pri.hidden;
+    auto [code, hd] = gen.seq_dec(torch::cat({mov_in, att, pri.z}, -1), h_dec, torch::tensor({tta}));
+    h_dec = hd;
+    codes.push_back(code);
+    mov_in = code;
+    if (i == 2) {
+      expect_close(first.end.h_pri[0], h_pri[0], "end state of the first segment (prior)");
+      expect_close(first.end.h_dec.back(), h_dec.back(), "end state of the first segment (generator)");
+    }
+  }
+  expect_close(first.codes[0], torch::cat(std::vector<torch::Tensor>(codes.begin(), codes.begin() + 3), 0),
+               "first segment's codes");
+  expect_close(next.codes[0], torch::cat(std::vector<torch::Tensor>(codes.begin() + 3, codes.end()), 0),
+               "second segment's codes");
+  EXPECT_TRUE(next.mov_in0.equal(first.end.mov_in));
+}
+
 TEST_F(OfficialModules, StateRoundTripThroughSafetensorsF32AndF16) {
   const fs::path dir = fs::temp_directory_path() / ("t2m_nets_test_" + std::to_string(::getpid()));
   fs::create_directories(dir);

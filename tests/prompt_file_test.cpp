@@ -167,3 +167,51 @@ TEST_F(PromptFile, LongFileKeepsEveryLineNumber) {
 }
 
 }  // namespace
+
+// Timelines (`t2m sample|render --timeline`): the same grammar, their own messages, segments in order.
+namespace timeline_files {
+
+using t2m::text::read_timeline_file;
+
+class TimelineFile : public PromptFile {};
+
+TEST_F(TimelineFile, InvalidTimelinesNameTheFileAndLine) {
+  const fs::path missing = dir_ / "missing.txt";
+  expect_error_with([&] { read_timeline_file(missing); }, {missing.string(), "cannot open the timeline file"});
+  struct Case {
+    const char* name;
+    std::string bytes;
+    std::string where;
+    std::string problem;
+  };
+  const std::vector<Case> cases = {
+      {"empty", "", "", "the timeline has no segment"},
+      {"blank", " \n\t\n", "", "the timeline has no segment"},
+      {"empty_text", "a person walks#3s\n#2s\n", ": line 2", "the segment has no text"},
+      {"bad_length", "walk#3s\nwave#three\n", ": line 2", "\"three\" is not a length"},
+      {"fractional_frames", "walk#40.5\n", ": line 1", "a length in frames must be a whole number"},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.name);
+    const fs::path p = file(std::string(c.name) + ".txt", c.bytes);
+    expect_error_with([&] { read_timeline_file(p); }, {p.string() + c.where + ": " + c.problem});
+  }
+}
+
+TEST_F(TimelineFile, SegmentsInOrderWithTheirLengths) {
+  const fs::path p = file("tl.txt", "a person walks forward#3.2s\r\n\nturns left#64\nwaves with the right hand#NA\nruns\n");
+  const auto s = read_timeline_file(p);
+  ASSERT_EQ(s.size(), 4u);
+  EXPECT_EQ(s[0].text, "a person walks forward");
+  ASSERT_TRUE(s[0].length);
+  EXPECT_TRUE(s[0].length->seconds);
+  EXPECT_DOUBLE_EQ(s[0].length->value, 3.2);
+  EXPECT_EQ(s[1].where, p.string() + ": line 3");
+  EXPECT_FALSE(s[1].length->seconds);
+  EXPECT_DOUBLE_EQ(s[1].length->value, 64);
+  EXPECT_FALSE(s[2].length);
+  EXPECT_FALSE(s[3].length);
+  EXPECT_EQ(s[3].text, "runs");
+}
+
+}  // namespace timeline_files

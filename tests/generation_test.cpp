@@ -1,0 +1,335 @@
+// model/generation.h, the one generation pipeline, on the fixture bundle (seeded official networks at
+// small sizes): bad items first, then that an item's motion is a function of its own inputs only
+// (other items, texts, timelines, batch cuts, order, thread count: bit for bit in fp32, fp16, int8),
+// that Sampler::sample, the viewer's worker and `t2m eval`'s generator source make the same motions
+// for a seed bit for bit, and the timeline's promises (segment j does not depend on later segments,
+// boundaries, the noise seam over segments, the naive baseline and its cross-fade).
+#include "model/generation.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <chrono>
+#include <thread>
+
+#include "app/generation_worker.h"
+#include "bundle_fixture.h"
+#include "expect_error.h"
+#include "model/evaluation.h"
+#include "model/sampler.h"
+#include "model/text/word_vectorizer.h"
+#include "model/timeline.h"
+#include "skeleton/error.h"
+
+namespace t2m {
+namespace {
+
+namespace fs = std::filesystem;
+using generation::Boundary;
+using generation::GenerateOptions;
+using generation::Item;
+using generation::ItemResult;
+using generation::LengthSpec;
+using generation::Pipeline;
+using generation::Precision;
+using generation::Segment;
+using generation::TextInput;
+using test::expect_error_with;
+
+const char* kText = "a person walks forward and turns left";
+const std::vector<std::string> kTokensA = {"a/DET", "person/NOUN", "walk/VERB", "forward/ADV", "and/CCONJ",
+                                           "turn/VERB", "left/ADV"};
+const std::vector<std::string> kTokensB = {"a/DET", "man/NOUN", "kick/VERB"};
+const std::vector<std::string> kTokensC = {"the/DET", "person/NOUN", "wave/VERB", "his/PRON", "hand/NOUN"};
+
+bool wordnet() { return fs::exists("/usr/share/wordnet"); }
+
+Segment seg(int text, std::optional<LengthSpec> length = std::nullopt, std::string source = "--length") {
+  return Segment{text, length, std::move(source)};
+}
+
+class GenerationTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    T2M_REQUIRE_FIXTURE_BUNDLE();
+    auto fb = test::make_fixture_contents();
+    dir_ = tmp_.path / "b";
+    bundle::write_bundle(dir_, fb->contents);
+    p_ = make(1, Precision::kAuto);
+    texts_ = {p_->encode_tokens("a person walks forward and turns left", kTokensA),
+              p_->encode_tokens("a man kicks", kTokensB), p_->encode_tokens("the person waves his hand", kTokensC)};
+  }
+  std::unique_ptr<Pipeline> make(int threads, Precision precision) const {
+    generation::PipelineOptions o;
+    o.threads = threads;
+    o.precision = precision;
+    return std::make_unique<Pipeline>(bundle::load_bundle(dir_), o);
+  }
+  static Item item(std::uint64_t seed, int k, std::vector<Segment> segments) {
+    Item i;
+    i.seed = seed;
+    i.sample = k;
+    i.segments = std::move(segments);
+    return i;
+  }
+  test::TempDir tmp_;
+  fs::path dir_;
+  std::unique_ptr<Pipeline> p_;
+  std::vector<TextInput> texts_;
+};
+
+void expect_same(const ItemResult& a, const ItemResult& b, const std::string& what) {
+  ASSERT_EQ(a.frames, b.frames) << what;
+  EXPECT_EQ(a.features.values, b.features.values) << what;
+  EXPECT_EQ(a.joints.positions, b.joints.positions) << what;
+  ASSERT_EQ(a.segments.size(), b.segments.size()) << what;
+  for (std::size_t j = 0; j < a.segments.size(); ++j) {
+    EXPECT_EQ(a.segments[j].frames, b.segments[j].frames) << what << " segment " << j;
+    EXPECT_EQ(a.segments[j].start_frame, b.segments[j].start_frame) << what << " segment " << j;
+    EXPECT_EQ(a.segments[j].attention, b.segments[j].attention) << what << " segment " << j;
+  }
+}
+
+// ---- bad input -------------------------------------------------------------------------------------
+
+TEST_F(GenerationTest, BadItems) {
+  expect_error_with([&] { p_->generate(texts_, {item(1, 0, {})}); }, {"item 0 has no segment"});
+  expect_error_with([&] { p_->generate(texts_, {item(1, 0, {{3, std::nullopt, "tl.txt: line 4"}})}); },
+                    {"tl.txt: line 4", "names text 3 of 3"});
+  expect_error_with([&] { p_->generate(texts_, {item(1, 0, {{0, LengthSpec{300, false}, "tl.txt: line 2"}})}); },
+                    {"tl.txt: line 2: 300 frames is outside 4..196 frames"});
+  expect_error_with([&] { p_->generate(texts_, {item(1, 0, {{0, LengthSpec{0.1, true}, "tl.txt: line 1"}})}); },
+                    {"tl.txt: line 1: 0.1 s = 2 frames is outside"});
+  expect_error_with([&] { p_->generate({TextInput{}}, {item(1, 0, {seg(0, LengthSpec{40, false})})}); },
+                    {"not encoded for this bundle"});
+  GenerateOptions o;
+  o.batch = 0;
+  expect_error_with([&] { p_->generate(texts_, {item(1, 0, {seg(0)})}, o); }, {"generation batch"});
+  o = {};
+  o.boundary = Boundary::kRestart;
+  o.crossfade_frames = 6;
+  expect_error_with([&] { p_->generate(texts_, {item(1, 0, {seg(0)})}, o); }, {"cross-fade", "multiple of 4"});
+  o.crossfade_frames = 8;
+  expect_error_with(
+      [&] { p_->generate(texts_, {item(1, 0, {seg(0, LengthSpec{40, false}), {1, LengthSpec{196, false}, "line 2"}})}, o); },
+      {"line 2", "longer than 196 frames"});
+  std::vector<Segment> many(generation::kMaxSegments + 1, Segment{0, LengthSpec{4, false}, "tl.txt"});
+  expect_error_with([&] { p_->generate(texts_, {item(1, 0, many)}); }, {"65 segments: at most 64"});
+  // No item: nothing to do, no error.
+  EXPECT_TRUE(p_->generate(texts_, {}).empty());
+}
+
+TEST_F(GenerationTest, TimelineRequestsNameTheLine) {
+  timeline::TimelineRequest r;
+  expect_error_with([&] { timeline::generate(*p_, r); }, {"the timeline has no segment"});
+  r.segments = {{"a person walks", LengthSpec{40, false}, "tl.txt: line 1"}};
+  r.num_samples = 0;
+  expect_error_with([&] { timeline::generate(*p_, r); }, {"0 samples"});
+  r.num_samples = 65;
+  expect_error_with([&] { timeline::generate(*p_, r); }, {"65 samples"});
+  if (!wordnet()) GTEST_SKIP() << "WordNet (wordnet-base) is not installed";
+  r.num_samples = 1;
+  r.segments = {{"a person walks", LengthSpec{40, false}, "tl.txt: line 1"},
+                {"   ", std::nullopt, "tl.txt: line 2"}};
+  expect_error_with([&] { timeline::generate(*p_, r); }, {"tl.txt: line 2: the text is empty"});
+  r.segments[1] = {"zzzz qqqq", std::nullopt, "tl.txt: line 2"};
+  expect_error_with([&] { timeline::generate(*p_, r); }, {"tl.txt: line 2: none of its words"});
+  r.segments[1] = {"a man kicks", LengthSpec{9.9, true}, "tl.txt: line 2"};
+  expect_error_with([&] { timeline::generate(*p_, r); }, {"tl.txt: line 2: 9.9 s = 198 frames is outside"});
+}
+
+// ---- an item depends on its own inputs only ----------------------------------------------------------
+
+TEST_F(GenerationTest, AnItemIsAFunctionOfItsOwnInputsOnly) {
+  const std::vector<Item> items = {
+      item(5, 0, {seg(0)}),
+      item(5, 1, {seg(0)}),
+      item(5, 1, {seg(1)}),
+      item(7, 2, {seg(2, LengthSpec{44, false})}),
+      item(5, 0, {seg(0, LengthSpec{3.2, true}), seg(1), seg(2, LengthSpec{24, false})}),  // a timeline
+      item(9, 3, {seg(1), seg(0)}),
+  };
+  for (Precision precision : {Precision::kFp32, Precision::kFp16, Precision::kInt8}) {
+    SCOPED_TRACE(generation::precision_name(precision));
+    std::vector<std::vector<ItemResult>> alone(items.size());
+    const auto one = make(1, precision);
+    for (std::size_t i = 0; i < items.size(); ++i) alone[i] = one->generate(texts_, {items[i]});
+    const auto two = make(2, precision);
+    GenerateOptions o;
+    const std::vector<ItemResult> together = two->generate(texts_, items, o);
+    o.batch = 1;
+    const std::vector<ItemResult> cut = two->generate(texts_, items, o);
+    std::vector<Item> reversed(items.rbegin(), items.rend());
+    const std::vector<ItemResult> back = one->generate(texts_, reversed);
+    ASSERT_EQ(together.size(), items.size());
+    for (std::size_t i = 0; i < items.size(); ++i) {
+      const std::string what = "item " + std::to_string(i);
+      expect_same(together[i], alone[i][0], what + " together");
+      expect_same(cut[i], alone[i][0], what + " batch 1");
+      expect_same(back[items.size() - 1 - i], alone[i][0], what + " reversed");
+    }
+    // Another sample, seed or text is another motion.
+    EXPECT_NE(together[0].features.values, together[1].features.values);
+    EXPECT_NE(together[1].features.values, together[2].features.values);
+  }
+}
+
+// ---- the same motions for sample, the worker and eval ---------------------------------------------------
+
+TEST_F(GenerationTest, SamplerWorkerAndEvalMakeTheSameMotions) {
+  const auto b = bundle::load_bundle(dir_);
+  sampler::SamplerOptions so;
+  so.threads = 1;
+  sampler::Sampler s(b, so);
+  sampler::SampleRequest rq;
+  rq.text = kText;
+  if (!wordnet()) rq.tokens = kTokensA;  // else through the tokenizer, as `t2m sample --text`
+  rq.num_samples = 3;
+  rq.seed = 11;
+  const sampler::SampleResult sampled = s.sample(rq);
+  ASSERT_EQ(sampled.text.tokens, kTokensA);
+
+  // t2m eval's generator: requests of the caption's 22 encoded rows, the item's seed, repeats 0..2.
+  for (bool real_length : {false, true}) {
+    SCOPED_TRACE(real_length ? "real length" : "sampled length");
+    const TextInput& t = texts_[0];
+    std::vector<eval::MotionRequest> requests;
+    for (int k = 0; k < 3; ++k) {
+      eval::MotionRequest q;
+      q.slot = 4;
+      q.repeat = k;
+      q.seed = 11;
+      q.caption = kText;
+      q.cap_len = t.cap_len;
+      q.text_length = static_cast<int>(text::kTextSequence);
+      q.word_dim = static_cast<int>(b.vocabulary.dim);
+      q.word_emb = t.word_emb.data();
+      q.pos_ohot = t.pos_ohot.data();
+      q.real_frames = 64;
+      q.dim = b.info.feature_dim;
+      requests.push_back(q);
+    }
+    eval::GeneratorOptions go;
+    go.real_length = real_length;
+    go.threads = 1;
+    eval::GeneratorSource source(b, go);
+    const std::vector<eval::Motion> motions = source.make(requests);
+    sampler::SampleResult want = sampled;
+    if (real_length) {
+      rq.length = LengthSpec{64, false};
+      want = s.sample(rq);
+      rq.length.reset();
+    }
+    for (int k = 0; k < 3; ++k) {
+      ASSERT_EQ(motions[k].frames, want.samples[k].frames) << k;
+      EXPECT_EQ(p_->denormalise(motions[k].features), want.samples[k].features.values) << "eval's motion " << k;
+    }
+  }
+
+  if (!wordnet()) GTEST_SKIP() << "WordNet (wordnet-base) is not installed: the worker tokenises";
+  app::GenerationWorkerOptions wo;
+  wo.bundle_dir = dir_;
+  wo.sampler.threads = 1;
+  app::GenerationWorker worker(wo);
+  app::GenerationRequest wr;
+  wr.text = kText;
+  wr.num_samples = 3;
+  wr.seed = 11;
+  worker.submit(wr);
+  ASSERT_TRUE(worker.wait_idle(300.0));
+  const auto outcome = worker.poll();
+  ASSERT_TRUE(outcome && outcome->ok) << (outcome ? outcome->error : "no outcome");
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_EQ(outcome->result.samples[k].features.values, sampled.samples[k].features.values) << "worker " << k;
+    EXPECT_EQ(outcome->result.samples[k].joints.positions, sampled.samples[k].joints.positions) << "worker " << k;
+    EXPECT_EQ(outcome->result.samples[k].attention, sampled.samples[k].attention) << "worker " << k;
+  }
+}
+
+// ---- timelines ---------------------------------------------------------------------------------------
+
+TEST_F(GenerationTest, ASegmentDoesNotDependOnTheSegmentsAfterIt) {
+  const std::vector<Segment> three = {seg(0, LengthSpec{40, false}), seg(1), seg(2, LengthSpec{32, false})};
+  for (int n : {1, 2, 3}) {
+    const std::vector<Segment> first(three.begin(), three.begin() + n);
+    const ItemResult r = p_->generate(texts_, {item(3, 1, first)})[0];
+    const ItemResult all = p_->generate(texts_, {item(3, 1, three)})[0];
+    ASSERT_EQ(r.segments.size(), static_cast<std::size_t>(n));
+    const int frames = r.frames;
+    const std::size_t values = static_cast<std::size_t>(frames) * r.features.dim;
+    EXPECT_TRUE(std::equal(r.features.values.begin(), r.features.values.begin() + static_cast<std::ptrdiff_t>(values),
+                           all.features.values.begin()))
+        << n << " segments";
+    EXPECT_TRUE(std::equal(r.joints.positions.begin(), r.joints.positions.end(), all.joints.positions.begin())) << n;
+    for (int j = 0; j < n; ++j) {
+      EXPECT_EQ(r.segments[j].frames, all.segments[j].frames);
+      EXPECT_EQ(r.segments[j].attention, all.segments[j].attention);
+    }
+  }
+  // A timeline of one segment is the single prompt's sample.
+  sampler::SamplerOptions so;
+  so.threads = 1;
+  sampler::Sampler s(bundle::load_bundle(dir_), so);
+  sampler::SampleRequest rq;
+  rq.text = "x";
+  rq.tokens = kTokensA;
+  rq.num_samples = 2;
+  rq.seed = 3;
+  rq.length = LengthSpec{40, false};
+  EXPECT_EQ(p_->generate(texts_, {item(3, 1, {three[0]})})[0].features.values, s.sample(rq).samples[1].features.values);
+}
+
+TEST_F(GenerationTest, BoundariesLengthsAndTheNoiseSeam) {
+  GenerateOptions o;
+  std::vector<std::vector<int>> steps(2);
+  o.noise = [&](int item, int step, float* out, int dim) {
+    steps[static_cast<std::size_t>(item)].push_back(step);
+    std::fill(out, out + dim, 0.1f);
+  };
+  const std::vector<Item> items = {item(1, 0, {seg(0, LengthSpec{40, false}), seg(1, LengthSpec{2.4, true}), seg(2, LengthSpec{8, false})}),
+                                   item(1, 1, {seg(2, LengthSpec{12, false})})};
+  const std::vector<ItemResult> r = p_->generate(texts_, items, o);
+  ASSERT_EQ(r[0].segments.size(), 3u);
+  EXPECT_EQ(r[0].frames, 40 + 48 + 8);
+  EXPECT_EQ(r[0].features.num_frames, r[0].frames);
+  EXPECT_EQ(r[0].joints.num_frames, r[0].frames);
+  const int starts[] = {0, 40, 88};
+  const int cap_lens[] = {texts_[0].cap_len, texts_[1].cap_len, texts_[2].cap_len};
+  for (int j = 0; j < 3; ++j) {
+    EXPECT_EQ(r[0].segments[j].start_frame, starts[j]);
+    EXPECT_EQ(r[0].segments[j].text, j);
+    EXPECT_FALSE(r[0].segments[j].length_sampled);
+    EXPECT_EQ(r[0].segments[j].attention.size(), static_cast<std::size_t>(r[0].segments[j].codes * cap_lens[j]));
+  }
+  // The seam sees every step of an item once, counted over its segments, and nothing past its end.
+  std::vector<int> want(24);
+  for (int i = 0; i < 24; ++i) want[i] = i;
+  EXPECT_EQ(steps[0], want);
+  EXPECT_EQ(steps[1], std::vector<int>({0, 1, 2}));
+}
+
+TEST_F(GenerationTest, NaiveBaselineAndCrossFade) {
+  const Item it = item(4, 0, {seg(0, LengthSpec{40, false}), seg(1, LengthSpec{40, false})});
+  GenerateOptions carry, naive, fade;
+  naive.boundary = fade.boundary = Boundary::kRestart;
+  fade.crossfade_frames = 8;
+  const ItemResult c = p_->generate(texts_, {it}, carry)[0], n = p_->generate(texts_, {it}, naive)[0],
+                   f = p_->generate(texts_, {it}, fade)[0];
+  for (const ItemResult* r : {&c, &n, &f}) {
+    EXPECT_EQ(r->frames, 80);
+    EXPECT_EQ(r->segments[1].start_frame, 40);
+    EXPECT_EQ(r->segments[1].attention.size(), static_cast<std::size_t>(10 * texts_[1].cap_len));
+  }
+  const std::size_t dim = static_cast<std::size_t>(c.features.dim);
+  // The first segment is the same in all three (decoded from its own codes), up to the fade.
+  EXPECT_TRUE(std::equal(c.features.values.begin(), c.features.values.begin() + 40 * dim, n.features.values.begin()));
+  EXPECT_TRUE(std::equal(n.features.values.begin(), n.features.values.begin() + 32 * dim, f.features.values.begin()));
+  EXPECT_FALSE(std::equal(n.features.values.begin() + 32 * dim, n.features.values.begin() + 40 * dim,
+                          f.features.values.begin() + 32 * dim));
+  // The naive second segment starts again (from c0); the carried-over one goes on.
+  EXPECT_NE(std::vector<float>(c.features.values.begin() + 40 * dim, c.features.values.end()),
+            std::vector<float>(n.features.values.begin() + 40 * dim, n.features.values.end()));
+}
+
+}  // namespace
+}  // namespace t2m
