@@ -189,7 +189,7 @@ TEST_F(TimelineFile, InvalidTimelinesNameTheFileAndLine) {
       {"blank", " \n\t\n", "", "the timeline has no segment"},
       {"empty_text", "a person walks#3s\n#2s\n", ": line 2", "the segment has no text"},
       {"bad_length", "walk#3s\nwave#three\n", ": line 2", "\"three\" is not a length"},
-      {"fractional_frames", "walk#40.5\n", ": line 1", "a length in frames must be a whole number"},
+      {"fractional_frames", "walk#40.5\n", ": line 1", "\"40.5\": a length in frames must be a whole number"},
   };
   for (const Case& c : cases) {
     SCOPED_TRACE(c.name);
