@@ -1,5 +1,6 @@
 // t2m render: headless key-frame figures, PNG frame sequences and GIFs through OSMesa, of motion
-// files (--motion) and/or of motions generated from text (--text, -n, --seed, --length, --bundle).
+// files (--motion) and/or of motions generated from text (--text, -n, --seed, --length, --bundle) or
+// from a timeline of prompts (--timeline FILE: one motion per sample, segment starts marked).
 #include <cstdint>
 #include <cstdio>
 #include <optional>
@@ -22,6 +23,7 @@
 #include "app/sample_motion.h"
 #include "model/bundle.h"
 #include "model/sampler.h"
+#include "model/timeline.h"
 #endif
 
 namespace t2m::app {
@@ -30,6 +32,7 @@ namespace {
 struct RenderArgs {
   std::vector<std::string> motions;
   std::vector<std::string> texts;
+  std::string timeline;
   int num_samples = 1;
   std::uint64_t seed = 0;
   std::string length, bundle;
@@ -83,10 +86,52 @@ void generate_motions(const RenderArgs& a, std::vector<render::LoadedMotion>& mo
 #endif
 }
 
+// The samples of --timeline, one row each, with the frames where the segments start marked (and
+// shown as key frames); the segments' texts become the title unless --title is given.
+void generate_timeline(const RenderArgs& a, std::vector<render::LoadedMotion>& motions,
+                       std::vector<std::vector<render::FrameMark>>& marks, std::string& title) {
+#ifdef T2M_HAVE_BUNDLE
+  if (!a.length.empty()) fail("--length", "", "give lengths in the timeline file (text#3.2s) with --timeline");
+  timeline::TimelineRequest req;
+  req.segments = timeline::read_timeline(a.timeline);
+  req.num_samples = a.num_samples;
+  req.seed = a.seed;
+  sampler::SamplerOptions so;
+  so.threads = a.threads;
+  sampler::Sampler s(bundle::load_bundle(resolve_bundle_dir(a.bundle)), so);
+  const timeline::TimelineResult r = timeline::generate(s.pipeline(), req);
+  if (title.empty())
+    for (const auto& seg : req.segments) title += (title.empty() ? "" : ", then ") + seg.text;
+  for (const timeline::TimelineSample& smp : r.samples) {
+    sampler::Sample as_sample;
+    as_sample.features = smp.features;
+    as_sample.joints = smp.joints;
+    char where[64];
+    std::snprintf(where, sizeof where, "sample %d, %.1f s", smp.index + 1, smp.frames / static_cast<double>(smp.features.fps));
+    motions.push_back(app::loaded_from_sample(as_sample, s.bundle().info.skeleton, where));
+    std::vector<render::FrameMark> m;
+    for (std::size_t j = 0; j < smp.segments.size(); ++j)
+      m.push_back({smp.segments[j].start_frame, std::to_string(j + 1) + " " + req.segments[j].text});
+    marks.push_back(std::move(m));
+    std::string starts;
+    for (const generation::SegmentResult& g : smp.segments) starts += (starts.empty() ? "" : ", ") + std::to_string(g.start_frame);
+    std::printf("generated: timeline sample %d: %d frames, segments start at frames %s (seed %llu)\n", smp.index,
+                smp.frames, starts.c_str(), static_cast<unsigned long long>(a.seed));
+  }
+#else
+  (void)a;
+  (void)motions;
+  (void)marks;
+  (void)title;
+  fail("", "--timeline", "this t2m was built without the model layer");
+#endif
+}
+
 void run_render(const RenderArgs& a) {
   if (a.out.empty() && a.frames_dir.empty() && a.gif.empty())
     fail("", "--out", "nothing to write: give --out FIG.png, --frames DIR and/or --gif FILE");
-  if (a.motions.empty() && a.texts.empty()) fail("", "--motion", "give at least one motion file or --text");
+  if (a.motions.empty() && a.texts.empty() && a.timeline.empty())
+    fail("", "--motion", "give at least one motion file, --text or --timeline");
   if (a.captions.size() > a.motions.size())
     fail("", "--caption", std::to_string(a.captions.size()) + " captions for " + std::to_string(a.motions.size()) +
                               " motions");
@@ -113,6 +158,8 @@ void run_render(const RenderArgs& a) {
   }
   std::string title = a.title;
   if (!a.texts.empty()) generate_motions(a, motions, title);
+  std::vector<std::vector<render::FrameMark>> marks(motions.size());  // per motion: its segment starts
+  if (!a.timeline.empty()) generate_timeline(a, motions, marks, title);
 
   const render::Font font = render::Font::load_default();
   render::OsmesaContext context;
@@ -147,7 +194,7 @@ void run_render(const RenderArgs& a) {
       }
     }
     std::vector<render::FigureRow> rows;
-    for (const auto& t : tracks) rows.push_back({t, t.label});
+    for (std::size_t i = 0; i < tracks.size(); ++i) rows.push_back({tracks[i], tracks[i].label, marks[i]});
     const render::Image image = render::render_figure(renderer, rows, fig, font);
     render::write_png(a.out, image);
     std::printf("figure: %s (%dx%d, %zu motion%s x %d key frames, %s)\n", a.out.c_str(), image.width, image.height,
@@ -183,7 +230,10 @@ void add_render_command(CLI::App& root) {
   cmd->add_option("--motion", args->motions,
                   "motion file: joints .npy (F,22,3), features .npy (F,263)/(F,251) or .bvh/.bvh.gz; repeatable");
   cmd->add_option("--text", args->texts, "generate motions for this description (repeatable; needs a bundle)");
-  cmd->add_option("-n,--num-samples", args->num_samples, "with --text: samples per text")->capture_default_str();
+  cmd->add_option("--timeline", args->timeline,
+                  "generate one motion of several prompts in a row: a file of 'text#3.2s' / 'text#64' / 'text#NA' "
+                  "lines; the figure marks where each segment starts");
+  cmd->add_option("-n,--num-samples", args->num_samples, "with --text: samples per text; with --timeline: samples of the timeline")->capture_default_str();
   cmd->add_option("--seed", args->seed, "with --text: random seed (sample k of a seed is the same for any -n)")
       ->capture_default_str();
   cmd->add_option("--length", args->length, "with --text: length in frames (64) or seconds (3.2s); default: sampled");

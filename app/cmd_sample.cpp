@@ -1,7 +1,8 @@
 // t2m length: the length distribution of a text (a histogram in seconds, or --json).
 // t2m sample: N motions for a text (or for every line of --prompts FILE), written as features .npy,
 // joints .npy (HumanML3D new_joints layout), BVH (t2m skeleton) and a .json with text, tokens,
-// length, seed, bundle and the attention weights of every step.
+// length, seed, bundle and the attention weights of every step; or N samples of a timeline of
+// prompts (--timeline FILE, model/timeline.h), one motion each with a .json of its segments.
 #include <cstdio>
 #include <fstream>
 #include <memory>
@@ -13,9 +14,11 @@
 #include "app/bundle_option.h"
 #include "app/commands.h"
 #include "app/sample_export.h"
+#include "app/timeline_export.h"
 #include "model/bundle.h"
 #include "model/sampler.h"
 #include "model/text/prompt_file.h"
+#include "model/timeline.h"
 #include "skeleton/error.h"
 
 namespace t2m::app {
@@ -116,6 +119,41 @@ void progress(int done, int total) {
   std::fflush(stderr);
 }
 
+// t2m sample --timeline: N samples of the whole timeline, a set of files each.
+void run_timeline(const CommonOptions& o, const fs::path& file, int n, std::uint64_t seed, const fs::path& out_dir) {
+  timeline::TimelineRequest req;
+  req.segments = timeline::read_timeline(file);
+  req.num_samples = n;
+  req.seed = seed;
+  auto s = make_sampler(o);
+  const bool t2m_rig = s->bundle().info.skeleton == "t2m";
+  const timeline::TimelineResult r = timeline::generate(s->pipeline(), req);
+  for (std::size_t j = 0; j < r.texts.size(); ++j)
+    if (!r.texts[j].unknown_words.empty()) {
+      std::string w;
+      for (const auto& u : r.texts[j].unknown_words) w += (w.empty() ? "" : ", ") + u;
+      std::fprintf(stderr, "note: %s: not in the vocabulary (read as 'unk'): %s\n", req.segments[j].where.c_str(), w.c_str());
+    }
+  for (std::size_t k = 0; k < r.samples.size(); ++k) {
+    const timeline::TimelineSample& smp = r.samples[k];
+    char stem[64];
+    std::snprintf(stem, sizeof stem, "timeline_%02d", smp.index);
+    app::TimelineExport where;
+    where.dir = out_dir;
+    where.stem = stem;
+    where.source = file;
+    where.seed = seed;
+    where.bundle = s->bundle().dir;
+    where.bvh = t2m_rig;
+    app::write_timeline_files(where, req, r, k);
+    std::string starts;
+    for (const generation::SegmentResult& g : smp.segments)
+      starts += (starts.empty() ? "" : ", ") + std::to_string(g.start_frame);
+    std::printf("%s: %d frames (%.2f s), segments start at frames %s\n", (out_dir / stem).string().c_str(), smp.frames,
+                smp.frames / static_cast<double>(smp.features.fps), starts.c_str());
+  }
+}
+
 }  // namespace
 
 void add_sample_commands(CLI::App& root) {
@@ -137,9 +175,14 @@ void add_sample_commands(CLI::App& root) {
     auto out = std::make_shared<std::string>();
     auto length = std::make_shared<std::string>();
     auto prompts = std::make_shared<std::string>();
+    auto timeline_file = std::make_shared<std::string>();
     auto* text_opt = cmd->add_option("--text", o->text, "The description");
     auto* prompts_opt = cmd->add_option("--prompts", *prompts, "File with one 'text#frames' or 'text#NA' per line");
+    auto* timeline_opt = cmd->add_option(
+        "--timeline", *timeline_file,
+        "File of segments in a row, one 'text#3.2s', 'text#64' (frames) or 'text#NA' a line: one motion of them all");
     text_opt->excludes(prompts_opt);
+    timeline_opt->excludes(text_opt)->excludes(prompts_opt);
     cmd->add_option("-n,--num-samples", *n, "Samples per text (1-64)")->check(CLI::Range(1, sampler::kMaxSamples));
     cmd->add_option("--seed", *seed, "Random seed (sample k of a seed is the same for any -n)");
     cmd->add_option("--out", *out, "Output folder (created if missing)")->required();
@@ -150,6 +193,14 @@ void add_sample_commands(CLI::App& root) {
                     "Generator weights: auto (fp16 when that is exact, as for float16 bundles; else fp32), fp32, fp16 (half weights, fp32 sums: half the memory traffic), int8 (int8 weights times int16-rounded inputs, integer sums: a quarter of the traffic), bf16 (fast only with bf16 instructions); README")
         ->capture_default_str();
     cmd->callback([=] {
+      if (!timeline_file->empty()) {
+        if (!length->empty()) fail("--length", "", "give lengths in the timeline file (text#3.2s) with --timeline");
+        const fs::path out_dir = *out;
+        std::error_code ec;
+        fs::create_directories(out_dir, ec);
+        if (!fs::is_directory(out_dir)) fail(out_dir.string(), "", "cannot create the output folder");
+        return run_timeline(*o, *timeline_file, *n, *seed, out_dir);
+      }
       std::vector<Prompt> list;
       if (!prompts->empty()) {
         if (!length->empty()) fail("--length", "", "give lengths in the prompt file (text#frames) with --prompts");

@@ -22,6 +22,7 @@ constexpr float kTitlePx = 21.0f;
 constexpr float kLineSpacing = 1.35f;
 const Rgba8 kInk{0x2b, 0x2f, 0x36, 255};
 const Rgba8 kMuted{0x80, 0x84, 0x8c, 255};
+const Rgba8 kMark{0xd0, 0x5a, 0x1e, 255};  // where a segment starts
 const glm::vec4 kPaper{1.0f, 1.0f, 1.0f, 1.0f};
 
 // The key frames of one strip row laid on one floor: the camera looks across the direction of travel
@@ -43,7 +44,7 @@ std::vector<glm::vec3> pose_points(const JointMotion& m, int frame, glm::vec3 of
 StripPlan plan_strip(const FigureRow& row, const FigureOptions& options) {
   const JointMotion& m = *row.track.motion;
   StripPlan plan;
-  plan.frames = keyframe_indices(m.num_frames, options.keyframes);
+  plan.frames = row_keyframes(row, options.keyframes);
   Camera cam;
   cam.set_preset(options.view);
   const glm::vec3 travel = m.at(m.num_frames - 1, 0) - m.at(0, 0);
@@ -113,6 +114,42 @@ std::vector<int> keyframe_indices(int num_frames, int keyframes) {
   return out;
 }
 
+std::vector<int> row_keyframes(const FigureRow& row, int keyframes) {
+  const int frames = row.track.motion ? row.track.motion->num_frames : 0;
+  std::vector<int> out = keyframe_indices(frames, keyframes);
+  std::vector<int> marks;
+  for (const FrameMark& m : row.marks)
+    if (m.frame >= 0 && m.frame < frames) marks.push_back(m.frame);
+  std::sort(marks.begin(), marks.end());
+  marks.erase(std::unique(marks.begin(), marks.end()), marks.end());
+  std::vector<bool> taken(out.size(), false);
+  for (int f : marks) {
+    int best = -1;
+    for (std::size_t i = 0; i < out.size(); ++i)
+      if (!taken[i] && (best < 0 || std::abs(out[i] - f) < std::abs(out[static_cast<std::size_t>(best)] - f)))
+        best = static_cast<int>(i);
+    if (best < 0) {
+      out.push_back(f);
+      taken.push_back(true);
+    } else {
+      out[static_cast<std::size_t>(best)] = f;
+      taken[static_cast<std::size_t>(best)] = true;
+    }
+  }
+  std::sort(out.begin(), out.end());
+  out.erase(std::unique(out.begin(), out.end()), out.end());
+  return out;
+}
+
+namespace {
+// The mark of `frame` in the row, if any.
+const FrameMark* mark_at(const FigureRow& row, int frame) {
+  for (const FrameMark& m : row.marks)
+    if (m.frame == frame) return &m;
+  return nullptr;
+}
+}  // namespace
+
 void validate_figure(const std::vector<FigureRow>& rows, const FigureOptions& options) {
   if (rows.empty()) fail("", "motions", "a figure needs at least one motion");
   if (options.keyframes < 1) fail("", "keyframes", "must be at least 1, got " + std::to_string(options.keyframes));
@@ -131,7 +168,7 @@ FigureLayout layout_figure(const std::vector<FigureRow>& rows, const FigureOptio
   L.title_px = kTitlePx;
   int columns = 0;
   for (const auto& row : rows)
-    columns = std::max(columns, static_cast<int>(keyframe_indices(row.track.motion->num_frames, options.keyframes).size()));
+    columns = std::max(columns, static_cast<int>(row_keyframes(row, options.keyframes).size()));
   columns = std::max(columns, 1);
 
   glm::ivec2 panel = options.panel;
@@ -174,7 +211,7 @@ FigureLayout layout_figure(const std::vector<FigureRow>& rows, const FigureOptio
     y += L.captions.back().h + (lines.empty() ? 0 : 4);
     std::vector<Rect> panels;
     if (options.mode == FigureMode::Grid) {
-      const int n = static_cast<int>(keyframe_indices(row.track.motion->num_frames, options.keyframes).size());
+      const int n = static_cast<int>(row_keyframes(row, options.keyframes).size());
       for (int c = 0; c < n; ++c) panels.push_back({kMargin + c * (panel.x + kPanelGap), y, panel.x, panel.y});
     } else {
       panels.push_back({kMargin, y, content_w, panel.y});
@@ -211,7 +248,7 @@ Image render_figure(SceneRenderer& renderer, const std::vector<FigureRow>& rows,
     float distance = 0.0f;
     for (std::size_t r = 0; r < rows.size(); ++r) {
       const JointMotion& m = *tracks[r].motion;
-      const auto frames = keyframe_indices(m.num_frames, options.keyframes);
+      const auto frames = row_keyframes(rows[r], options.keyframes);
       float y_lo = 1e9f, y_hi = -1e9f;
       for (int f : frames)
         for (int j = 0; j < m.num_joints; ++j) {
@@ -238,7 +275,7 @@ Image render_figure(SceneRenderer& renderer, const std::vector<FigureRow>& rows,
     }
     RenderTarget target(panel_size);
     for (std::size_t r = 0; r < rows.size(); ++r) {
-      const auto frames = keyframe_indices(tracks[r].motion->num_frames, options.keyframes);
+      const auto frames = row_keyframes(rows[r], options.keyframes);
       for (std::size_t c = 0; c < frames.size(); ++c) {
         Camera cam = cameras[r][c];
         cam.distance = distance;
@@ -249,9 +286,15 @@ Image render_figure(SceneRenderer& renderer, const std::vector<FigureRow>& rows,
         add_track_frame(scene, tracks[r], static_cast<float>(frames[c]), options.scene);
         const Rect& p = L.panels[r][c];
         figure.paste(render_image(renderer, target, scene, cam), p.x, p.y);
+        const FrameMark* mark = mark_at(rows[r], frames[c]);
+        if (mark) {  // a bar down the panel's left edge and the segment's label in its corner
+          figure.fill_rect(p.x, p.y, 3, p.h, kMark);
+          font.draw(figure, font.elide(mark->label, kLabelPx, static_cast<float>(p.w - 12)), p.x + 8.0f, p.y + 4.0f,
+                    kLabelPx, kMark);
+        }
         if (options.frame_labels)
           draw_centered(figure, font, time_label(frames[c], tracks[r].motion->fps), {p.x, p.y + p.h + 3, p.w, 16},
-                        kLabelPx, kMuted);
+                        kLabelPx, mark ? kMark : kMuted);
       }
     }
     return figure;
@@ -308,11 +351,13 @@ Image render_figure(SceneRenderer& renderer, const std::vector<FigureRow>& rows,
         glm::vec2 px;
         const glm::vec3 root = m.at(plan.frames[i], 0) + track.offset + plan.offsets[i];
         if (!project_to_pixel(cam, {root.x, options.scene.floor_y, root.z}, p.w, p.h, px)) continue;
-        const std::string label = time_label(plan.frames[i], m.fps);
+        const FrameMark* mark = mark_at(rows[r], plan.frames[i]);
+        const std::string label = mark ? mark->label : time_label(plan.frames[i], m.fps);
         const float w = font.measure(label, kLabelPx);
         const float left = p.x + px.x - w * 0.5f;
-        if (left < free_from) continue;
-        font.draw(figure, label, left, static_cast<float>(p.y + p.h + 3), kLabelPx, kMuted);
+        if (left < free_from && !mark) continue;
+        if (mark) figure.fill_rect(static_cast<int>(p.x + px.x) - 1, p.y + p.h - 10, 3, 10, kMark);
+        font.draw(figure, label, left, static_cast<float>(p.y + p.h + 3), kLabelPx, mark ? kMark : kMuted);
         free_from = left + w + 8.0f;
       }
     }

@@ -20,9 +20,16 @@ enum class FigureMode { Grid, Strip };
 // "grid" | "strip"; throws t2m::Error naming `field` otherwise.
 FigureMode figure_mode_from_name(const std::string& name, const std::string& field = "mode");
 
+// A frame to show and mark in a row: where a timeline's segment starts.
+struct FrameMark {
+  int frame = 0;
+  std::string label;  // e.g. "2 turns left"
+};
+
 struct FigureRow {
   MotionTrack track;
-  std::string caption;  // the prompt, or the file name
+  std::string caption;            // the prompt, or the file name
+  std::vector<FrameMark> marks = {};  // each becomes one of the row's key frames, drawn marked
 };
 
 struct FigureOptions {
@@ -38,6 +45,10 @@ struct FigureOptions {
 
 // K frame indices spread evenly over [0, F-1], first and last included (K is capped at F).
 std::vector<int> keyframe_indices(int num_frames, int keyframes);
+// The key frames of a row: keyframe_indices, with each mark's frame (inside the motion) taking the
+// place of the nearest key frame not yet taken by a mark (more marks than key frames: every mark,
+// ascending). Sorted, without repeats.
+std::vector<int> row_keyframes(const FigureRow& row, int keyframes);
 
 struct Rect {
   int x = 0, y = 0, w = 0, h = 0;

@@ -280,6 +280,30 @@ TEST(RenderFigure, KeyframeIndices) {
   EXPECT_TRUE(std::is_sorted(k.begin(), k.end()));
 }
 
+// A timeline's segment starts become key frames of their row, in place of the nearest ones.
+TEST(RenderFigure, MarkedFramesTakeTheNearestKeyFrames) {
+  const JointMotion m = standing(170);
+  FigureRow row{track_of(m), "timeline", {}};
+  EXPECT_EQ(row_keyframes(row, 8), keyframe_indices(170, 8));
+  const struct {
+    std::vector<int> marks;
+    int keyframes;
+    std::vector<int> want;
+  } cases[] = {
+      {{60}, 8, {0, 24, 60, 72, 97, 121, 145, 169}},     // 48 -> 60
+      {{0, 80}, 8, {0, 24, 48, 80, 97, 121, 145, 169}},  // 0 is a key frame already; 72 -> 80
+      {{60, 70}, 8, {0, 24, 60, 70, 97, 121, 145, 169}}, // two marks near each other take two frames
+      {{-5, 170, 300}, 4, {0, 56, 113, 169}},            // outside the motion: ignored
+      {{10, 20, 30}, 2, {10, 20, 30}},                   // more marks than key frames: every mark
+      {{10, 10}, 3, {10, 85, 169}},                      // repeats count once
+  };
+  for (const auto& c : cases) {
+    row.marks.clear();
+    for (int f : c.marks) row.marks.push_back({f, "segment"});
+    EXPECT_EQ(row_keyframes(row, c.keyframes), c.want) << c.marks.front() << " " << c.keyframes;
+  }
+}
+
 TEST(RenderFigure, InvalidFiguresAreErrors) {
   const JointMotion m = standing(5);
   FigureOptions o;
