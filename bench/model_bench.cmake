@@ -14,3 +14,12 @@ endif()
 if(TARGET t2m_evaluation)
   t2m_add_bench(eval_bench SOURCES eval_bench.cpp LIBS t2m_evaluation model)
 endif()
+# Timelines of prompts (docs/timeline.md): the measuring run of their transitions and segments
+# (a program of its own, not a timing benchmark), and the timing of a 3-segment timeline.
+if(TARGET t2m_evaluation)
+  add_executable(timeline_quality timeline_quality.cpp)
+  target_link_libraries(timeline_quality PRIVATE t2m_evaluation model t2m_train_data nlohmann_json::nlohmann_json)
+  target_compile_definitions(timeline_quality PRIVATE T2M_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+endif()
+t2m_add_bench(timeline_bench SOURCES timeline_bench.cpp LIBS model)
+target_compile_definitions(timeline_bench PRIVATE T2M_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

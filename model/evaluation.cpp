@@ -190,6 +190,75 @@ generation::Precision GeneratorSource::precision() const { return impl_->pipelin
 
 std::vector<Motion> GeneratorSource::make(const std::vector<MotionRequest>& requests) { return impl_->make(requests); }
 
+// ---- matching on given pairs ------------------------------------------------------------------
+
+struct MatchingScorer::Impl {
+  nets::EvaluatorNets nets{nullptr};
+  int dim = 0, unit = 4, threads = 1, dim_word = 0;
+};
+
+MatchingScorer::MatchingScorer(const bundle::Bundle& b, int threads) : impl_(std::make_unique<Impl>()) {
+  require_weights(b);
+  require_component(b, bundle::Component::Evaluator, "the matching score needs the text-motion matching evaluator");
+  if (threads < 1) fail("", "--threads", "must be at least 1");
+  Impl& m = *impl_;
+  m.dim = b.info.feature_dim;
+  m.unit = b.info.unit_length;
+  m.threads = threads;
+  m.dim_word = static_cast<int>(b.info.network.dim_word);
+  nets::set_num_threads(threads);
+  torch::NoGradGuard no_grad;
+  m.nets = nets::EvaluatorNets(b.info.network);
+  nets::load_state(nets::state_entries(*m.nets), component_tensors(b, bundle::Component::Evaluator),
+                   (b.dir / bundle::kWeightsFile).string());
+  m.nets->eval();
+}
+
+MatchingScorer::~MatchingScorer() = default;
+
+metrics::MatchingResult MatchingScorer::score(const std::vector<const generation::TextInput*>& texts,
+                                              const std::vector<const std::vector<float>*>& motions, int batch_size) {
+  Impl& m = *impl_;
+  if (texts.size() != motions.size())
+    fail("", "matching", std::to_string(texts.size()) + " texts for " + std::to_string(motions.size()) + " motions");
+  if (batch_size < metrics::kTopK || texts.size() < static_cast<std::size_t>(batch_size))
+    fail("", "matching", std::to_string(texts.size()) + " pairs are fewer than one batch of " + std::to_string(batch_size));
+  nets::set_num_threads(m.threads);
+  torch::NoGradGuard no_grad;
+  const auto n = i64(texts.size());
+  const std::int64_t rows = i64(text::kTextSequence);
+  torch::Tensor w = torch::zeros({n, rows, m.dim_word}), p = torch::zeros({n, rows, i64(text::kPosCategories)});
+  torch::Tensor cap = torch::empty({n}, torch::kInt64);
+  torch::Tensor motion = torch::zeros({n, train::kMaxMotionLength, m.dim});
+  std::vector<std::int64_t> m_lens;
+  for (std::int64_t i = 0; i < n; ++i) {
+    const generation::TextInput& t = *texts[static_cast<std::size_t>(i)];
+    const std::vector<float>& mo = *motions[static_cast<std::size_t>(i)];
+    if (t.word_emb.size() != static_cast<std::size_t>(rows * m.dim_word))
+      fail("", "matching", "text " + std::to_string(i) + " is not encoded for this bundle");
+    const auto frames = static_cast<std::int64_t>(mo.size()) / m.dim;
+    if (frames < m.unit || frames > train::kMaxMotionLength || static_cast<std::size_t>(frames * m.dim) != mo.size())
+      fail("", "matching", "motion " + std::to_string(i) + " is not 4..196 frames of " + std::to_string(m.dim));
+    std::copy(t.word_emb.begin(), t.word_emb.end(), w[i].data_ptr<float>());
+    std::copy(t.pos_ohot.begin(), t.pos_ohot.end(), p[i].data_ptr<float>());
+    cap[i] = t.cap_len;
+    std::copy(mo.begin(), mo.end(), motion[i].data_ptr<float>());
+    m_lens.push_back(frames);
+  }
+  const torch::Tensor text_emb = m.nets->text_encoder(w, p, cap);
+  const torch::Tensor movements = m.nets->movement_encoder(motion.narrow(2, 0, m.dim - 4));
+  const torch::Tensor motion_emb =
+      m.nets->motion_encoder(movements, torch::div(torch::tensor(m_lens, torch::kInt64), m.unit, "floor"));
+  std::vector<std::int64_t> all(static_cast<std::size_t>(n));
+  std::iota(all.begin(), all.end(), 0);
+  EmbeddingBuffer te, me;
+  append_rows(te.data, text_emb, all);
+  append_rows(me.data, motion_emb, all);
+  te.cols = text_emb.size(1);
+  me.cols = motion_emb.size(1);
+  return metrics::matching_metrics(te.take(), me.take(), batch_size);
+}
+
 // ---- the evaluator --------------------------------------------------------------------------
 
 struct Evaluator::Impl {

@@ -154,6 +154,25 @@ struct EvalResult {
   int threads = 0;
 };
 
+// The bundle's text-motion matching evaluator on given pairs: each text's 22 encoded rows against a
+// normalised motion (frames x dim, 4..196 frames), embedded as get_co_embeddings does, R-precision
+// and MM-Dist over consecutive batches of `batch_size` pairs (a partial last batch is dropped). For
+// measures outside the protocol's sets (a timeline's segments against their own texts).
+class MatchingScorer {
+ public:
+  MatchingScorer(const bundle::Bundle& bundle, int threads);
+  ~MatchingScorer();
+  MatchingScorer(const MatchingScorer&) = delete;
+  MatchingScorer& operator=(const MatchingScorer&) = delete;
+  // Throws t2m::Error for unequal counts, fewer pairs than one batch, or a motion of a bad size.
+  metrics::MatchingResult score(const std::vector<const generation::TextInput*>& texts,
+                                const std::vector<const std::vector<float>*>& motions, int batch_size = 32);
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
 class Evaluator {
  public:
   // Loads the test split of `data_dir` normalised with the bundle's meta mean/std, and the bundle's

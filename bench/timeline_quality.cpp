@@ -1,0 +1,353 @@
+// How well a timeline's segments meet, and whether each still does what its text says
+// (docs/timeline.md). The measuring run of issue 15, on a dataset folder's test split and a bundle:
+//
+//   timeline_quality --data DATASET [--bundle DIR] [--timelines 100] [--seed 1] [--threads 2]
+//                    [--crossfade 8] [--describe-samples 4] [--json FILE]
+//
+// 1. Real motions of the test split (new_joints/): J_real (mean jerk), the 99th percentile of each
+//    joint's frame-to-frame motion and of the pose change in the body frame, and the Peak Jerk / Area
+//    Under the Jerk of windows centred on the middle of real clips (the "Real motions" row).
+// 2. --timelines timelines of 2 and 3 segments (alternately): each segment a random caption of a
+//    random test item with that item's length (so every boundary's 60-frame window fits), one sample
+//    each, seed mix(seed, timeline). Generated with the carry-over, the naive concatenation (each
+//    segment alone, restarted from c0; the features concatenated, so it starts where the previous
+//    one ends and faces) and the naive one with a --crossfade of the overlapping frames.
+// 3. For each way: PJ and AUJ over all boundaries (skeleton/transitions.h), the boundaries with a
+//    jump (a joint moving more than its real p99) or a snap towards the rest pose, and the
+//    evaluator's R-precision of the segments against their own texts in batches of 32, beside
+//    single-prompt generation of the same texts, lengths and seeds.
+// 4. Timelines of the sentences the bundled model covers: the label `t2m motion describe` gives
+//    each segment (skeleton/motion_descriptors.h), against the single prompt's.
+#include <algorithm>
+#include <array>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <map>
+#include <random>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "model/bundle.h"
+#include "model/evaluation.h"
+#include "model/generation.h"
+#include "model/metrics.h"
+#include "model/train_data.h"
+#include "skeleton/atomic_file.h"
+#include "skeleton/error.h"
+#include "skeleton/features.h"
+#include "skeleton/motion_descriptors.h"
+#include "skeleton/npy.h"
+#include "skeleton/skeleton_def.h"
+#include "skeleton/transitions.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+using namespace t2m;
+using nlohmann::json;
+
+struct Args {
+  fs::path data, bundle = fs::path(T2M_SOURCE_DIR) / "assets" / "default", json_out;
+  int timelines = 100, threads = 2, crossfade = 8, describe_samples = 4;
+  std::uint64_t seed = 1;
+};
+
+Args parse(int argc, char** argv) {
+  Args a;
+  for (int i = 1; i < argc; ++i) {
+    const std::string k = argv[i];
+    auto value = [&]() -> std::string {
+      if (i + 1 >= argc) fail(k, "", "needs a value");
+      return argv[++i];
+    };
+    if (k == "--data") a.data = value();
+    else if (k == "--bundle") a.bundle = value();
+    else if (k == "--json") a.json_out = value();
+    else if (k == "--timelines") a.timelines = std::stoi(value());
+    else if (k == "--threads") a.threads = std::stoi(value());
+    else if (k == "--crossfade") a.crossfade = std::stoi(value());
+    else if (k == "--describe-samples") a.describe_samples = std::stoi(value());
+    else if (k == "--seed") a.seed = std::stoull(value());
+    else fail(k, "", "unknown option (see the comment at the top of bench/timeline_quality.cpp)");
+  }
+  if (a.data.empty()) fail("--data", "", "give the dataset folder (t2m dataset build, assets_spec/default_model.md)");
+  if (a.timelines < 32) fail("--timelines", "", "at least 32 (R-precision needs a batch of 32 segments)");
+  return a;
+}
+
+struct Way {
+  std::string name;
+  generation::GenerateOptions options;
+  std::vector<generation::ItemResult> results;
+};
+
+struct Summary {
+  double pj = 0, auj = 0;
+  int boundaries = 0, jumps = 0, snaps = 0;
+  double worst_ratio_median = 0, worst_ratio_max = 0;
+  double top3 = 0, top1 = 0, mm_dist = 0;
+};
+
+JointMotion slice(const JointMotion& m, int first, int frames) {
+  JointMotion out(frames, m.num_joints, m.fps);
+  std::copy(m.frame(first), m.frame(first) + static_cast<std::ptrdiff_t>(frames) * m.num_joints, out.positions.begin());
+  return out;
+}
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v.empty() ? 0.0 : v[v.size() / 2];
+}
+
+}  // namespace
+
+int main(int argc, char** argv) try {
+  const Args a = parse(argc, argv);
+  const bundle::Bundle b = bundle::load_bundle(a.bundle);
+  const SkeletonDef& skeleton = skeleton_by_name(b.info.skeleton);
+  const int dim = b.info.feature_dim;
+  generation::PipelineOptions po;
+  po.threads = a.threads;
+  generation::Pipeline pipeline(b, po);
+  eval::MatchingScorer scorer(b, a.threads);
+
+  // ---- the real motions ----
+  train::DataOptions opt;
+  opt.dim_pose = dim;
+  const train::DataSplit split = train::load_split(a.data, "test", train::Stats{b.mean, b.std}, opt, true);
+  std::vector<JointMotion> real;
+  for (const train::Clip& c : split.clips) real.push_back(read_joints_npy(a.data / "new_joints" / (c.id + ".npy")));
+  std::vector<const JointMotion*> real_ptrs;
+  for (const JointMotion& m : real) real_ptrs.push_back(&m);
+  MeanJerkJob mean_jerk;
+  mean_jerk.motions = real_ptrs;
+  const double j_real = mean_jerk.run();
+  FrameStepLimitsJob limits_job;
+  limits_job.motions = real_ptrs;
+  limits_job.skeleton = &skeleton;
+  const FrameStepLimits limits = limits_job.run();
+  // The rest pose: the mean features (what c0 decodes to: four frames of zeros, normalised).
+  FeatureMotion mean_pose(1, dim);
+  mean_pose.values = b.mean;
+  RecoverFromRicJob rest_job;
+  rest_job.features = &mean_pose;
+  rest_job.skeleton = &skeleton;
+  const JointMotion rest_motion = rest_job.run();
+  const std::vector<glm::vec3> rest = pose_in_body_frame(rest_motion, 0, skeleton);
+  TransitionJerkJob real_windows;
+  real_windows.real_jerk = j_real;
+  for (const JointMotion& m : real)
+    if (m.num_frames >= 66) real_windows.windows.push_back({&m, m.num_frames / 2});
+  const TransitionJerk real_jerk = real_windows.run();
+  std::printf("real motions: %zu test clips, J_real %.5f m, p99 frame-to-frame: pelvis %.4f m, max joint %.4f m, "
+              "pose %.4f m; PJ %.4f AUJ %.4f over %zu mid-clip windows\n",
+              real.size(), j_real, limits.joint[0], *std::max_element(limits.joint.begin(), limits.joint.end()),
+              limits.pose, real_jerk.peak_jerk, real_jerk.area_under_jerk, real_windows.windows.size());
+
+  // ---- timelines of test captions ----
+  std::mt19937_64 rng(a.seed);
+  std::vector<generation::TextInput> texts;
+  std::vector<generation::Item> timelines, singles;
+  const int unit = b.info.unit_length;
+  for (int t = 0; t < a.timelines; ++t) {
+    generation::Item item;
+    item.seed = train::mix_seed(a.seed, static_cast<std::uint64_t>(t));
+    const int segments = 2 + t % 2;
+    for (int j = 0; j < segments; ++j) {
+      const train::TextItem& it = split.items[std::uniform_int_distribution<std::size_t>(0, split.items.size() - 1)(rng)];
+      const train::Caption& c = it.captions[std::uniform_int_distribution<std::size_t>(0, it.captions.size() - 1)(rng)];
+      texts.push_back(pipeline.encode_tokens(c.text, c.tokens));
+      const int frames = std::clamp(it.length / unit * unit, 40, generation::kMaxFrames);
+      generation::Segment s{static_cast<int>(texts.size()) - 1, generation::LengthSpec{static_cast<double>(frames), false},
+                            "timeline " + std::to_string(t)};
+      item.segments.push_back(s);
+      generation::Item single;
+      single.seed = train::mix_seed(a.seed, static_cast<std::uint64_t>(t), static_cast<std::uint64_t>(j));
+      single.segments.push_back(s);
+      singles.push_back(single);
+    }
+    timelines.push_back(item);
+  }
+  std::vector<Way> ways(3);
+  ways[0].name = "carry-over";
+  ways[1].name = "naive concatenation";
+  ways[1].options.boundary = generation::Boundary::kRestart;
+  ways[2].name = "naive + cross-fade " + std::to_string(a.crossfade);
+  ways[2].options.boundary = generation::Boundary::kRestart;
+  ways[2].options.crossfade_frames = a.crossfade;
+  for (Way& w : ways) {
+    w.options.normalised = true;
+    w.options.attention = false;
+    w.results = pipeline.generate(texts, timelines, w.options);
+  }
+  generation::GenerateOptions single_options;
+  single_options.normalised = true;
+  single_options.attention = false;
+  const std::vector<generation::ItemResult> single = pipeline.generate(texts, singles, single_options);
+
+  auto segment_scores = [&](const std::vector<generation::ItemResult>& results, std::vector<std::vector<float>>& keep) {
+    std::vector<const generation::TextInput*> ts;
+    keep.clear();
+    for (const generation::ItemResult& r : results)
+      for (const generation::SegmentResult& s : r.segments) {
+        ts.push_back(&texts[static_cast<std::size_t>(s.text)]);
+        keep.emplace_back(r.normalised.begin() + static_cast<std::ptrdiff_t>(s.start_frame) * dim,
+                          r.normalised.begin() + static_cast<std::ptrdiff_t>(s.start_frame + s.frames) * dim);
+      }
+    std::vector<const std::vector<float>*> ms;
+    for (const auto& m : keep) ms.push_back(&m);
+    return scorer.score(ts, ms, 32);
+  };
+  std::vector<std::vector<float>> keep;
+  const metrics::MatchingResult single_match = segment_scores(single, keep);
+
+  json report;
+  report["bundle"] = fs::absolute(a.bundle).string();
+  report["data"] = fs::absolute(a.data).string();
+  report["timelines"] = a.timelines;
+  report["seed"] = a.seed;
+  report["j_real"] = j_real;
+  report["p99_step_m"] = limits.joint;
+  report["p99_pose_m"] = limits.pose;
+  report["real"] = {{"pj", real_jerk.peak_jerk}, {"auj", real_jerk.area_under_jerk}, {"curve", real_jerk.curve}};
+  report["single_prompt"] = {{"top1", single_match.r_precision[0]}, {"top3", single_match.r_precision[2]},
+                             {"mm_dist", single_match.matching_score}, {"segments", single_match.samples}};
+  std::printf("\n| way | PJ | AUJ | boundaries with a jump | snaps to rest | worst step / p99 (median, max) | "
+              "segment top-1 | segment top-3 (of single prompts') | MM-Dist |\n|---|---|---|---|---|---|---|---|---|\n");
+  std::printf("| real motions (mid-clip windows) | %.4f | %.4f | – | – | – | – | – | – |\n", real_jerk.peak_jerk,
+              real_jerk.area_under_jerk);
+  for (Way& w : ways) {
+    Summary s;
+    TransitionJerkJob jerk;
+    jerk.real_jerk = j_real;
+    std::vector<double> ratios;
+    for (const generation::ItemResult& r : w.results) {
+      BoundaryContinuityJob c;
+      c.joints = &r.joints;
+      c.limits = &limits;
+      c.rest_pose = &rest;
+      c.skeleton = &skeleton;
+      for (std::size_t j = 1; j < r.segments.size(); ++j) {
+        c.boundaries.push_back(r.segments[j].start_frame);
+        jerk.windows.push_back({&r.joints, r.segments[j].start_frame});
+      }
+      for (const BoundaryCheck& k : c.run()) {
+        ++s.boundaries;
+        s.jumps += k.jump;
+        s.snaps += k.snap;
+        ratios.push_back(k.worst_ratio);
+      }
+    }
+    const TransitionJerk tj = jerk.run();
+    s.pj = tj.peak_jerk;
+    s.auj = tj.area_under_jerk;
+    s.worst_ratio_median = median(ratios);
+    s.worst_ratio_max = *std::max_element(ratios.begin(), ratios.end());
+    const metrics::MatchingResult m = segment_scores(w.results, keep);
+    s.top1 = m.r_precision[0];
+    s.top3 = m.r_precision[2];
+    s.mm_dist = m.matching_score;
+    std::printf("| %s | %.4f | %.4f | %d / %d | %d | %.2f, %.2f | %.3f | %.3f (%.1f %%) | %.3f |\n", w.name.c_str(), s.pj,
+                s.auj, s.jumps, s.boundaries, s.snaps, s.worst_ratio_median, s.worst_ratio_max, s.top1, s.top3,
+                100.0 * s.top3 / single_match.r_precision[2], s.mm_dist);
+    report["ways"][w.name] = {{"pj", s.pj},
+                              {"auj", s.auj},
+                              {"curve", tj.curve},
+                              {"boundaries", s.boundaries},
+                              {"jumps", s.jumps},
+                              {"snaps", s.snaps},
+                              {"worst_ratio_median", s.worst_ratio_median},
+                              {"worst_ratio_max", s.worst_ratio_max},
+                              {"top1", s.top1},
+                              {"top3", s.top3},
+                              {"top3_of_single", s.top3 / single_match.r_precision[2]},
+                              {"mm_dist", s.mm_dist}};
+  }
+  std::printf("| single prompts (same texts, lengths) | – | – | – | – | – | %.3f | %.3f | %.3f |\n",
+              single_match.r_precision[0], single_match.r_precision[2], single_match.matching_score);
+
+  // ---- the covered sentences, segment by segment ----
+  const std::vector<std::pair<std::string, ActionLabel>> covered = {
+      {"a person walks forward", ActionLabel::Walk},
+      {"someone runs fast", ActionLabel::Run},
+      {"a man walks forward and turns left", ActionLabel::TurnLeft},
+      {"a person waves with the right hand", ActionLabel::WaveRight},
+      {"a person waves with both hands", ActionLabel::WaveBoth},
+      {"a person raises both hands", ActionLabel::RaiseBoth},
+      {"a person raises the right hand", ActionLabel::RaiseRight},
+  };
+  std::vector<generation::TextInput> ctexts;
+  for (const auto& [s, l] : covered) ctexts.push_back(pipeline.encode(s));
+  // Every ordered pair of different sentences, and as many triples, lengths drawn.
+  std::vector<generation::Item> citems, csingle;
+  std::mt19937_64 crng(a.seed + 1);
+  const int n = static_cast<int>(covered.size());
+  std::vector<std::vector<int>> orders;
+  for (int x = 0; x < n; ++x)
+    for (int y = 0; y < n; ++y)
+      if (x != y) orders.push_back({x, y});
+  const std::size_t pairs = orders.size();
+  for (std::size_t i = 0; i < pairs; ++i) {
+    std::vector<int> o(3);
+    do {
+      for (int& v : o) v = std::uniform_int_distribution<int>(0, n - 1)(crng);
+    } while (o[0] == o[1] || o[1] == o[2]);
+    orders.push_back(o);
+  }
+  for (std::size_t t = 0; t < orders.size(); ++t)
+    for (int k = 0; k < a.describe_samples; ++k) {
+      generation::Item item;
+      item.seed = train::mix_seed(a.seed, 1000 + t);
+      item.sample = k;
+      for (int s : orders[t]) item.segments.push_back({s, std::nullopt, covered[static_cast<std::size_t>(s)].first});
+      citems.push_back(item);
+    }
+  for (int s = 0; s < n; ++s)
+    for (int k = 0; k < a.describe_samples * 6; ++k) {
+      generation::Item item;
+      item.seed = train::mix_seed(a.seed, 2000 + static_cast<std::uint64_t>(s));
+      item.sample = k;
+      item.segments.push_back({s, std::nullopt, covered[static_cast<std::size_t>(s)].first});
+      csingle.push_back(item);
+    }
+  auto label_of = [](const JointMotion& j) {
+    MotionDescriptorsJob d;
+    d.joints = &j;
+    return classify_action(d.run());
+  };
+  std::printf("\n| sentence | expected | single prompt | carry-over segment | naive segment |\n|---|---|---|---|---|\n");
+  std::map<int, std::array<int, 6>> hits;  // sentence -> single hit/n, carry hit/n, naive hit/n
+  for (const generation::ItemResult& r : pipeline.generate(ctexts, csingle, {})) {
+    auto& h = hits[r.segments[0].text];
+    h[0] += label_of(r.joints) == covered[static_cast<std::size_t>(r.segments[0].text)].second;
+    ++h[1];
+  }
+  for (int w = 0; w < 2; ++w) {
+    generation::GenerateOptions o;
+    o.boundary = w == 0 ? generation::Boundary::kCarryOver : generation::Boundary::kRestart;
+    for (const generation::ItemResult& r : pipeline.generate(ctexts, citems, o))
+      for (const generation::SegmentResult& s : r.segments) {
+        auto& h = hits[s.text];
+        h[2 + 2 * w] += label_of(slice(r.joints, s.start_frame, s.frames)) == covered[static_cast<std::size_t>(s.text)].second;
+        ++h[3 + 2 * w];
+      }
+  }
+  std::array<int, 6> total{};
+  for (const auto& [s, h] : hits) {
+    std::printf("| %s | %s | %d/%d | %d/%d | %d/%d |\n", covered[static_cast<std::size_t>(s)].first.c_str(),
+                action_label_name(covered[static_cast<std::size_t>(s)].second), h[0], h[1], h[2], h[3], h[4], h[5]);
+    for (int i = 0; i < 6; ++i) total[static_cast<std::size_t>(i)] += h[static_cast<std::size_t>(i)];
+    report["describe"][covered[static_cast<std::size_t>(s)].first] = h;
+  }
+  std::printf("| all | | %d/%d (%.1f %%) | %d/%d (%.1f %%) | %d/%d (%.1f %%) |\n", total[0], total[1],
+              100.0 * total[0] / total[1], total[2], total[3], 100.0 * total[2] / total[3], total[4], total[5],
+              100.0 * total[4] / total[5]);
+  if (!a.json_out.empty()) write_file_atomic(a.json_out, report.dump(1) + "\n");
+  return 0;
+} catch (const std::exception& e) {
+  std::fprintf(stderr, "timeline_quality: error: %s\n", e.what());
+  return 1;
+}
