@@ -452,6 +452,41 @@ TEST_F(EvaluationTest, GeneratedMotionsAreTheSamplersForTheLoggedSeeds) {
   EXPECT_EQ(repeats, 3);
 }
 
+TEST_F(EvaluationTest, MatchingScorerOnGivenPairs) {
+  RequestTexts keep;
+  const std::vector<eval::MotionRequest> requests = make_requests(*bundle_, keep);
+  eval::MatchingScorer scorer(*bundle_, 1);
+  std::vector<generation::TextInput> texts(requests.size());
+  std::vector<std::vector<float>> motions(requests.size());
+  for (std::size_t i = 0; i < requests.size(); ++i) {
+    const eval::MotionRequest& q = requests[i];
+    texts[i].cap_len = q.cap_len;
+    texts[i].word_emb.assign(q.word_emb, q.word_emb + static_cast<std::size_t>(q.text_length) * q.word_dim);
+    texts[i].pos_ohot.assign(q.pos_ohot, q.pos_ohot + static_cast<std::size_t>(q.text_length) * text::kPosCategories);
+    motions[i] = keep.motions[i];
+  }
+  std::vector<const generation::TextInput*> t;
+  std::vector<const std::vector<float>*> m;
+  for (std::size_t i = 0; i < texts.size(); ++i) {
+    t.push_back(&texts[i]);
+    m.push_back(&motions[i]);
+  }
+  EXPECT_NE(error_of([&] { scorer.score(t, {}, 4); }).find("12 texts for 0 motions"), std::string::npos);
+  EXPECT_NE(error_of([&] { scorer.score(t, m, 32); }).find("fewer than one batch of 32"), std::string::npos);
+  std::vector<float> odd(10);
+  std::vector<const std::vector<float>*> bad = m;
+  bad[3] = &odd;
+  EXPECT_NE(error_of([&] { scorer.score(t, bad, 4); }).find("motion 3"), std::string::npos);
+  const metrics::MatchingResult r = scorer.score(t, m, 4);
+  EXPECT_EQ(r.samples, 12);
+  EXPECT_GE(r.r_precision[2], r.r_precision[0]);
+  EXPECT_LE(r.r_precision[2], 1.0);
+  EXPECT_TRUE(std::isfinite(r.matching_score));
+  // The same pairs in the same batches score the same; the last partial batch is dropped.
+  EXPECT_EQ(scorer.score(t, m, 4).r_precision, r.r_precision);
+  EXPECT_EQ(scorer.score(t, m, 5).samples, 10);
+}
+
 TEST_F(EvaluationTest, RealSourceReturnsTheCrops) {
   RequestTexts keep;
   const std::vector<eval::MotionRequest> requests = make_requests(*bundle_, keep);
