@@ -24,7 +24,9 @@ std::string timeline_json(const TimelineExport& where, const timeline::TimelineR
   j["fps"] = fps;
   j["frames"] = s.frames;
   j["seconds"] = s.frames / fps;
-  j["boundary"] = request.boundary == generation::Boundary::kCarryOver ? "carry-over" : "restart";
+  j["boundary"] = request.boundary == generation::Boundary::kCarryOver   ? "carry-over"
+                  : request.boundary == generation::Boundary::kCarryCode ? "code carry-over"
+                                                                          : "restart";
   j["bundle"] = where.bundle.empty() ? std::string() : fs::absolute(where.bundle).string();
   j["threads"] = result.threads;
   j["precision"] = generation::precision_name(result.precision);

@@ -171,13 +171,18 @@ int main(int argc, char** argv) try {
     }
     timelines.push_back(item);
   }
-  std::vector<Way> ways(3);
-  ways[0].name = "carry-over";
-  ways[1].name = "naive concatenation";
-  ways[1].options.boundary = generation::Boundary::kRestart;
-  ways[2].name = "naive + cross-fade " + std::to_string(a.crossfade);
-  ways[2].options.boundary = generation::Boundary::kRestart;
-  ways[2].options.crossfade_frames = a.crossfade;
+  std::vector<Way> ways(5);
+  ways[0].name = "carry-over (states + code)";
+  ways[1].name = "carry-over, decoded whole";
+  ways[1].options.decode_whole = true;
+  ways[2].name = "code only, decoded whole";
+  ways[2].options.boundary = generation::Boundary::kCarryCode;
+  ways[2].options.decode_whole = true;
+  ways[3].name = "naive concatenation";
+  ways[3].options.boundary = generation::Boundary::kRestart;
+  ways[4].name = "naive + cross-fade " + std::to_string(a.crossfade);
+  ways[4].options.boundary = generation::Boundary::kRestart;
+  ways[4].options.crossfade_frames = a.crossfade;
   for (Way& w : ways) {
     w.options.normalised = true;
     w.options.attention = false;
@@ -268,6 +273,7 @@ int main(int argc, char** argv) try {
   }
   std::printf("| single prompts (same texts, lengths) | – | – | – | – | – | %.3f | %.3f | %.3f |\n",
               single_match.r_precision[0], single_match.r_precision[2], single_match.matching_score);
+  std::fflush(stdout);
 
   // ---- the covered sentences, segment by segment ----
   const std::vector<std::pair<std::string, ActionLabel>> covered = {
@@ -318,16 +324,17 @@ int main(int argc, char** argv) try {
     d.joints = &j;
     return classify_action(d.run());
   };
-  std::printf("\n| sentence | expected | single prompt | carry-over segment | naive segment |\n|---|---|---|---|---|\n");
-  std::map<int, std::array<int, 6>> hits;  // sentence -> single hit/n, carry hit/n, naive hit/n
+  std::printf("\n| sentence | expected | single prompt | %s | %s | %s |\n|---|---|---|---|---|---|\n",
+              ways[0].name.c_str(), ways[2].name.c_str(), ways[3].name.c_str());
+  std::map<int, std::array<int, 8>> hits;  // sentence -> single hit/n, then hit/n of ways 0, 2, 3
   for (const generation::ItemResult& r : pipeline.generate(ctexts, csingle, {})) {
     auto& h = hits[r.segments[0].text];
     h[0] += label_of(r.joints) == covered[static_cast<std::size_t>(r.segments[0].text)].second;
     ++h[1];
   }
-  for (int w = 0; w < 2; ++w) {
-    generation::GenerateOptions o;
-    o.boundary = w == 0 ? generation::Boundary::kCarryOver : generation::Boundary::kRestart;
+  for (int w = 0; w < 3; ++w) {
+    generation::GenerateOptions o = ways[static_cast<std::size_t>(w == 0 ? 0 : w == 1 ? 2 : 3)].options;
+    o.normalised = false;
     for (const generation::ItemResult& r : pipeline.generate(ctexts, citems, o))
       for (const generation::SegmentResult& s : r.segments) {
         auto& h = hits[s.text];
@@ -335,16 +342,18 @@ int main(int argc, char** argv) try {
         ++h[3 + 2 * w];
       }
   }
-  std::array<int, 6> total{};
+  std::array<int, 8> total{};
   for (const auto& [s, h] : hits) {
-    std::printf("| %s | %s | %d/%d | %d/%d | %d/%d |\n", covered[static_cast<std::size_t>(s)].first.c_str(),
-                action_label_name(covered[static_cast<std::size_t>(s)].second), h[0], h[1], h[2], h[3], h[4], h[5]);
-    for (int i = 0; i < 6; ++i) total[static_cast<std::size_t>(i)] += h[static_cast<std::size_t>(i)];
+    std::printf("| %s | %s | %d/%d | %d/%d | %d/%d | %d/%d |\n", covered[static_cast<std::size_t>(s)].first.c_str(),
+                action_label_name(covered[static_cast<std::size_t>(s)].second), h[0], h[1], h[2], h[3], h[4], h[5], h[6],
+                h[7]);
+    for (int i = 0; i < 8; ++i) total[static_cast<std::size_t>(i)] += h[static_cast<std::size_t>(i)];
     report["describe"][covered[static_cast<std::size_t>(s)].first] = h;
   }
-  std::printf("| all | | %d/%d (%.1f %%) | %d/%d (%.1f %%) | %d/%d (%.1f %%) |\n", total[0], total[1],
+  std::printf("| all | | %d/%d (%.1f %%) | %d/%d (%.1f %%) | %d/%d (%.1f %%) | %d/%d (%.1f %%) |\n", total[0], total[1],
               100.0 * total[0] / total[1], total[2], total[3], 100.0 * total[2] / total[3], total[4], total[5],
-              100.0 * total[4] / total[5]);
+              100.0 * total[4] / total[5], total[6], total[7], 100.0 * total[6] / total[7]);
+  std::fflush(stdout);
   if (!a.json_out.empty()) write_file_atomic(a.json_out, report.dump(1) + "\n");
   return 0;
 } catch (const std::exception& e) {

@@ -360,7 +360,7 @@ std::vector<ItemResult> Pipeline::Impl::generate(const std::vector<TextInput>& t
     }
     // Longest first, cut into calls of at most o.batch samples (results do not depend on the cut).
     std::stable_sort(active.begin(), active.end(), [&](std::size_t a, std::size_t b) { return plan[a][j].run > plan[b][j].run; });
-    const bool carry = j > 0 && o.boundary == Boundary::kCarryOver;
+    const bool carry = j > 0 && o.boundary != Boundary::kRestart;
     for (std::size_t a = 0; a < active.size(); a += static_cast<std::size_t>(o.batch)) {
       const std::vector<std::size_t> rows(active.begin() + static_cast<std::ptrdiff_t>(a),
                                           active.begin() + static_cast<std::ptrdiff_t>(
@@ -401,6 +401,7 @@ std::vector<ItemResult> Pipeline::Impl::generate(const std::vector<TextInput>& t
         for (std::size_t r : rows) codes.push_back(state[r].end.mov_in);
         start.mov_in = torch::cat(codes, 0);
         c.start = &start;
+        c.start_code_only = o.boundary == Boundary::kCarryCode;
       }
       // Each item's noise from its own generator, only for its own steps: what it draws next (a
       // later segment's length and noise) then never depends on the call's longest member.
@@ -460,7 +461,9 @@ std::vector<ItemResult> Pipeline::Impl::generate(const std::vector<TextInput>& t
     for (std::size_t i = a; i < b; ++i) {
       const ItemState& st = state[i];
       for (std::size_t j = 0; j < st.codes.size(); ++j) {
-        if (o.boundary == Boundary::kCarryOver) {
+        if (o.boundary != Boundary::kRestart) {
+          // Prefixes (or, decode_whole, the whole item once, taken apart below).
+          if (o.decode_whole && j + 1 < st.codes.size()) continue;
           std::vector<torch::Tensor> prefix(st.codes.begin(), st.codes.begin() + static_cast<std::ptrdiff_t>(j + 1));
           decode_rows.push_back({i, j, prefix.size() == 1 ? prefix[0] : torch::cat(prefix, 0)});
         } else {
@@ -485,19 +488,28 @@ std::vector<ItemResult> Pipeline::Impl::generate(const std::vector<TextInput>& t
       res.frames = total;
       std::vector<float> normalised(static_cast<std::size_t>(total) * dim);
       int at = 0;
+      // decode_whole: one row holds every segment; its segments are taken in turn from it.
+      std::vector<std::pair<std::size_t, std::size_t>> parts;  // (row, segment)
       for (std::size_t r = 0; r < decode_rows.size(); ++r) {
         if (decode_rows[r].item != i) continue;
-        const std::size_t j = decode_rows[r].segment;
+        if (o.decode_whole && o.boundary != Boundary::kRestart)
+          for (std::size_t j = 0; j <= decode_rows[r].segment; ++j) parts.emplace_back(r, j);
+        else
+          parts.emplace_back(r, decode_rows[r].segment);
+      }
+      for (const auto& [r, j] : parts) {
         const SegmentPlan& p = plan[i][j];
         const torch::Tensor& d = decoded[r];  // (frames, dim), contiguous
         const float* src = d.data_ptr<float>();
         const int own = p.codes * unit;
-        // Carried over: the prefix decoding's last `own` frames; restarted: the segment's frames
-        // after its cross-fade lead-in, whose frames are blended into the previous segment's end.
-        const int first = static_cast<int>(d.size(0)) - own;
+        // Carried over: the prefix decoding's last `own` frames (decode_whole: the segment's own
+        // frames of the whole decoding); restarted: the segment's frames after its cross-fade
+        // lead-in, whose frames are blended into the previous segment's end.
+        const bool whole = o.decode_whole && o.boundary != Boundary::kRestart;
+        const int first = whole ? at : static_cast<int>(d.size(0)) - own;
         std::copy(src + static_cast<std::size_t>(first) * dim, src + static_cast<std::size_t>(first + own) * dim,
                   normalised.begin() + static_cast<std::ptrdiff_t>(at) * dim);
-        const int fade = std::min({first, at, own});
+        const int fade = o.boundary == Boundary::kRestart ? std::min({first, at, own}) : 0;
         for (int f = 0; f < fade && o.boundary == Boundary::kRestart; ++f) {
           const float w = (static_cast<float>(f) + 0.5f) / static_cast<float>(fade);
           float* dst = normalised.data() + static_cast<std::size_t>(at - fade + f) * dim;

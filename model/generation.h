@@ -109,6 +109,8 @@ enum class Boundary {
   kCarryOver,  // one motion: the GRU states and the last code carry over, the text condition switches
   kRestart,    // the naive baseline: each segment generated alone (c0, its own text's initial states),
                // the features concatenated, so the next starts where the previous ends and faces
+  kCarryCode,  // one motion: only the last code carries over; the GRU states start from the new
+               // text (z2init of its sentence), as if it began from the previous segment's pose
 };
 
 // Fills `out` (dim values) with the prior noise of `item` at its `step` (counted over all its
@@ -126,6 +128,10 @@ struct GenerateOptions {
   // kRestart only: each later segment is generated this many frames (a multiple of unit_length)
   // longer, and its first frames are cross-faded linearly with the previous segment's last ones.
   int crossfade_frames = 0;
+  // kCarryOver / kCarryCode: decode each item's codes in one pass. Smoother at a boundary, but a
+  // segment's last 3 frames then depend on the next segment's first code. Default: segment j's
+  // frames from the codes of segments 0..j only.
+  bool decode_whole = false;
   NoiseFn noise;
 };
 

@@ -657,7 +657,7 @@ Generation T2MGeneratorImpl::generate(const Conditions& c, const NoiseFn& noise,
     const auto [key_set, values] = att_layer->project_keys(word_hids);
     p.keys.push_back(key_set[0].contiguous());
     p.values.push_back(values[0].contiguous());
-    if (!c.start) {
+    if (!c.start || c.start_code_only) {
       init_pri.push_back(seq_pri->get_init_hidden(sentence));
       init_dec.push_back(seq_dec->get_init_hidden(sentence));
     }
@@ -674,12 +674,17 @@ Generation T2MGeneratorImpl::generate(const Conditions& c, const NoiseFn& noise,
         fail("", "generate", std::string("the start state's ") + what + " must have one row per sample");
       return t.to(torch::kFloat32).contiguous().clone();
     };
-    if (static_cast<std::int64_t>(st.h_pri.size()) != config.n_layers ||
-        static_cast<std::int64_t>(st.h_dec.size()) != config.n_layers)
+    if (!c.start_code_only && (static_cast<std::int64_t>(st.h_pri.size()) != config.n_layers ||
+                               static_cast<std::int64_t>(st.h_dec.size()) != config.n_layers))
       fail("", "generate", "the start state needs one hidden state per GRU layer");
-    for (const auto& h : st.h_pri) p.h_pri.push_back(check(h, "prior state"));
-    for (const auto& h : st.h_dec) p.h_dec.push_back(check(h, "generator state"));
     p.mov_in0 = check(st.mov_in, "code");
+    if (c.start_code_only) {
+      for (std::size_t l = 0; l < init_pri.front().size(); ++l) p.h_pri.push_back(gather(init_pri, l));
+      for (std::size_t l = 0; l < init_dec.front().size(); ++l) p.h_dec.push_back(gather(init_dec, l));
+    } else {
+      for (const auto& h : st.h_pri) p.h_pri.push_back(check(h, "prior state"));
+      for (const auto& h : st.h_dec) p.h_dec.push_back(check(h, "generator state"));
+    }
   } else {
     for (std::size_t l = 0; l < init_pri.front().size(); ++l) p.h_pri.push_back(gather(init_pri, l));
     for (std::size_t l = 0; l < init_dec.front().size(); ++l) p.h_dec.push_back(gather(init_dec, l));

@@ -58,6 +58,9 @@ struct Conditions {
   // Per-sample start (B rows): the state after an earlier call. Null: c0 and the text's own initial
   // states (z2init of its sentence), as in the official generation.
   const GenerationState* start = nullptr;
+  // With `start`: take only its code, and the GRU states from each sample's text (z2init of its
+  // sentence), as if the text had just begun from that pose.
+  bool start_code_only = false;
 };
 
 struct Generation {

@@ -487,8 +487,9 @@ TEST_F(OfficialModules, SeveralTextsInOneCallEqualEachTextAlone) {
     EXPECT_TRUE(alone.att_weights[0].narrow(0, 0, words).equal(all.att_weights[i].narrow(0, 0, words).narrow(1, 0, codes[s])))
         << s;
     // Each sample attends over its own words only: the rows past them stay zero.
-    if (words < all.att_weights.size(1))
+    if (words < all.att_weights.size(1)) {
       EXPECT_EQ(all.att_weights[i].narrow(0, words, all.att_weights.size(1) - words).abs().sum().item<double>(), 0.0);
+    }
     for (std::size_t l = 0; l < alone.end.h_dec.size(); ++l) {
       EXPECT_TRUE(alone.end.h_dec[l][0].equal(all.end.h_dec[l][i])) << s;
       EXPECT_TRUE(alone.end.h_pri[l][0].equal(all.end.h_pri[l][i])) << s;
