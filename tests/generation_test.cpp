@@ -308,6 +308,33 @@ TEST_F(GenerationTest, BoundariesLengthsAndTheNoiseSeam) {
   EXPECT_EQ(steps[1], std::vector<int>({0, 1, 2}));
 }
 
+// Decoding an item's codes in one pass changes only the last 3 frames before each boundary (the
+// decoder's transposed convolutions reach one code ahead); the code-only carry-over keeps segment 0.
+TEST_F(GenerationTest, WholeDecodingAndCodeOnlyCarryOver) {
+  const Item it = item(6, 0, {seg(0, LengthSpec{40, false}), seg(1, LengthSpec{32, false})});
+  GenerateOptions prefix, whole, code;
+  whole.decode_whole = true;
+  code.boundary = Boundary::kCarryCode;
+  const ItemResult p = p_->generate(texts_, {it}, prefix)[0], w = p_->generate(texts_, {it}, whole)[0],
+                   c = p_->generate(texts_, {it}, code)[0];
+  const std::size_t dim = static_cast<std::size_t>(p.features.dim);
+  auto frames = [dim](const ItemResult& r, int a, int b) {
+    return std::vector<float>(r.features.values.begin() + static_cast<std::ptrdiff_t>(a * dim),
+                              r.features.values.begin() + static_cast<std::ptrdiff_t>(b * dim));
+  };
+  // Up to the rounding of convolutions over another length (oneDNN blocks them by length).
+  auto max_diff = [&](int a, int b) {
+    double m = 0.0;
+    for (std::size_t v = a * dim; v < b * dim; ++v) m = std::max(m, double(std::abs(w.features.values[v] - p.features.values[v])));
+    return m;
+  };
+  EXPECT_LT(max_diff(0, 37), 1e-4);
+  EXPECT_GT(max_diff(37, 40), 1e-3);
+  EXPECT_EQ(frames(w, 40, 72), frames(p, 40, 72));  // the last segment: both decode every code
+  EXPECT_EQ(frames(c, 0, 40), frames(p, 0, 40));
+  EXPECT_NE(frames(c, 40, 72), frames(p, 40, 72));
+}
+
 TEST_F(GenerationTest, NaiveBaselineAndCrossFade) {
   const Item it = item(4, 0, {seg(0, LengthSpec{40, false}), seg(1, LengthSpec{40, false})});
   GenerateOptions carry, naive, fade;
