@@ -1,9 +1,11 @@
 // A timeline of prompts (docs/timeline.md): segments in a row, each a text and a length (given in
 // frames or seconds, or drawn from that text's length distribution), generated as one motion through
-// the one generation pipeline (model/generation.h). At a boundary the text condition (the words'
-// encodings, attention keys and values) switches while the prior's and the generator's GRU states
-// and the last snippet code carry over; tta counts down within each segment. Sample k of a seed: its
-// segment j depends on segments 0..j only.
+// the one generation pipeline (model/generation.h). How segments meet is TimelineRequest::boundary:
+// by default (the measured winner) each segment is generated from its own start and the features
+// are concatenated (the next starts where the previous ends and faces) with an 8-frame cross-fade;
+// the carry-over of states and code (generation::Boundary) is kept as a measured alternative.
+// Sample k of a seed: segment j's draws depend on segments 0..j only; with the cross-fade its last
+// 8 frames blend into the next segment's lead-in.
 //
 // Timeline files (`t2m sample|render --timeline FILE`): one segment a line, `text#3.2s`,
 // `text#64` or `text#NA`, the prompt-file grammar (model/text/prompt_file.h).
@@ -35,8 +37,11 @@ struct TimelineRequest {
   std::vector<SegmentSpec> segments;
   int num_samples = 1;
   std::uint64_t seed = 0;
-  generation::Boundary boundary = generation::Boundary::kCarryOver;
-  int crossfade_frames = 0;  // kRestart only (generation::GenerateOptions)
+  // The measured winner (docs/timeline.md): each segment generated from its own start, the next
+  // one's first 8 frames cross-faded over the previous one's last 8. The carry-over of the GRU
+  // states keeps the previous action going (segment top-3 at 60 % of single prompts').
+  generation::Boundary boundary = generation::Boundary::kRestart;
+  int crossfade_frames = 8;  // kRestart only (generation::GenerateOptions)
 };
 
 struct TimelineSample {
