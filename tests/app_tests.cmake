@@ -12,3 +12,7 @@ if(TARGET t2m AND TARGET t2m_generation)
   target_compile_definitions(gltf_export_cli_test PRIVATE T2M_CLI="$<TARGET_FILE:t2m>")
   add_dependencies(gltf_export_cli_test t2m)
 endif()
+# The one generation pipeline against Sampler, the worker and t2m eval's generator (model/generation.h).
+if(TARGET t2m_generation AND TARGET t2m_evaluation)
+  t2m_add_test(generation_test SOURCES generation_test.cpp LIBS t2m_generation t2m_evaluation model)
+endif()
