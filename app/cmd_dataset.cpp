@@ -19,6 +19,7 @@ void add_dataset_commands(CLI::App& root) {
     std::string out, labels;
     std::uint64_t seed = 2022;
     int threads = 0;
+    int plain_captions = 0;
     bool force = false, no_mirror = false, quiet = false;
   };
   auto args = std::make_shared<BuildArgs>();
@@ -33,6 +34,10 @@ void add_dataset_commands(CLI::App& root) {
   build->add_option("--out", args->out, "output folder (must not exist unless --force)")->required();
   build->add_option("--seed", args->seed, "seed of captions and splits")->capture_default_str();
   build->add_option("--threads", args->threads, "worker threads (0: all cores)")->capture_default_str();
+  build->add_option("--plain-captions", args->plain_captions,
+                    "of a styled clip's 3-5 captions, this many without the style (\"a person walks backwards\")")
+      ->check(CLI::Range(0, 4))
+      ->capture_default_str();
   build->add_flag("--force", args->force, "replace an existing output folder");
   build->add_flag("--no-mirror", args->no_mirror, "skip the mirrored 'M' copies");
   build->add_flag("--quiet", args->quiet, "no progress bar");
@@ -43,6 +48,7 @@ void add_dataset_commands(CLI::App& root) {
     cfg.out = args->out;
     cfg.seed = args->seed;
     cfg.threads = args->threads;
+    cfg.captions.plain_captions = args->plain_captions;
     cfg.replace = args->force;
     cfg.mirror = !args->no_mirror;
     cfg.progress = !args->quiet;

@@ -1,5 +1,6 @@
 // The parts of the dataset builder that need no motion: label files, captions, mirroring of
 // captions, windows, splits, the official statistics and the text line format.
+#include <algorithm>
 #include <cctype>
 #include <cmath>
 #include <fstream>
@@ -145,6 +146,9 @@ TEST(DatasetCaptions, UnknownLabelsAreErrors) {
   bad.min_captions = 4;
   bad.max_captions = 3;
   expect_error([&] { generate_captions("walk", "normal", 1, bad); }, {"captions"});
+  CaptionConfig negative;
+  negative.plain_captions = -1;
+  expect_error([&] { generate_captions("walk", "normal", 1, negative); }, {"captions", "plain_captions"});
 }
 
 TEST(DatasetWindows, BadConfig) {
@@ -306,6 +310,48 @@ TEST(DatasetCaptions, StyleShowsInTheCaptions) {
                 cap.find("slowly") != std::string::npos || cap.find("feebly") != std::string::npos ||
                 cap.find("shuffling") != std::string::npos)
         << cap;
+}
+
+TEST(DatasetCaptions, PlainCaptionsDropTheStyleOnly) {
+  // Every caption the normal style can give a content (it saturates long before 3000 seeds).
+  const auto plain_set = [](const std::string& content) {
+    std::set<std::string> all;
+    for (std::uint64_t seed = 0; seed < 3000; ++seed)
+      for (const auto& cap : generate_captions(content, "normal", seed)) all.insert(cap);
+    return all;
+  };
+  const struct {
+    int plain;
+    std::size_t expected_plain_max;  // plain captions asked for; never all of a clip's captions
+  } cases[] = {{0, 0}, {1, 1}, {2, 2}, {4, 4}};
+  for (const char* content : {"walk-back", "dash", "wave-left-hand", "walk-turn-right"}) {
+    const std::set<std::string> normal = plain_set(content);
+    for (const auto& c : cases)
+      for (const char* style : {"sad", "youthful", "elderly", "chimpira"})
+        for (std::uint64_t seed = 0; seed < 20; ++seed) {
+          CaptionConfig cfg;
+          cfg.plain_captions = c.plain;
+          const auto styled_only = generate_captions(content, style, seed);
+          const auto caps = generate_captions(content, style, seed, cfg);
+          ASSERT_EQ(caps.size(), styled_only.size()) << content << " " << style;  // same count, 3-5
+          EXPECT_EQ(std::set<std::string>(caps.begin(), caps.end()).size(), caps.size());
+          const std::size_t plain = std::min<std::size_t>(c.expected_plain_max, caps.size() - 1);
+          for (std::size_t i = 0; i < caps.size(); ++i) {
+            const bool is_plain = normal.count(caps[i]) != 0;
+            if (i < caps.size() - plain) {
+              EXPECT_EQ(caps[i], styled_only[i]) << "styled captions stay as they were";
+              EXPECT_FALSE(is_plain) << caps[i];
+            } else {
+              EXPECT_TRUE(is_plain) << content << " " << style << ": '" << caps[i] << "' carries a style";
+            }
+          }
+        }
+  }
+  // The normal style has nothing to drop: unchanged.
+  CaptionConfig cfg;
+  cfg.plain_captions = 2;
+  for (std::uint64_t seed = 0; seed < 20; ++seed)
+    EXPECT_EQ(generate_captions("walk-back", "normal", seed, cfg), generate_captions("walk-back", "normal", seed));
 }
 
 TEST(DatasetCaptions, SwapLeftRight) {

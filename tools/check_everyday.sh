@@ -156,7 +156,9 @@ awk -F'\t' -v n="$n" -v secs="$((end - start))" '
       for (k in miss) { split(k, p, SUBSEP); if (p[1] == e && miss[k] > wc) { wc = miss[k]; worst = p[2] } }
       printf "| %s | %d | %d/%d (%.0f %%) | %d/%d | %s |\n", e, sent[e], ok[e], sent[e] * n, 100 * ok[e] / (sent[e] * n),
         good[e] + 0, sent[e], (worst == "" ? "–" : worst " " wc)
+      all_good += good[e]
     }
+    printf "| all | %d | %d/%d (%.1f %%) | %d/%d | |\n", count, total, count * n, 100 * total / (count * n), all_good, count
     printf "\noverall: %d of %d samples (%.1f %%) got the expected label (%d sentences x %d samples, %d s)\n",
       total, count * n, 100 * total / (count * n), count, n, secs
   }' "$tmp/list.tsv" "$tmp/labels.txt"

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cstddef>
 #include <map>
 #include <random>
 #include <set>
@@ -287,6 +288,7 @@ std::vector<std::string> generate_captions(const std::string& content, const std
   const StylePhrases& sp = style_phrases(style);
   if (config.min_captions < 1 || config.max_captions < config.min_captions)
     fail("", "captions", "need 1 <= min_captions <= max_captions");
+  if (config.plain_captions < 0) fail("", "captions", "plain_captions must be >= 0");
 
   std::mt19937_64 rng(seed);
   const int count = config.min_captions + static_cast<int>(rng() % (config.max_captions - config.min_captions + 1));
@@ -327,6 +329,26 @@ std::vector<std::string> generate_captions(const std::string& content, const std
     // Most annotators end with a full stop; some do not.
     if (rng() % 4 != 0) s += ".";
     if (seen.insert(s).second) out.push_back(s);
+  }
+  if (styled && config.plain_captions > 0 && out.size() > 1) {
+    // The last captions become plain ones, from their own stream so the styled ones stay as they were.
+    const std::size_t plain = std::min(static_cast<std::size_t>(config.plain_captions), out.size() - 1);
+    std::mt19937_64 prng(seed ^ 0x706c61696e636170ull);  // "plaincap"
+    std::vector<std::string> pverbs = cp.verbs;
+    shuffle_in_place(pverbs, prng);
+    std::set<std::string> kept(out.begin(), out.end() - static_cast<std::ptrdiff_t>(plain));
+    std::size_t made = 0;
+    for (int attempt = 0; made < plain && attempt < 200; ++attempt) {
+      const std::string& vp = pverbs[attempt % pverbs.size()];
+      const auto bar = vp.find('|');
+      const std::string subject = pick(prng, neutral_subjects());
+      std::string s = prng() % 2 == 0 ? subject + " " + fill(vp.substr(0, bar), subject)
+                                      : subject + " is " + fill(vp.substr(bar + 1), subject);
+      if (prng() % 4 != 0) s += ".";
+      if (!kept.insert(s).second) continue;
+      out[out.size() - plain + made] = s;
+      ++made;
+    }
   }
   return out;
 }

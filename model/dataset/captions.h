@@ -14,6 +14,12 @@ namespace t2m::dataset {
 struct CaptionConfig {
   int min_captions = 3;
   int max_captions = 5;
+  // Of a styled clip's captions, this many (at most all but one) are plain: a neutral subject and the
+  // verb phrase, no style word ("a person walks backwards"), as an annotator who ignores the style
+  // writes. Bandai-Namco's walk-back and dash have no normal-style take in the train split, so with 0
+  // (the bundled model's dataset) no caption of theirs is ever plain. 0 keeps the captions
+  // byte-identical to before this option.
+  int plain_captions = 0;
 };
 
 // True when `content` / `style` is a label the generator has phrases for (Bandai-Namco's two
