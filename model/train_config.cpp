@@ -92,6 +92,7 @@ Schema schema(TrainConfig& c, const std::string& source) {
   gen["patience"] = int_key(c.patience, source);
   gen["max_rise"] = real_key(c.max_rise, source);
   gen["bucket_epochs"] = int_key(c.bucket_epochs, source);
+  gen["bucket_balance"] = real_key(c.bucket_balance, source);
   s.sections["generator"] = gen;
   Keys ev = stage_keys(c.evaluator, source);
   ev["margin"] = real_key(c.margin, source);
@@ -155,6 +156,7 @@ void TrainConfig::validate(const std::string& source) const {
   non_negative(mov_dec_lr_scale, "generator.mov_dec_lr_scale");
   non_negative(patience, "generator.patience");
   non_negative(bucket_epochs, "generator.bucket_epochs");
+  if (!(bucket_balance >= 0.0 && bucket_balance <= 2.0)) fail(source, "generator.bucket_balance", "must lie in [0, 2]");
   if (!(margin > 0.0)) fail(source, "evaluator.margin", "must be positive");
 }
 

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <fstream>
 #include <limits>
+#include <map>
 #include <numeric>
 #include <set>
 #include <sstream>
@@ -326,12 +327,23 @@ std::vector<std::vector<std::int64_t>> epoch_batches(std::int64_t count, int bat
 }
 
 std::vector<LengthBatch> length_batches(const DataSplit& split, int batch_size, int max_frames, std::uint64_t seed,
-                                        bool drop_last) {
+                                        bool drop_last, const std::vector<int>* repeats) {
   if (batch_size < 1) fail("", "batch_size", "must be positive");
   if (max_frames < kUnitLength) fail("", "max_frames", "must be at least one unit");
   const int count = static_cast<int>(split.items.size());
   std::vector<int> order(static_cast<std::size_t>(count));
   std::iota(order.begin(), order.end(), 0);
+  if (repeats != nullptr) {
+    if (repeats->size() != split.items.size())
+      fail("", "repeats", "one count per item needed, got " + std::to_string(repeats->size()) + " for " +
+                              std::to_string(split.items.size()) + " items");
+    order.clear();
+    for (int i = 0; i < count; ++i) {
+      const int r = (*repeats)[static_cast<std::size_t>(i)];
+      if (r < 0) fail("", "repeats", "must be >= 0, got " + std::to_string(r));
+      order.insert(order.end(), static_cast<std::size_t>(r), i);
+    }
+  }
   Rng rng(seed);
   std::shuffle(order.begin(), order.end(), rng);
   if (drop_last) order.resize(order.size() - order.size() % static_cast<std::size_t>(batch_size));
@@ -351,6 +363,61 @@ std::vector<LengthBatch> length_batches(const DataSplit& split, int batch_size, 
     out.push_back(std::move(batch));
   }
   std::shuffle(out.begin(), out.end(), rng);
+  return out;
+}
+
+std::vector<int> content_balance_repeats(const DataSplit& split, const fs::path& dir, double power, int max_repeat) {
+  if (!(power >= 0.0)) fail("", "bucket_balance", "must be >= 0");
+  if (max_repeat < 1) fail("", "max_repeat", "must be >= 1");
+  std::vector<int> out(split.items.size(), 1);
+  if (power == 0.0 || split.items.empty()) return out;
+  const fs::path csv = dir / "index.csv";
+  std::ifstream in(csv);
+  if (!in) fail(csv.string(), "", "missing (needed to balance the bucketed epochs by action)");
+  std::string line;
+  std::getline(in, line);
+  const auto columns = [](const std::string& l) {
+    std::vector<std::string> f(1);
+    for (char c : l) {
+      if (c == ',') f.emplace_back();
+      else if (c != '\r') f.back() += c;
+    }
+    return f;
+  };
+  const std::vector<std::string> head = columns(line);
+  const auto col = [&](const char* name) {
+    const auto it = std::find(head.begin(), head.end(), name);
+    if (it == head.end()) fail(csv.string(), name, "column missing");
+    return static_cast<std::size_t>(it - head.begin());
+  };
+  const std::size_t id_col = col("id"), action_col = col("described_as");
+  std::map<std::string, std::string> action_of;
+  while (std::getline(in, line)) {
+    const std::vector<std::string> f = columns(line);
+    if (f.size() > std::max(id_col, action_col)) action_of[f[id_col]] = f[action_col];
+  }
+  // A mirror shows the other side: "wave-left-hand" -> "wave-right-hand".
+  const auto mirrored = [](std::string a) {
+    for (const auto& [from, to] : {std::pair<std::string, std::string>{"left", "\x01"}, {"right", "left"}, {"\x01", "right"}})
+      for (auto p = a.find(from); p != std::string::npos; p = a.find(from, p + to.size())) a.replace(p, from.size(), to);
+    return a;
+  };
+  std::vector<std::string> item_action(split.items.size());
+  std::map<std::string, int> count;
+  for (std::size_t k = 0; k < split.items.size(); ++k) {
+    const std::string& id = split.clips[static_cast<std::size_t>(split.items[k].clip)].id;
+    const bool mirror = !id.empty() && id[0] == 'M';
+    const auto it = action_of.find(mirror ? id.substr(1) : id);
+    if (it == action_of.end()) fail(csv.string(), id, "clip of the " + split.name + " split not listed");
+    item_action[k] = mirror ? mirrored(it->second) : it->second;
+    ++count[item_action[k]];
+  }
+  int most = 0;
+  for (const auto& [a, n] : count) most = std::max(most, n);
+  for (std::size_t k = 0; k < out.size(); ++k) {
+    const double w = std::pow(static_cast<double>(most) / count[item_action[k]], power);
+    out[k] = static_cast<int>(std::lround(std::min<double>(max_repeat, w)));
+  }
   return out;
 }
 

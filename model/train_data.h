@@ -189,8 +189,19 @@ struct LengthBatch {
 // plus a jitter of under kLengthJitter frames (so batches differ from epoch to epoch), cut into
 // batches, and the batches shuffled.
 inline constexpr int kLengthJitter = 8;
+// `repeats` (optional, one count per item): an item takes part that many times in the epoch (0: not at
+// all), so rare actions are drawn more often (content_balance_repeats); null: every item once.
 std::vector<LengthBatch> length_batches(const DataSplit& split, int batch_size, int max_frames, std::uint64_t seed,
-                                        bool drop_last = true);
+                                        bool drop_last = true, const std::vector<int>* repeats = nullptr);
+// How often each item of `split` takes part in a bucketed epoch so that an action's share of the draws
+// grows for rare actions: the items grouped by the action of their clip in <dir>/index.csv (column
+// described_as; a mirror "M<id>" counted on the side it shows, left and right swapped), an action of n
+// items repeated round(min(max_repeat, (n_max / n)^power)) times, n_max the largest action's count.
+// power 0 gives every item once. Bandai-Namco at power 0.5: walk-back 4x, the diagonal walks 4x, the large
+// actions 1x. Throws t2m::Error naming index.csv when it is missing, lacks the id/described_as columns or
+// does not list a clip of the split, and for power < 0 or max_repeat < 1.
+std::vector<int> content_balance_repeats(const DataSplit& split, const std::filesystem::path& dir, double power,
+                                         int max_repeat = 4);
 
 // ---- background assembly ------------------------------------------------------------------
 

@@ -698,6 +698,13 @@ class GeneratorRunner : public Runner {
     trained.push_back(make_trained("seq_dec", *gen->seq_dec, lr));
     trained.push_back(make_trained("att_layer", *gen->att_layer, lr));
     trained.push_back(make_trained("mov_dec", *gen->mov_dec, lr * c.config.mov_dec_lr_scale));
+    if (c.config.bucket_balance > 0.0 && c.config.bucket_epochs > 0) {
+      bucket_repeats_ = content_balance_repeats(c.train, c.options.data, c.config.bucket_balance);
+      bucket_pool_ = 0;
+      for (int r : bucket_repeats_) bucket_pool_ += static_cast<std::size_t>(r);
+    } else {
+      bucket_pool_ = c.train.items.size();
+    }
   }
   int max_length(const Progress& p) const { return p.schedule_len * kUnitLength; }
   void start(Progress& p) override {
@@ -713,7 +720,7 @@ class GeneratorRunner : public Runner {
       end_curriculum(p);
   }
   int batches(const Progress& p) override {
-    const auto pool = p.bucketed ? ctx.train.items.size() : items_at_least(ctx.train, max_length(p)).size();
+    const auto pool = p.bucketed ? bucket_pool_ : items_at_least(ctx.train, max_length(p)).size();
     return capped(static_cast<std::size_t>(plan_size(pool, stage_config().batch_size, true)),
                   stage_config().max_batches);
   }
@@ -813,6 +820,8 @@ class GeneratorRunner : public Runner {
  private:
   // Validation of the bucketed epochs sees the same batches and noise each epoch, so their losses compare.
   static constexpr int kBucketValEpoch = -1;
+  std::vector<int> bucket_repeats_;  // per train item, with bucket_balance > 0; empty: every item once
+  std::size_t bucket_pool_ = 0;      // items of one bucketed epoch, repeats counted
 
   void end_curriculum(Progress& p) {
     p.finished = ctx.config.bucket_epochs == 0;
@@ -826,7 +835,8 @@ class GeneratorRunner : public Runner {
   std::function<Batch(int)> bucket_maker(const DataSplit& split, std::uint64_t stream, int epoch, bool drop_last) {
     auto plan = std::make_shared<std::vector<LengthBatch>>(
         length_batches(split, stage_config().batch_size, ctx.config.schedule_end * kUnitLength,
-                       batch_seed(ctx.config, stage, stream, epoch, -1), drop_last));
+                       batch_seed(ctx.config, stage, stream, epoch, -1), drop_last,
+                       &split == &ctx.train && !bucket_repeats_.empty() ? &bucket_repeats_ : nullptr));
     const TrainConfig* cfg = &ctx.config;
     const text::WordVectorizer* vec = ctx.vectorizer.get();
     const Stage st = stage;

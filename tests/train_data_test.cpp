@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <map>
 #include <set>
 
@@ -381,6 +382,92 @@ TEST(TrainData, LengthBatchesGroupSimilarLengthsAndCropAtTheShortest) {
   };
   EXPECT_EQ(items_of(length_batches(s, 8, 196, 7)), items_of(plan));
   EXPECT_NE(items_of(length_batches(s, 8, 196, 8)), items_of(plan));
+}
+
+namespace {
+
+// A split of clips with ids (mirrors "M...") and one item each, and its index.csv.
+DataSplit split_of_ids(const std::vector<std::string>& ids) {
+  DataSplit s;
+  s.name = "train";
+  for (std::size_t k = 0; k < ids.size(); ++k) {
+    Clip c;
+    c.id = ids[k];
+    s.clips.push_back(c);
+    TextItem item;
+    item.clip = static_cast<int>(k);
+    item.length = 40 + static_cast<int>(k);
+    s.items.push_back(item);
+  }
+  return s;
+}
+
+}  // namespace
+
+TEST(TrainData, ContentBalanceRefusesBadInput) {
+  const fs::path dir = temp_dir("balance_bad");
+  fs::create_directories(dir);
+  const DataSplit s = split_of_ids({"000000", "M000000"});
+  EXPECT_NE(error_of([&] { content_balance_repeats(s, dir, 0.5); }).find("index.csv"), std::string::npos);
+  std::ofstream(dir / "index.csv") << "id,content\n000000,walk\n";
+  EXPECT_NE(error_of([&] { content_balance_repeats(s, dir, 0.5); }).find("described_as"), std::string::npos);
+  std::ofstream(dir / "index.csv") << "id,described_as\n000001,walk\n";
+  EXPECT_NE(error_of([&] { content_balance_repeats(s, dir, 0.5); }).find("000000"), std::string::npos);
+  EXPECT_NE(error_of([&] { content_balance_repeats(s, dir, -1.0); }).find("bucket_balance"), std::string::npos);
+  EXPECT_NE(error_of([&] { content_balance_repeats(s, dir, 0.5, 0); }).find("max_repeat"), std::string::npos);
+  // Repeats of the wrong size or negative.
+  const std::vector<int> short_list = {1}, negative = {1, -1};
+  EXPECT_NE(error_of([&] { length_batches(s, 1, 196, 1, true, &short_list); }).find("repeats"), std::string::npos);
+  EXPECT_NE(error_of([&] { length_batches(s, 1, 196, 1, true, &negative); }).find("repeats"), std::string::npos);
+  // Power 0 needs no index.
+  fs::remove_all(dir);
+  EXPECT_EQ(content_balance_repeats(s, dir, 0.0), (std::vector<int>{1, 1}));
+}
+
+TEST(TrainData, ContentBalanceRepeatsRareActionsOnTheirShownSide) {
+  const fs::path dir = temp_dir("balance");
+  fs::create_directories(dir);
+  // 16 walks, 4 left-hand waves (2 takes + their mirrors, which show right-hand waves), 1 walk-back
+  // (its mirror is a walk-back too).
+  std::ofstream csv(dir / "index.csv");
+  csv << "id,source,start_frame,end_frame,content,style,described_as,split\n";
+  std::vector<std::string> ids;
+  for (int k = 0; k < 8; ++k) {
+    const std::string id = "0000" + std::to_string(10 + k);
+    csv << id << ",x,0,1,walk,normal,walk,train\n";
+    ids.push_back(id);
+    ids.push_back("M" + id);
+  }
+  csv << "000030,x,0,1,wave-left-hand,normal,wave-left-hand,train\n000031,x,0,1,wave-left-hand,normal,wave-left-hand,train\n";
+  csv << "000040,x,0,1,walk-back,sad,walk-back,train\n";
+  csv.close();
+  ids.insert(ids.end(), {"000030", "M000030", "000031", "M000031", "000040", "M000040"});
+  const DataSplit s = split_of_ids(ids);
+  const struct {
+    double power;
+    int walk, wave, walk_back;  // repeats
+  } cases[] = {{0.0, 1, 1, 1}, {0.5, 1, 3, 3}, {1.0, 1, 4, 4}, {2.0, 1, 4, 4}};
+  for (const auto& c : cases) {
+    const std::vector<int> r = content_balance_repeats(s, dir, c.power);
+    ASSERT_EQ(r.size(), ids.size());
+    for (std::size_t k = 0; k < ids.size(); ++k) {
+      // walks 16, waves 2 per side (sqrt(8) = 2.83 -> 3), walk-back 2 (3)
+      const int expected = k < 16 ? c.walk : k < 20 ? c.wave : c.walk_back;
+      EXPECT_EQ(r[k], expected) << "power " << c.power << " " << ids[k];
+    }
+  }
+  EXPECT_EQ(content_balance_repeats(s, dir, 1.0, 8)[16], 8);  // 16 / 2, under the cap 8
+  // The epoch holds every item its repeat count of times; repeats of nullptr and of ones agree.
+  const std::vector<int> r = content_balance_repeats(s, dir, 0.5);
+  std::map<int, int> seen;
+  for (const LengthBatch& b : length_batches(s, 1, 196, 5, true, &r))
+    for (int i : b.items) ++seen[i];
+  for (std::size_t k = 0; k < ids.size(); ++k) EXPECT_EQ(seen[static_cast<int>(k)], r[k]) << ids[k];
+  const std::vector<int> ones(ids.size(), 1);
+  const auto a = length_batches(s, 4, 196, 5, true), b = length_batches(s, 4, 196, 5, true, &ones);
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t k = 0; k < a.size(); ++k) EXPECT_EQ(a[k].items, b[k].items);
+  fs::remove_all(dir);
 }
 
 TEST(TrainData, BatchQueueKeepsOrderAndRethrows) {

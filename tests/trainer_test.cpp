@@ -97,6 +97,8 @@ TEST(TrainConfig, RefusesUnknownKeysAndWrongTypes) {
       {"{\"generator\": {\"schedule_start\": 30, \"schedule_end\": 20}}", "schedule_start"},
       {"{\"autoencoder\": {\"window\": 10}}", "autoencoder.window"},
       {"{\"generator\": {\"bucket_epochs\": -1}}", "generator.bucket_epochs"},
+      {"{\"generator\": {\"bucket_balance\": -0.5}}", "generator.bucket_balance"},
+      {"{\"generator\": {\"bucket_balance\": 3}}", "generator.bucket_balance"},
       {"{nope", "not valid JSON"},
   };
   for (const auto& c : cases) {
@@ -319,6 +321,49 @@ TEST(Trainer, BucketedEpochsFollowTheCurriculumAndResume) {
   first.step_losses.insert(first.step_losses.begin(), curriculum.step_losses.begin(), curriculum.step_losses.end());
   cut.stop_after_steps = -1;
   expect_joined(first, train_stage(Stage::Generator, cut), "interrupted");
+}
+
+TEST(Trainer, BalancedBucketedEpochsNeedTheIndexAndResumeExactly) {
+  Fixture f("balanced", 32);
+  TrainConfig c = tiny_config();
+  c.bucket_epochs = 2;
+  c.bucket_balance = 1.0;
+  const TrainOptions full = f.options("full", c);
+  train_stage(Stage::Autoencoder, full);
+  // Without index.csv the generator refuses before training.
+  std::string error;
+  try {
+    train_stage(Stage::Generator, full);
+  } catch (const t2m::Error& e) {
+    error = e.what();
+  }
+  EXPECT_NE(error.find("index.csv"), std::string::npos) << error;
+  // An index in which the first two training clips are a rare action.
+  {
+    std::ifstream ids(f.data.dir / "train.txt");
+    std::ofstream csv(f.data.dir / "index.csv");
+    csv << "id,described_as\n";
+    std::string id;
+    for (int k = 0; std::getline(ids, id); ++k)
+      if (!id.empty()) csv << (id[0] == 'M' ? id.substr(1) : id) << "," << (k < 2 ? "walk-back" : "walk") << "\n";
+  }
+  const StageResult all = train_stage(Stage::Generator, full);
+  ASSERT_TRUE(all.finished);
+  for (const auto& e : all.epochs) EXPECT_TRUE(std::isfinite(e.val_loss));
+  // Stopped inside the bucketed epochs and resumed: the losses of the uninterrupted run.
+  TrainOptions cut = f.options("cut", c);
+  fs::create_directories(cut.out);
+  fs::copy(full.out / "autoencoder", cut.out / "autoencoder", fs::copy_options::recursive);
+  cut.stop_after_steps = static_cast<std::int64_t>(all.step_losses.size()) - 2;
+  StageResult first = train_stage(Stage::Generator, cut);
+  ASSERT_FALSE(first.finished);
+  cut.stop_after_steps = -1;
+  cut.resume = true;
+  const StageResult rest = train_stage(Stage::Generator, cut);
+  std::vector<double> joined = first.step_losses;
+  joined.insert(joined.end(), rest.step_losses.begin(), rest.step_losses.end());
+  ASSERT_EQ(joined.size(), all.step_losses.size());
+  for (std::size_t i = 0; i < joined.size(); ++i) EXPECT_DOUBLE_EQ(joined[i], all.step_losses[i]) << i;
 }
 
 // ---- a corrupt checkpoint is refused ---------------------------------------------------------

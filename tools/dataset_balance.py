@@ -72,6 +72,7 @@ def main():
     max_batches = g.get("max_batches", 1 << 30)
     bucket_epochs = g.get("bucket_epochs", 0)
     batch = g.get("batch_size", 32)
+    balance = g.get("bucket_balance", 0.0)
 
     index = {}
     with open(os.path.join(a.dataset, "index.csv")) as f:
@@ -110,12 +111,17 @@ def main():
         length += 1
     last_length = length - 1
     bucket_exposure = collections.defaultdict(float)
+    # bucket_balance (train_data.h content_balance_repeats): an action of n items repeated
+    # round(min(4, (n_max / n)^balance)) times in each bucketed epoch.
+    per_action = collections.Counter(c[1] for c in items)
+    most = max(per_action.values())
+    repeats = {c[0]: (int(min(4.0, (most / per_action[c[1]]) ** balance) + 0.5) if balance > 0 else 1) for c in items}
     if bucket_epochs:
-        nb_all = len(items) // batch
-        nb = min(max_batches, nb_all)
-        p = nb / nb_all * (nb_all * batch / len(items))
+        pool = sum(repeats.values())
+        nb = min(max_batches, pool // batch)
+        p = nb * batch / pool
         for c in items:
-            bucket_exposure[c[0]] += bucket_epochs * p
+            bucket_exposure[c[0]] += bucket_epochs * p * repeats[c[0]]
             frames_seen[c[0]] += bucket_epochs * p * min(4 * (c[2] // 4), 4 * end)  # about its own length
 
     by = collections.defaultdict(list)
