@@ -32,19 +32,23 @@ constexpr auto kWorkerSpin = std::chrono::microseconds(50);
 // The caller's wait for chunks other workers hold: a chunk takes 10 to 100 us; past this the
 // caller sleeps, so a descheduled worker can have its core.
 constexpr auto kCallerSpin = std::chrono::microseconds(50);
-// A wait this long for claimed chunks (ten times a chunk) means a worker was descheduled mid-chunk:
-// the machine is overloaded.
-constexpr auto kStall = std::chrono::microseconds(500);
+// A wait this long for claimed chunks (ten times a chunk or more) means a worker was descheduled
+// mid-chunk. Two such stalls within kStallPair stages mean the machine is overloaded (one alone is
+// a hiccup of the host: an idle VM here showed several a second, and acting on each, or using a
+// 500 us threshold, ran 2 threads solo most of the time with the machine idle).
+constexpr auto kStall = std::chrono::microseconds(1000);
+constexpr std::uint64_t kStallPair = 64;
 // Stages run solo after a stall before the workers are tried again: 512 (about 50 generator steps),
 // doubled at each stall within the first kProbeStages after a solo spell (the load is still there),
 // up to kMaxSoloStages (a few seconds of generation), back to 512 after a probe without a stall.
 constexpr int kSoloStages = 512;
 constexpr int kMaxSoloStages = 8192;
 constexpr int kProbeStages = 512;
-// The other sign of overload: over a window of shared stages, the caller spent more than this share
-// of their time waiting for chunks workers held (a worker sharing the caller's core, woken into it).
+// The other sign of overload: over a window of shared stages, sharing took longer than the caller
+// alone would have (its own time per chunk times the stage's chunks): a worker sharing the
+// caller's core, woken into it. (A fixed share of waiting was tried first: on an idle machine the
+// workers' wake-up alone passed a fifth of the short stages' time and sent 2 threads solo.)
 constexpr int kWindowStages = 64;
-constexpr double kMaxWaitShare = 0.2;
 
 inline void cpu_relax() {
 #if defined(__x86_64__) || defined(__i386__)
@@ -118,7 +122,8 @@ struct ThreadPool::State {
   int solo_length = kSoloStages;  // the next solo spell
   int since_solo = kProbeStages;  // shared stages since the last solo spell
   int window = 0;                 // shared stages in the current window
-  Clock::duration window_wait{}, window_total{};
+  std::uint64_t last_stall = 0;   // the stage number of the last stall not yet acted on (0: none)
+  Clock::duration window_total{}, window_alone{};  // shared stages' time, and the caller's estimate alone
 
   void go_solo() {
     stalls.fetch_add(1, std::memory_order_relaxed);
@@ -126,20 +131,22 @@ struct ThreadPool::State {
     if (since_solo < kProbeStages) solo_length = std::min(2 * solo_length, kMaxSoloStages);
     solo_left = solo_length;
     window = 0;
-    window_wait = window_total = Clock::duration{};
+    window_total = window_alone = Clock::duration{};
   }
   std::atomic<std::uint64_t> stages{0}, solo{0}, stalls{0};
 
   // Claims and runs chunks of stage `e` until none is left (or the stage is gone).
-  void work(std::uint32_t e, int worker) {
+  // Runs chunks of stage e until none is left; returns how many this thread ran.
+  std::int64_t work(std::uint32_t e, int worker) {
     const Slot& slot = slots[e & 1];
     const ChunkFn* fn = slot.fn.load();
     const std::int64_t chunks = slot.chunks.load();
+    std::int64_t ran = 0;
     std::uint64_t s = claim.load();
     for (;;) {
-      if (static_cast<std::uint32_t>(s >> 32) != e) return;
+      if (static_cast<std::uint32_t>(s >> 32) != e) return ran;
       const auto next = static_cast<std::int64_t>(s & 0xffffffffu);
-      if (next >= chunks) return;
+      if (next >= chunks) return ran;
       if (!claim.compare_exchange_weak(s, s + 1)) continue;  // s reloaded
       t_in_chunk = true;
       try {
@@ -149,6 +156,7 @@ struct ThreadPool::State {
         if (!error) error = std::current_exception();
       }
       t_in_chunk = false;
+      ++ran;
       if (done.fetch_add(1) + 1 == static_cast<std::uint32_t>(chunks) && caller_sleeping.load())
         futex_wake(done, 1);
       s = claim.load();
@@ -260,7 +268,8 @@ void ThreadPool::run(std::int64_t chunks, const ChunkFn& fn) {
   st.wake.fetch_add(1);
   if (st.sleepers.load() > 0) futex_wake(st.wake, INT_MAX);
 
-  st.work(e, 0);
+  const std::int64_t mine = st.work(e, 0);
+  const auto caller_done = Clock::now();
   const auto total = static_cast<std::uint32_t>(chunks);
   Clock::duration waited{};
   if (st.done.load() != total) {
@@ -272,16 +281,24 @@ void ThreadPool::run(std::int64_t chunks, const ChunkFn& fn) {
     }
     waited = Clock::now() - start;
   }
-  if (waited > kStall) {
+  // One stall alone can be a hiccup of the host (seen on an idle VM: a few a second); a second
+  // within kStallPair stages is a worker losing its core to other work.
+  const std::uint64_t stage = st.stages.load(std::memory_order_relaxed);
+  if (waited > kStall && st.last_stall != 0 && stage - st.last_stall <= kStallPair) {
+    st.last_stall = 0;
     st.go_solo();
   } else {
-    st.window_wait += waited;
-    st.window_total += Clock::now() - stage_start;
+    if (waited > kStall) st.last_stall = stage;
+    const auto took = Clock::now() - stage_start;
+    st.window_total += took;
+    // Alone, the caller would have run every chunk at its own pace; a stage it ran no chunk of
+    // (the workers took them all) tells nothing and counts as even.
+    st.window_alone += mine > 0 ? (caller_done - stage_start) * chunks / mine : took;
     if (++st.window == kWindowStages) {
-      const bool waits = st.window_wait > kMaxWaitShare * st.window_total;
+      const bool slower = st.window_total > st.window_alone;
       st.window = 0;
-      st.window_wait = st.window_total = Clock::duration{};
-      if (waits) st.go_solo();
+      st.window_total = st.window_alone = Clock::duration{};
+      if (slower) st.go_solo();
     }
   }
   std::exception_ptr error;

@@ -10,9 +10,9 @@
 //   - waiting workers spin briefly (a stage follows the previous one within microseconds), then
 //     sleep on a futex, so they do not take a core another thread needs; a caller that has to wait
 //     for a chunk a worker holds sleeps as well, freeing its core for that worker;
-//   - overload is detected where it costs: a stage whose claimed chunks kept the caller waiting
-//     far longer than a chunk takes (a worker was descheduled), or 64 stages in which such waits
-//     took over a fifth of the time (a worker sharing the caller's core), puts the pool into solo
+//   - overload is detected where it costs: two stages close together whose claimed chunks kept the
+//     caller waiting far longer than a chunk takes (a worker was descheduled), or 64 stages that
+//     took longer than the caller alone would have (a worker sharing its core), puts the pool into solo
 //     mode for the next stages (the caller runs them alone, workers sleep); it tries the workers
 //     again later (after 512 stages, doubled while the overload persists, up to 8192).
 // What a chunk computes must not depend on which thread runs it or on the thread count (the
@@ -46,7 +46,7 @@ class ThreadPool {
   void run(std::int64_t chunks, const ChunkFn& fn);
 
   // Counters since construction, for benchmarks and tests: stages run, stages run solo (overload or
-  // a single chunk), stalls (the caller waited long for a claimed chunk).
+  // a single chunk), stalls acted on (the caller waited long for claimed chunks twice in a short time).
   struct Stats {
     std::uint64_t stages = 0, solo = 0, stalls = 0;
   };
