@@ -151,7 +151,9 @@ void progress(int done, int total) {
 }
 
 // t2m sample --timeline: N samples of the whole timeline, a set of files each.
-void run_timeline(const CommonOptions& o, const fs::path& file, int n, std::uint64_t seed, const fs::path& out_dir) {
+// `files`: the --format switches; BVH and glTF need the t2m rig (features and joints are always written).
+void run_timeline(const CommonOptions& o, const fs::path& file, int n, std::uint64_t seed, const fs::path& out_dir,
+                  const app::SampleExport& files) {
   timeline::TimelineRequest req;
   req.segments = timeline::read_timeline(file);
   req.num_samples = n;
@@ -175,7 +177,9 @@ void run_timeline(const CommonOptions& o, const fs::path& file, int n, std::uint
     where.source = file;
     where.seed = seed;
     where.bundle = s->bundle().dir;
-    where.bvh = t2m_rig;
+    where.bvh = files.bvh && t2m_rig;
+    where.glb = files.glb && t2m_rig;
+    where.gltf = files.gltf && t2m_rig;
     app::write_timeline_files(where, req, r, k);
     std::string starts;
     for (const generation::SegmentResult& g : smp.segments)
@@ -238,11 +242,12 @@ void add_sample_commands(CLI::App& root) {
       if (fps_opt->count() > 0) check_export_fps(*fps, "", "--fps");
       if (!timeline_file->empty()) {
         if (!length->empty()) fail("--length", "", "give lengths in the timeline file (text#3.2s) with --timeline");
+        if (fps_opt->count() > 0) fail("--fps", "", "timelines are written at the model's 20 fps (resample with t2m motion convert --fps)");
         const fs::path out_dir = *out;
         std::error_code ec;
         fs::create_directories(out_dir, ec);
         if (!fs::is_directory(out_dir)) fail(out_dir.string(), "", "cannot create the output folder");
-        return run_timeline(*o, *timeline_file, *n, *seed, out_dir);
+        return run_timeline(*o, *timeline_file, *n, *seed, out_dir, files);
       }
       std::vector<Prompt> list;
       if (!prompts->empty()) {

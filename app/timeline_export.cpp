@@ -1,9 +1,12 @@
 #include "app/timeline_export.h"
 
+#include <utility>
+
 #include <nlohmann/json.hpp>
 
 #include "skeleton/atomic_file.h"
 #include "skeleton/bvh_writer.h"
+#include "skeleton/gltf_writer.h"
 #include "skeleton/error.h"
 #include "skeleton/npy.h"
 
@@ -79,6 +82,11 @@ std::vector<fs::path> write_timeline_files(const TimelineExport& where, const ti
   if (where.bvh) {
     written.push_back(where.dir / (where.stem + ".bvh"));
     write_t2m_bvh(written.back(), s.joints);
+  }
+  for (const auto& [on, ext] : {std::pair<bool, const char*>{where.glb, ".glb"}, {where.gltf, ".gltf"}}) {
+    if (!on) continue;
+    written.push_back(where.dir / (where.stem + ext));
+    write_gltf(written.back(), t2m_rig_animation(s.joints));  // the BVH writer's per-bone solve
   }
   written.push_back(where.dir / (where.stem + ".json"));
   write_file_atomic(written.back(), timeline_json(where, request, result, k));

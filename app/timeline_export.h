@@ -1,5 +1,5 @@
 // One sample of a timeline written to a folder as `t2m sample --timeline` lays it out: <stem>_features.npy
-// and <stem>_joints.npy (the whole motion), <stem>.bvh (t2m skeleton only) and <stem>.json (the
+// and <stem>_joints.npy (the whole motion), <stem>.bvh and <stem>.glb / .gltf (t2m skeleton only) and <stem>.json (the
 // segments' texts, tokens, start frames and lengths, the boundaries, seed, bundle, threads,
 // precision and each segment's attention). Every file goes through the atomic writers.
 #pragma once
@@ -20,6 +20,7 @@ struct TimelineExport {
   std::uint64_t seed = 0;
   std::filesystem::path bundle;
   bool bvh = true;
+  bool glb = false, gltf = false;  // glTF 2.0 of the whole motion (skeleton/gltf_writer.h)
 };
 
 // Writes the files of sample `k` of `result` and returns their paths.
