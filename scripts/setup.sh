@@ -40,12 +40,12 @@ else
 fi
 
 # The Khronos glTF Validator (npm gltf-validator) for tests/gltf_validate.mjs, in the gitignored
-# .npm-tools/ of the checkout. Skipped when present; a failed install (no network) only means the
+# .npm-tools/ of the checkout (the pinned 2.0.0-dev.3.10: its releases are all pre-release versions, which a plain "@2" range does not match). Skipped when present; a failed install (no network) only means the
 # validator test skips.
 root=$(cd "$(dirname "$0")/.." && pwd)
 if [ ! -f "$root/.npm-tools/node_modules/gltf-validator/package.json" ]; then
   if command -v npm >/dev/null && mkdir -p "$root/.npm-tools" &&
-     (cd "$root/.npm-tools" && npm install --no-save --no-audit --no-fund --prefix . gltf-validator@2 >/dev/null 2>&1); then
+     (cd "$root/.npm-tools" && npm install --no-save --no-audit --no-fund --prefix . gltf-validator@2.0.0-dev.3.10 >/dev/null 2>&1); then
     echo "setup: installed gltf-validator into .npm-tools/"
   else
     echo "setup: could not install gltf-validator with npm (the glTF validator test will skip)"
