@@ -15,7 +15,9 @@ t2m_add_test(render_window_test SOURCES render_window_test.cpp LIBS render ENV $
 if(TARGET t2m_viewer)  # app/viewer with Dear ImGui, drawn into OSMesa
   t2m_add_test(viewer_test SOURCES viewer_test.cpp LIBS t2m_viewer)
   # t2m view driven by xdotool under a private Xvfb (skips without xvfb, xdotool, imagemagick).
-  t2m_add_test(viewer_scripted_test SOURCES viewer_scripted_test.cpp LIBS render nlohmann_json::nlohmann_json)
+  # Its t2m child opens a GLX window too: the same Mesa leak, the same setting (inherited by the child).
+  t2m_add_test(viewer_scripted_test SOURCES viewer_scripted_test.cpp LIBS render nlohmann_json::nlohmann_json
+               ENV ${T2M_WINDOW_TEST_ENV})
   target_compile_definitions(viewer_scripted_test PRIVATE T2M_BINARY="$<TARGET_FILE:t2m>")
   add_dependencies(viewer_scripted_test t2m)
 endif()
