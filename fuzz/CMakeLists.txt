@@ -22,7 +22,8 @@ endif()
 # bundle.json's parser lives in model/bundle.cpp, which is torch-free (its torch half is
 # bundle_weights.cpp); built here on its own for the bundle_json target.
 find_package(OpenSSL REQUIRED)
-add_library(t2m_fuzz_bundle STATIC ${PROJECT_SOURCE_DIR}/model/bundle.cpp ${PROJECT_SOURCE_DIR}/model/net_config.cpp)
+add_library(t2m_fuzz_bundle STATIC ${PROJECT_SOURCE_DIR}/model/bundle.cpp ${PROJECT_SOURCE_DIR}/model/net_config.cpp
+                                     ${PROJECT_SOURCE_DIR}/model/caption_words.cpp)
 target_include_directories(t2m_fuzz_bundle PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(t2m_fuzz_bundle PUBLIC safetensors skeleton nlohmann_json::nlohmann_json OpenSSL::Crypto)
 
