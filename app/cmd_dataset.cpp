@@ -20,7 +20,7 @@ void add_dataset_commands(CLI::App& root) {
     std::uint64_t seed = 2022;
     int threads = 0;
     int plain_captions = 0;
-    bool force = false, no_mirror = false, quiet = false;
+    bool force = false, no_mirror = false, quiet = false, varied_captions = false;
   };
   auto args = std::make_shared<BuildArgs>();
   auto* build = dataset->add_subcommand(
@@ -38,6 +38,9 @@ void add_dataset_commands(CLI::App& root) {
                     "of a styled clip's 3-5 captions, this many without the style (\"a person walks backwards\")")
       ->check(CLI::Range(0, 4))
       ->capture_default_str();
+  build->add_flag("--varied-captions", args->varied_captions,
+                  "wider phrasing: more verbs and subjects, and clauses of distance or purpose on about a third "
+                  "of the captions");
   build->add_flag("--force", args->force, "replace an existing output folder");
   build->add_flag("--no-mirror", args->no_mirror, "skip the mirrored 'M' copies");
   build->add_flag("--quiet", args->quiet, "no progress bar");
@@ -49,6 +52,7 @@ void add_dataset_commands(CLI::App& root) {
     cfg.seed = args->seed;
     cfg.threads = args->threads;
     cfg.captions.plain_captions = args->plain_captions;
+    cfg.captions.varied_captions = args->varied_captions;
     cfg.replace = args->force;
     cfg.mirror = !args->no_mirror;
     cfg.progress = !args->quiet;

@@ -7,6 +7,7 @@
 #include <map>
 #include <set>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -352,6 +353,108 @@ TEST(DatasetCaptions, PlainCaptionsDropTheStyleOnly) {
   cfg.plain_captions = 2;
   for (std::uint64_t seed = 0; seed < 20; ++seed)
     EXPECT_EQ(generate_captions("walk-back", "normal", seed, cfg), generate_captions("walk-back", "normal", seed));
+}
+
+TEST(DatasetCaptions, VariedCaptionsWidenThePhrasingOnly) {
+  CaptionConfig varied;
+  varied.varied_captions = true;
+  // Off is the default: the same captions as without the option.
+  for (const auto& c : kContents)
+    EXPECT_EQ(generate_captions(c, "sad", 3, CaptionConfig{}), generate_captions(c, "sad", 3)) << c;
+
+  // On: still 3-5 distinct well-formed captions, the direction words of the content, the style in
+  // every styled caption, deterministic; more words than without.
+  const struct {
+    const char* content;
+    std::vector<const char*> any_of;
+    const char* never;
+  } directions[] = {
+      {"walk-turn-left", {"left"}, "right"},        {"walk-left", {"left"}, "right"},
+      {"wave-right-hand", {"right"}, "left"},       {"raise-up-left-hand", {"left"}, "right"},
+      {"raise-up-both-hands", {"both"}, "left"},    {"wave-both-hands", {"both"}, "right"},
+      {"walk-back", {"backwards", "backward", "back"}, "forward"},
+      {"walk", {"forward", "ahead"}, "backwards"},
+      {"dash", {"dashes", "sprints", "runs", "dash", "races", "bursts", "dashing", "sprinting", "running", "racing",
+                "bursting"}, "walks"},
+      {"bye", {"goodbye", "farewell", "bye"}, "left"},
+  };
+  for (const auto& d : directions)
+    for (const auto& s : kStyles)
+      for (std::uint64_t seed = 0; seed < 10; ++seed) {
+        const auto caps = generate_captions(d.content, s, seed, varied);
+        EXPECT_EQ(caps, generate_captions(d.content, s, seed, varied));
+        ASSERT_GE(caps.size(), 3u);
+        ASSERT_LE(caps.size(), 5u);
+        EXPECT_EQ(std::set<std::string>(caps.begin(), caps.end()).size(), caps.size());
+        for (const auto& cap : caps) {
+          bool found = false;
+          for (const char* w : d.any_of) found = found || has_word(cap, w);
+          EXPECT_TRUE(found) << d.content << ": " << cap;
+          EXPECT_FALSE(has_word(cap, d.never)) << d.content << ": " << cap;
+          EXPECT_EQ(cap.find("{his}"), std::string::npos) << cap;
+          EXPECT_EQ(cap.find("  "), std::string::npos) << cap;
+          for (char ch : cap) EXPECT_FALSE(std::isupper(static_cast<unsigned char>(ch))) << cap;
+        }
+      }
+  const auto words_of = [](const CaptionConfig& cfg) {
+    std::set<std::string> words;
+    std::size_t captions = 0, clauses = 0;
+    for (const auto& c : kContents)
+      for (const auto& s : kStyles)
+        for (std::uint64_t seed = 0; seed < 20; ++seed)
+          for (const auto& cap : generate_captions(c, s, seed, cfg)) {
+            ++captions;
+            clauses += cap.find(" while standing ") != std::string::npos || cap.find(" for several meters") != std::string::npos ||
+                       cap.find(" to greet someone") != std::string::npos || cap.find(" without stopping") != std::string::npos;
+            std::string w;
+            for (char ch : cap + " ") {
+              if (std::isalpha(static_cast<unsigned char>(ch))) {
+                w += ch;
+              } else if (!w.empty()) {
+                words.insert(w);
+                w.clear();
+              }
+            }
+          }
+    return std::make_tuple(words, captions, clauses);
+  };
+  const auto [plain_words, plain_count, plain_clauses] = words_of(CaptionConfig{});
+  const auto [varied_words, varied_count, varied_clauses] = words_of(varied);
+  EXPECT_EQ(plain_clauses, 0u);
+  EXPECT_GT(varied_clauses, varied_count / 40) << "some captions carry a clause";
+  EXPECT_GE(varied_words.size(), plain_words.size() + 40);
+  for (const char* w : {"woman", "paces", "diagonal", "farewell", "greeting", "treads", "volunteering"})
+    EXPECT_TRUE(varied_words.count(w)) << w;
+  // The possessive follows the subject.
+  for (std::uint64_t seed = 0; seed < 200; ++seed)
+    for (const auto& cap : generate_captions("wave-left-hand", "normal", seed, varied)) {
+      if (cap.rfind("she ", 0) == 0) {
+        EXPECT_EQ(cap.find(" his "), std::string::npos) << cap;
+      }
+      if (cap.rfind("he ", 0) == 0) {
+        EXPECT_EQ(cap.find(" her "), std::string::npos) << cap;
+      }
+    }
+
+  // The everyday check (tools/everyday_sentences.tsv) measures phrasing the training text does not hold:
+  // none of its sentences, and none of its distinctive phrases, is a caption.
+  std::ifstream tsv(std::string(T2M_SOURCE_DIR) + "/tools/everyday_sentences.tsv");
+  ASSERT_TRUE(tsv) << "tools/everyday_sentences.tsv";
+  std::set<std::string> everyday;
+  for (std::string line; std::getline(tsv, line);)
+    if (!line.empty() && line[0] != '#') everyday.insert(line.substr(0, line.find('\t')));
+  EXPECT_GE(everyday.size(), 100u);
+  const char* phrases[] = {"strolls", "veers", "backs up", "a few steps", "across the room", "to ask a question",
+                           "hello", "in reverse", "retreats", "at a slant", "reaches up", "carrying", "in a hurry",
+                           "a normal pace", "celebration", "surrendering", "the crowd", "the camera"};
+  for (const auto& c : kContents)
+    for (const auto& s : kStyles)
+      for (std::uint64_t seed = 0; seed < 20; ++seed)
+        for (std::string cap : generate_captions(c, s, seed, varied)) {
+          if (!cap.empty() && cap.back() == '.') cap.pop_back();
+          EXPECT_FALSE(everyday.count(cap)) << cap;
+          for (const char* p : phrases) EXPECT_EQ(cap.find(p), std::string::npos) << cap << " holds '" << p << "'";
+        }
 }
 
 TEST(DatasetCaptions, SwapLeftRight) {

@@ -196,11 +196,13 @@ std::string config_text(const BuildConfig& c, int threads) {
   if (!c.labels.empty()) s << " --labels " << c.labels.string();
   s << " --out " << c.out.string() << " --seed " << c.seed << " --threads " << threads << (c.mirror ? "" : " --no-mirror");
   if (c.captions.plain_captions > 0) s << " --plain-captions " << c.captions.plain_captions;
+  if (c.captions.varied_captions) s << " --varied-captions";
   s << "\n";
   s << "windows: " << c.windows.min_feature_frames << " <= feature frames <= " << c.windows.max_feature_frames
     << " (longer takes cut into near-equal windows, separate ids)\n";
   s << "captions per motion: " << c.captions.min_captions << "-" << c.captions.max_captions;
   if (c.captions.plain_captions > 0) s << ", " << c.captions.plain_captions << " of a styled motion's without the style";
+  if (c.captions.varied_captions) s << ", varied phrasing";
   s << "\n";
   s << "splits by take, stratified by content: val " << c.splits.val_fraction << ", test " << c.splits.test_fraction
     << ", rest train; mirrors with their originals\n";

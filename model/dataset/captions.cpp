@@ -153,6 +153,125 @@ const std::map<std::string, ContentPhrases>& content_table() {
   return table;
 }
 
+// The wider phrasing of CaptionConfig::varied_captions: more verb phrases, and clauses that leave
+// the motion as it is. None of them is a phrase of tools/everyday_sentences.tsv ("strolls", "veers",
+// "backs up", "a few steps", "across the room", "to ask a question", "hello", ...): that check keeps
+// measuring what the training text does not hold.
+struct VariedPhrases {
+  std::vector<std::string> verbs;
+  std::vector<std::string> clauses;
+};
+
+const VariedPhrases& varied_phrases(const std::string& content) {
+  static const std::vector<std::string> forward_clauses = {
+      "for a while", "for several meters", "for a short while", "down the street", "on a flat floor",
+      "without stopping", "toward the door", "to get somewhere", "to reach the other side"};
+  static const std::vector<std::string> diagonal_clauses = {
+      "for several meters", "without turning the body", "while facing forward", "for a short while",
+      "without stopping"};
+  static const std::vector<std::string> turn_clauses = {"without stopping", "in one smooth motion",
+                                                        "after a short walk", "at the end of the path"};
+  static const std::vector<std::string> wave_clauses = {"in greeting", "to greet someone", "to someone nearby",
+                                                        "while standing still", "while standing in place",
+                                                        "to someone in the distance"};
+  static const std::vector<std::string> raise_clauses = {"while standing still", "while standing in place",
+                                                         "as if volunteering", "to be noticed", "for a moment"};
+  static const std::map<std::string, VariedPhrases> table = {
+      {"walk",
+       {{"walks straight forward|walking straight forward", "moves forward on foot|moving forward on foot",
+         "paces forward|pacing forward", "steps forward one foot after the other|stepping forward one foot after the other",
+         "goes forward at walking speed|going forward at walking speed"},
+        forward_clauses}},
+      {"run",
+       {{"runs|running", "jogs ahead|jogging ahead", "runs forward at speed|running forward at speed",
+         "breaks into a run|breaking into a run", "races forward|racing forward",
+         "runs in a straight line|running in a straight line"},
+        forward_clauses}},
+      {"dash",
+       {{"bursts forward at full speed|bursting forward at full speed", "races ahead|racing ahead",
+         "bursts into a sprint|bursting into a sprint", "sprints|sprinting"},
+        forward_clauses}},
+      {"walk-back",
+       {{"walks back|walking back", "moves backward step by step|moving backward step by step",
+         "steps away backwards|stepping away backwards", "goes backwards|going backwards",
+         "treads backwards|treading backwards"},
+        {"for several meters", "without turning the body", "away from something", "without looking behind"}}},
+      {"walk-left",
+       {{"walks diagonally to the left|walking diagonally to the left",
+         "moves diagonally forward and left|moving diagonally forward and left",
+         "walks at a diagonal to the left|walking at a diagonal to the left",
+         "walks forward while shifting to the left|walking forward while shifting to the left",
+         "walks ahead toward the left|walking ahead toward the left"},
+        diagonal_clauses}},
+      {"walk-right",
+       {{"walks diagonally to the right|walking diagonally to the right",
+         "moves diagonally forward and right|moving diagonally forward and right",
+         "walks at a diagonal to the right|walking at a diagonal to the right",
+         "walks forward while shifting to the right|walking forward while shifting to the right",
+         "walks ahead toward the right|walking ahead toward the right"},
+        diagonal_clauses}},
+      {"walk-turn-left",
+       {{"walks forward and turns to the left|walking forward and turning to the left",
+         "walks then changes direction to the left|walking then changing direction to the left",
+         "walks forward then goes left|walking forward then going left",
+         "walks and steers to the left|walking and steering to the left",
+         "walks forward and swings around to the left|walking forward and swinging around to the left"},
+        turn_clauses}},
+      {"walk-turn-right",
+       {{"walks forward and turns to the right|walking forward and turning to the right",
+         "walks then changes direction to the right|walking then changing direction to the right",
+         "walks forward then goes right|walking forward then going right",
+         "walks and steers to the right|walking and steering to the right",
+         "walks forward and swings around to the right|walking forward and swinging around to the right"},
+        turn_clauses}},
+      {"wave-left-hand",
+       {{"waves the left hand from side to side|waving the left hand from side to side",
+         "swings the raised left hand back and forth|swinging the raised left hand back and forth",
+         "moves the left hand back and forth in a wave|moving the left hand back and forth in a wave",
+         "waves the left hand over and over|waving the left hand over and over",
+         "gives a wave with the left hand|giving a wave with the left hand"},
+        wave_clauses}},
+      {"wave-right-hand",
+       {{"waves the right hand from side to side|waving the right hand from side to side",
+         "swings the raised right hand back and forth|swinging the raised right hand back and forth",
+         "moves the right hand back and forth in a wave|moving the right hand back and forth in a wave",
+         "waves the right hand over and over|waving the right hand over and over",
+         "gives a wave with the right hand|giving a wave with the right hand"},
+        wave_clauses}},
+      {"wave-both-hands",
+       {{"waves both arms back and forth|waving both arms back and forth",
+         "gives a wave with both hands|giving a wave with both hands",
+         "swings both raised arms from side to side|swinging both raised arms from side to side",
+         "waves both hands over and over|waving both hands over and over"},
+        wave_clauses}},
+      {"raise-up-left-hand",
+       {{"lifts the left arm|lifting the left arm", "raises the left arm straight up|raising the left arm straight up",
+         "brings the left hand up|bringing the left hand up", "sticks the left hand up|sticking the left hand up"},
+        raise_clauses}},
+      {"raise-up-right-hand",
+       {{"lifts the right arm|lifting the right arm", "raises the right arm straight up|raising the right arm straight up",
+         "brings the right hand up|bringing the right hand up", "sticks the right hand up|sticking the right hand up"},
+        raise_clauses}},
+      {"raise-up-both-hands",
+       {{"lifts both arms|lifting both arms", "raises both arms straight up|raising both arms straight up",
+         "brings both hands up|bringing both hands up", "sticks both hands up|sticking both hands up"},
+        raise_clauses}},
+      {"bow",
+       {{"bends over in a bow|bending over in a bow", "bows politely|bowing politely",
+         "leans forward to bow|leaning forward to bow", "gives a bow|giving a bow"},
+        {"to greet someone", "to show respect", "in thanks"}}},
+      {"bye",
+       {{"waves farewell|waving farewell", "waves to say bye|waving to say bye"},
+        {"to a friend", "while standing still", "to someone leaving"}}},
+      {"byebye",
+       {{"waves farewell|waving farewell", "waves to say bye|waving to say bye"},
+        {"to a friend", "while standing still", "to someone leaving"}}},
+  };
+  static const VariedPhrases none;
+  const auto it = table.find(content);
+  return it == table.end() ? none : it->second;
+}
+
 struct StylePhrases {
   std::vector<std::string> adverbs;   // "happily"
   std::vector<std::string> manners;   // "in a happy way"
@@ -241,6 +360,15 @@ const std::vector<std::string>& neutral_subjects() {
   return s;
 }
 
+const std::vector<std::string>& varied_subjects() {
+  static const std::vector<std::string> s = [] {
+    std::vector<std::string> v = neutral_subjects();
+    for (const char* w : {"a woman", "the woman", "a boy", "a lady", "he", "she"}) v.emplace_back(w);
+    return v;
+  }();
+  return s;
+}
+
 // Sentence shapes. S neutral subject, T style subject, V present, G gerund, A adverb, M manner.
 enum class Shape { SV, SVM, SVA, SAV, TV, SisGM, SisGA, TisG, MSV, SisG };
 
@@ -258,7 +386,8 @@ std::string possessive_for(const std::string& subject) {
     return subject.size() >= w.size() && subject.compare(subject.size() - w.size(), w.size(), w) == 0;
   };
   if (ends(" man")) return "his";
-  if (ends(" woman")) return "her";
+  if (ends(" woman") || ends(" lady") || subject == "she") return "her";
+  if (ends(" boy") || subject == "he") return "his";
   return "their";
 }
 
@@ -300,6 +429,9 @@ std::vector<std::string> generate_captions(const std::string& content, const std
                                                           Shape::SisGM, Shape::SisGA, Shape::TisG, Shape::MSV}
                                      : std::vector<Shape>{Shape::SV, Shape::SisG};
   std::vector<std::string> verbs = cp.verbs;
+  const VariedPhrases& varied = varied_phrases(content);
+  if (config.varied_captions) verbs.insert(verbs.end(), varied.verbs.begin(), varied.verbs.end());
+  const std::vector<std::string>& subjects = config.varied_captions ? varied_subjects() : neutral_subjects();
   shuffle_in_place(verbs, rng);
   shuffle_in_place(shapes, rng);
 
@@ -311,7 +443,7 @@ std::vector<std::string> generate_captions(const std::string& content, const std
     const std::string present = vp.substr(0, bar), gerund = vp.substr(bar + 1);
     const Shape shape = shapes[attempt % shapes.size()];
     const bool style_subject = shape == Shape::TV || shape == Shape::TisG;
-    const std::string subject = style_subject ? pick(rng, sp.subjects) : pick(rng, neutral_subjects());
+    const std::string subject = style_subject ? pick(rng, sp.subjects) : pick(rng, subjects);
     const std::string v = fill(present, subject), g = fill(gerund, subject);
     std::string s;
     switch (shape) {
@@ -326,6 +458,7 @@ std::vector<std::string> generate_captions(const std::string& content, const std
       case Shape::TisG: s = subject + " is " + g; break;
       case Shape::MSV: s = pick(rng, sp.manners) + ", " + subject + " " + v; break;
     }
+    if (config.varied_captions && !varied.clauses.empty() && rng() % 3 == 0) s += " " + pick(rng, varied.clauses);
     // Most annotators end with a full stop; some do not.
     if (rng() % 4 != 0) s += ".";
     if (seen.insert(s).second) out.push_back(s);
@@ -335,15 +468,17 @@ std::vector<std::string> generate_captions(const std::string& content, const std
     const std::size_t plain = std::min(static_cast<std::size_t>(config.plain_captions), out.size() - 1);
     std::mt19937_64 prng(seed ^ 0x706c61696e636170ull);  // "plaincap"
     std::vector<std::string> pverbs = cp.verbs;
+    if (config.varied_captions) pverbs.insert(pverbs.end(), varied.verbs.begin(), varied.verbs.end());
     shuffle_in_place(pverbs, prng);
     std::set<std::string> kept(out.begin(), out.end() - static_cast<std::ptrdiff_t>(plain));
     std::size_t made = 0;
     for (int attempt = 0; made < plain && attempt < 200; ++attempt) {
       const std::string& vp = pverbs[attempt % pverbs.size()];
       const auto bar = vp.find('|');
-      const std::string subject = pick(prng, neutral_subjects());
+      const std::string subject = pick(prng, subjects);
       std::string s = prng() % 2 == 0 ? subject + " " + fill(vp.substr(0, bar), subject)
                                       : subject + " is " + fill(vp.substr(bar + 1), subject);
+      if (config.varied_captions && !varied.clauses.empty() && prng() % 3 == 0) s += " " + pick(prng, varied.clauses);
       if (prng() % 4 != 0) s += ".";
       if (!kept.insert(s).second) continue;
       out[out.size() - plain + made] = s;

@@ -20,6 +20,12 @@ struct CaptionConfig {
   // (the bundled model's dataset) no caption of theirs is ever plain. 0 keeps the captions
   // byte-identical to before this option.
   int plain_captions = 0;
+  // Wider phrasing, as different annotators write (issue 18): more verb phrases per content, more
+  // subjects ("a woman", "he"), and on about a third of the captions a clause that leaves the motion
+  // as it is (a distance, a purpose, "while standing still"). false keeps the captions byte-identical
+  // to before this option. The phrases avoid those of tools/everyday_sentences.tsv, so that check
+  // still measures phrasing the training text does not hold.
+  bool varied_captions = false;
 };
 
 // True when `content` / `style` is a label the generator has phrases for (Bandai-Namco's two
