@@ -12,6 +12,7 @@ t2m_add_test(dataset_build_test SOURCES dataset_build_test.cpp LIBS t2m_dataset)
 t2m_add_test(tokenizer_test SOURCES tokenizer_test.cpp LIBS t2m_text)
 t2m_add_test(word_vectors_test SOURCES word_vectors_test.cpp LIBS t2m_text)
 t2m_add_test(word_vectorizer_test SOURCES word_vectorizer_test.cpp LIBS t2m_text)
+t2m_add_test(retrofit_test SOURCES retrofit_test.cpp LIBS t2m_text)
 # Torch's imported targets are directory-scoped: find it here for the torch-including programs.
 find_package(Torch REQUIRED)
 t2m_add_test(nets_test SOURCES nets_test.cpp LIBS model ${TORCH_LIBRARIES})

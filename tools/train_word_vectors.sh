@@ -11,15 +11,20 @@
 #      (from fastText's character n-grams, since they never occur in text), are written in the
 #      GloVe text format; a JSON file next to it records how they were made.
 #
-# usage: tools/train_word_vectors.sh BUILD_DIR OUT_DIR [ANNOTATIONS_JSON] [WORDS_TXT] [DATASET_DIR]
-#   BUILD_DIR  a build folder holding model/text/t2m_tokenize
-#   DATASET_DIR  a HumanML3D-layout folder (texts/) whose captions join the corpus
+#   4. with ANCHORS_TXT: every word of WORDS_TXT gets a row (words outside the corpus from their
+#      character n-grams), and the vectors are retrofitted to WordNet (t2m_retrofit, model/text/retrofit.h):
+#      the words of ANCHORS_TXT (the training captions' words) stay exactly as they are, every other word
+#      moves towards the words WordNet relates it to, so "stroll" reads near "walk" and "veer" near "turn".
+#
+# usage: tools/train_word_vectors.sh BUILD_DIR OUT_DIR [ANNOTATIONS_JSON] [WORDS_TXT] [DATASET_DIR] [ANCHORS_TXT]
+#   BUILD_DIR  a build folder holding model/text/t2m_tokenize (and t2m_retrofit)
+#   DATASET_DIR  a HumanML3D-layout folder (texts/) whose captions join the corpus ("" for none)
 #   OUT_DIR    receives kit_fasttext_300d.txt (+ .json); intermediate files go to OUT_DIR/work/
 # Needs: fasttext, jq (Debian packages of the same names).
 set -euo pipefail
 
 if [[ $# -lt 2 ]]; then
-  sed -n '2,22p' "$0" >&2
+  sed -n '2,27p' "$0" >&2
   exit 2
 fi
 build_dir=$1
@@ -28,7 +33,9 @@ here=$(cd "$(dirname "$0")/.." && pwd)
 annotations=${3:-$here/../shared/data/kit-ml/annotations.json}
 words=${4:-$here/../shared/data/t2m-vocab/words.txt}
 dataset=${5:-}
+anchors=${6:-}
 tokenize=$build_dir/model/text/t2m_tokenize
+retrofit=$build_dir/model/text/t2m_retrofit
 
 dim=300
 epochs=20
@@ -43,6 +50,10 @@ done
 [[ -x $tokenize ]] || { echo "error: $tokenize not built (ninja -C $build_dir t2m_tokenize)" >&2; exit 1; }
 [[ -f $annotations ]] || { echo "error: $annotations: no such file" >&2; exit 1; }
 [[ -f $words ]] || { echo "error: $words: no such file" >&2; exit 1; }
+if [[ -n $anchors ]]; then
+  [[ -f $anchors ]] || { echo "error: $anchors: no such file" >&2; exit 1; }
+  [[ -x $retrofit ]] || { echo "error: $retrofit not built (ninja -C $build_dir t2m_retrofit)" >&2; exit 1; }
+fi
 
 work=$out_dir/work
 mkdir -p "$work"
@@ -66,15 +77,26 @@ fasttext skipgram -input "$work/kit_corpus.txt" -output "$work/kit_skipgram" -di
 
 # 3. GloVe text format over the shared vocabulary (+ sos/eos/unk), in words.txt order.
 tr -s ' ' '\n' < "$work/kit_corpus.txt" | sort -u > "$work/corpus_words.txt"
-{ printf 'sos\neos\nunk\n'; grep -vxE 'sos|eos|unk' "$words" | grep -Fxf "$work/corpus_words.txt" || true; } \
-  > "$work/selected_words.txt"
+if [[ -n $anchors ]]; then
+  { printf 'sos\neos\nunk\n'; grep -vxE 'sos|eos|unk' "$words" | awk '!seen[$0]++' || true; } > "$work/selected_words.txt"
+else
+  { printf 'sos\neos\nunk\n'; grep -vxE 'sos|eos|unk' "$words" | grep -Fxf "$work/corpus_words.txt" || true; } \
+    > "$work/selected_words.txt"
+fi
 tmp=$out_dir/.kit_fasttext_300d.txt.tmp
 fasttext print-word-vectors "$work/kit_skipgram.bin" < "$work/selected_words.txt" | sed 's/ *$//' > "$tmp"
+retrofitted=0
+if [[ -n $anchors ]]; then
+  { cat "$anchors"; printf 'sos\neos\nunk\n'; } > "$work/anchors.txt"
+  "$retrofit" "$tmp" "$work/anchors.txt" "$work/retrofitted.txt" --corpus "$work/corpus_words.txt" | tee "$work/retrofit.log"
+  retrofitted=$(sed -nE 's/^retrofitted ([0-9]+) of.*/\1/p' "$work/retrofit.log")
+  mv "$work/retrofitted.txt" "$tmp"
+fi
 mv "$tmp" "$out_dir/kit_fasttext_300d.txt"
 end=$(date +%s)
 
 vocab=$(grep -c . "$words")
-shared=$(( $(grep -c . "$work/selected_words.txt") - 3 ))
+shared=$(( $(grep -c . "$work/selected_words.txt") - 3 ))  # rows besides sos/eos/unk
 corpus_lines=$(grep -c . "$work/kit_corpus.txt")
 corpus_tokens=$(wc -w < "$work/kit_corpus.txt")
 corpus_vocab=$(grep -c . "$work/corpus_words.txt")
@@ -84,11 +106,15 @@ jq -n --arg annotations "$annotations" --arg words "$words" --arg dataset "${dat
   --argjson seed $seed --argjson bucket $bucket --argjson corpus_lines "$corpus_lines" --argjson corpus_tokens "$corpus_tokens" \
   --argjson corpus_vocab "$corpus_vocab" --argjson vocab "$vocab" --argjson shared "$shared" \
   --argjson seconds $((end - start)) --argjson tokenize_failures "${failed:-0}" \
+  --arg anchors "${anchors:-none}" --argjson retrofitted "${retrofitted:-0}" \
   '{format: "GloVe text (word v1 ... v300)", method: "fasttext skipgram on KIT-ML captions lemmatized by t2m_tokenize --words --vocab words.txt, plus the dataset captions tokens",
     annotations: $annotations, dataset_captions: $dataset, t2m_vocabulary: $words, fasttext_version: $fasttext,
     params: {dim: $dim, epoch: $epochs, ws: $window, minCount: $min_count, bucket: $bucket, thread: 1, seed: $seed},
     corpus: {captions: $corpus_lines, tokens: $corpus_tokens, distinct_words: $corpus_vocab, tokenize_failures: $tokenize_failures},
     coverage: {t2m_words: $vocab, shared_with_corpus: $shared, rows_written: ($shared + 3),
-               note: "sos/eos/unk come from character n-grams; T2M words absent from KIT fall back to unk"},
+               note: (if $anchors == "none" then "sos/eos/unk come from character n-grams; T2M words absent from KIT fall back to unk"
+                      else "every T2M word has a row: words absent from the corpus from character n-grams, then retrofitted" end)},
+    retrofit: (if $anchors == "none" then null else {method: "Faruqui et al. 2015 retrofitting to WordNet 3.0 (synonyms, hypernyms, similar, derivations; 3 senses), Jacobi, 10 iterations, alpha 1 (0 for words outside the corpus), anchored words unchanged (t2m_retrofit)",
+              anchors: $anchors, rows_moved: $retrofitted} end),
     seconds: $seconds}' > "$out_dir/kit_fasttext_300d.json"
 echo "wrote $out_dir/kit_fasttext_300d.txt: $((shared + 3)) rows ($shared of $vocab T2M words), $((end - start)) s"
