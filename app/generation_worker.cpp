@@ -57,21 +57,23 @@ void GenerationWorker::notify() const {
   if (options_.on_change) options_.on_change();
 }
 
-std::uint64_t GenerationWorker::estimate(const std::string& text) {
+std::uint64_t GenerationWorker::estimate(const std::string& text, std::uint64_t key) {
   std::uint64_t id = 0;
   {
     std::lock_guard<std::mutex> lock(mutex_);
     id = next_id_++;
-    estimate_wanted_.emplace(id, text);
+    estimate_wanted_[key] = {id, text};
   }
   wake_.notify_one();
   return id;
 }
 
-std::optional<TextEstimate> GenerationWorker::poll_estimate() {
+std::optional<TextEstimate> GenerationWorker::poll_estimate(std::uint64_t key) {
   std::lock_guard<std::mutex> lock(mutex_);
-  std::optional<TextEstimate> out = std::move(estimate_done_);
-  estimate_done_.reset();
+  const auto it = estimate_done_.find(key);
+  if (it == estimate_done_.end()) return std::nullopt;
+  std::optional<TextEstimate> out = std::move(it->second);
+  estimate_done_.erase(it);
   return out;
 }
 
@@ -147,7 +149,7 @@ std::string GenerationWorker::skeleton() const {
 bool GenerationWorker::wait_idle(double timeout_seconds) {
   std::unique_lock<std::mutex> lock(mutex_);
   return idle_.wait_for(lock, std::chrono::duration<double>(timeout_seconds), [this] {
-    return jobs_.empty() && running_id_ == 0 && !estimate_wanted_ && !estimating_ &&
+    return jobs_.empty() && running_id_ == 0 && estimate_wanted_.empty() && !estimating_ &&
            phase_ != GenerationPhase::Loading;
   });
 }
@@ -184,17 +186,19 @@ void GenerationWorker::run() {
     Job job;
     {
       std::unique_lock<std::mutex> lock(mutex_);
-      wake_.wait(lock, [this] { return stop_ || !jobs_.empty() || estimate_wanted_; });
+      wake_.wait(lock, [this] { return stop_ || !jobs_.empty() || !estimate_wanted_.empty(); });
       if (stop_) return;
-      if (estimate_wanted_) {
-        // Estimates first: they take milliseconds, and the histogram should follow the typing.
-        const auto [id, text] = std::move(*estimate_wanted_);
-        estimate_wanted_.reset();
+      if (!estimate_wanted_.empty()) {
+        // Estimates first: they take milliseconds, and the histograms should follow the typing.
+        const auto first = estimate_wanted_.begin();
+        const std::uint64_t key = first->first;
+        const auto [id, text] = std::move(first->second);
+        estimate_wanted_.erase(first);
         estimating_ = true;
         lock.unlock();
-        TextEstimate e = run_estimate(id, text);
+        TextEstimate e = run_estimate(id, key, text);
         lock.lock();
-        estimate_done_ = std::move(e);
+        estimate_done_[key] = std::move(e);
         estimating_ = false;
         idle_.notify_all();
         lock.unlock();
@@ -227,9 +231,10 @@ void GenerationWorker::run() {
   }
 }
 
-TextEstimate GenerationWorker::run_estimate(std::uint64_t id, const std::string& text) {
+TextEstimate GenerationWorker::run_estimate(std::uint64_t id, std::uint64_t key, const std::string& text) {
   TextEstimate e;
   e.id = id;
+  e.key = key;
   e.text = text;
   if (!sampler_) {
     std::lock_guard<std::mutex> lock(mutex_);
@@ -237,7 +242,8 @@ TextEstimate GenerationWorker::run_estimate(std::uint64_t id, const std::string&
     return e;
   }
   try {
-    e.input = sampler_->encode(text);
+    // A timeline row's message is shown on its row, which names it: no "--text" in front.
+    e.input = key == 0 ? sampler_->encode(text) : sampler_->pipeline().encode(text, "");
     coverage(e.input, e.untrained, e.coverage_known);
     if (sampler_->bundle().info.has(bundle::Component::LengthEstimator))
       e.distribution = sampler_->length_distribution(e.input);
@@ -260,6 +266,22 @@ GenerationOutcome GenerationWorker::generate(const Job& job) {
   }
   try {
     const GenerationRequest& rq = job.request;
+    if (!rq.timeline.empty()) {
+      // What `t2m sample --timeline` runs (app/cmd_sample.cpp run_timeline): the same request, the
+      // same function, on the same pipeline, so a seed gives the same motions.
+      timeline::TimelineRequest tr;
+      tr.segments = rq.timeline;
+      tr.num_samples = rq.num_samples;
+      tr.seed = rq.seed;
+      {
+        std::lock_guard<std::mutex> lock(mutex_);
+        phase_ = GenerationPhase::Sampling;
+      }
+      out.timeline = timeline::generate(sampler_->pipeline(), tr);
+      out.ok = true;
+      out.seconds = seconds_since(t0);
+      return out;
+    }
     sampler::TextInput text = sampler_->encode(rq.text);
     coverage(text, out.untrained, out.coverage_known);
     if (sampler_->bundle().info.has(bundle::Component::LengthEstimator))

@@ -11,12 +11,14 @@
 #include <nlohmann/json.hpp>
 
 #include "app/sample_export.h"
+#include "app/timeline_export.h"
 #include "model/dataset/text_lines.h"
 #include "app/sample_motion.h"
 #include "render/animation.h"
 #include "render/gif.h"
 #include "render/context.h"
 #include "render/gl.h"
+#include "skeleton/atomic_file.h"
 #include "skeleton/error.h"
 
 namespace t2m::app {
@@ -50,6 +52,8 @@ const ImU32 kRealLengthColour = IM_COL32(20, 140, 60, 255);
 const ImVec4 kUntrainedColour(0.72f, 0.42f, 0.0f, 1.0f);
 constexpr int kSettleFrames = 3;             // frames drawn after a change, for ImGui's layout to settle
 constexpr double kBusyTickSeconds = 0.1;     // the progress bar's refresh while the worker runs
+constexpr float kRowHistogramHeight = 26.0f;  // a timeline row's histogram: small, one per row
+const ImU32 kSegmentColour = IM_COL32(150, 60, 170, 255);  // segment starts and the playing segment
 
 std::string word_of(const std::string& token) { return token.substr(0, token.find('/')); }
 
@@ -241,6 +245,77 @@ bool Viewer::generate() {
   return true;
 }
 
+void Viewer::set_timeline_mode(bool on) {
+  mode_ = on ? Mode::Timeline : Mode::Prompt;
+  select_tab_ = true;
+}
+
+TimelineTiming Viewer::timing() const {
+  TimelineTiming t;
+  const sampler::LengthDistribution* d = shown_distribution();
+  for (const auto& [id, f] : follows_)
+    if (!d && f.estimate && f.estimate->ok && f.estimate->distribution) d = &*f.estimate->distribution;
+  if (d) {
+    t.fps = d->fps;
+    t.unit_length = d->unit_length;
+  }
+  t.crossfade_frames = timeline::TimelineRequest{}.crossfade_frames;
+  return t;
+}
+
+bool Viewer::generate_timeline() {
+  if (!worker_) {
+    message_ = "no model bundle: generating is off";
+    return false;
+  }
+  for (const std::string& p : row_problems(rows_, timing()))
+    if (!p.empty()) {
+      message_ = p;
+      return false;
+    }
+  if (random_seed_) seed_ = seed_source_() >> 1;
+  const timeline::TimelineRequest tr = timeline_request(rows_, num_samples_, seed_);
+  GenerationRequest r;
+  r.num_samples = tr.num_samples;
+  r.seed = tr.seed;
+  r.timeline = tr.segments;
+  for (const auto& seg : tr.segments) r.text += (r.text.empty() ? "" : ", then ") + seg.text;  // a label
+  worker_->cancel();
+  pending_id_ = worker_->submit(r);
+  message_.clear();
+  return true;
+}
+
+int Viewer::result_count() const {
+  if (!current_) return 0;
+  return static_cast<int>(current_->timeline ? current_->timeline->samples.size() : current_->result.samples.size());
+}
+
+int Viewer::playing_segment(int k) const {
+  if (!current_ || !current_->timeline || k < 0 || k >= result_count()) return -1;
+  const timeline::TimelineSample& s = current_->timeline->samples[static_cast<std::size_t>(k)];
+  return segment_at(s.segments, std::min(clock_.frame(), std::max(s.frames - 1, 0)));
+}
+
+std::vector<render::LoadedMotion> Viewer::generated_motions() const {
+  std::vector<render::LoadedMotion> motions;
+  if (!current_) return motions;
+  const std::string skeleton = worker_->skeleton();
+  char label[96];
+  if (current_->timeline) {
+    for (const auto& s : current_->timeline->samples) {
+      std::snprintf(label, sizeof label, "timeline %d  %.1f s", s.index + 1, seconds_of_frames(s.frames, s.features.fps));
+      motions.push_back(loaded_from_generated(s.features, s.joints, skeleton, label));
+    }
+    return motions;
+  }
+  for (const auto& s : current_->result.samples) {
+    std::snprintf(label, sizeof label, "sample %d  %.1f s", s.index + 1, seconds_of_frames(s.frames, s.features.fps));
+    motions.push_back(loaded_from_sample(s, skeleton, label));
+  }
+  return motions;
+}
+
 void Viewer::take_results(glm::ivec2 window) {
   if (!worker_) return;
   if (std::optional<TextEstimate> e = worker_->poll_estimate()) {
@@ -248,6 +323,20 @@ void Viewer::take_results(glm::ivec2 window) {
       estimate_ = std::move(*e);
       settle_frames_ = kSettleFrames;
     }
+  }
+  for (const TimelineRow& row : rows_.rows()) {
+    RowFollow& f = follows_[row.id];
+    if (std::optional<TextEstimate> e = worker_->poll_estimate(row.id))
+      if (e->id == f.asked) {
+        f.estimate = std::move(*e);
+        settle_frames_ = kSettleFrames;
+      }
+  }
+  for (std::size_t i = 0; i < rows_.size(); ++i) {
+    // The worker's word on the text: shown on the row, and Generate waits for a fix.
+    TimelineRow& row = rows_.row(i);
+    const RowFollow& f = follows_[row.id];
+    row.text_error = f.estimate && !f.estimate->ok && f.estimate->text == row.text ? f.estimate->error : "";
   }
   while (std::optional<GenerationOutcome> out = worker_->poll()) {
     if (out->id != pending_id_) continue;  // superseded
@@ -257,12 +346,15 @@ void Viewer::take_results(glm::ivec2 window) {
       std::fprintf(stderr, "viewer: %s\n", out->error.c_str());
       continue;
     }
-    const std::string skeleton = worker_->skeleton();
-    std::vector<render::LoadedMotion> motions;
-    for (const auto& s : out->result.samples) {
-      char label[96];
-      std::snprintf(label, sizeof label, "sample %d  %.1f s", s.index + 1, seconds_of_frames(s.frames, s.features.fps));
-      motions.push_back(loaded_from_sample(s, skeleton, label));
+    if (out->timeline) {  // no history entry: the rows stay in the tab to regenerate from
+      current_ = std::move(*out);
+      settle_frames_ = kSettleFrames;
+      selected_ = 0;
+      showing_generated_ = true;
+      set_motions(generated_motions(), window);
+      clock_.seek(0.0f);
+      clock_.play();
+      continue;
     }
     HistoryEntry h{out->request.text, out->request.seed, out->request.num_samples, out->request.length_frames};
     history_.erase(std::remove_if(history_.begin(), history_.end(),
@@ -277,7 +369,7 @@ void Viewer::take_results(glm::ivec2 window) {
     settle_frames_ = kSettleFrames;
     selected_ = 0;
     showing_generated_ = true;
-    set_motions(std::move(motions), window);
+    set_motions(generated_motions(), window);
     clock_.seek(0.0f);
     clock_.play();
   }
@@ -305,6 +397,33 @@ void Viewer::follow_text() {
   estimate_id_ = worker_->estimate(text);  // on the worker, ahead of any queued generation
 }
 
+void Viewer::follow_rows() {
+  const auto now = SteadyClock::now();
+  for (const TimelineRow& row : rows_.rows()) {
+    RowFollow& f = follows_[row.id];
+    if (row.text != f.typed) {
+      f.typed = row.text;
+      f.typed_at = now;
+      f.due = true;
+    }
+    if (!f.due || !worker_) continue;
+    if (std::chrono::duration<double>(now - f.typed_at).count() < estimate_delay_) continue;
+    f.due = false;
+    if (row.text.find_first_not_of(" \t\r\n") == std::string::npos) {
+      f.estimate.reset();
+      f.asked = 0;
+      settle_frames_ = kSettleFrames;
+      continue;
+    }
+    f.asked = worker_->estimate(row.text, row.id);  // on the worker, never here
+  }
+  // Rows removed: forget them.
+  for (auto it = follows_.begin(); it != follows_.end();)
+    it = std::any_of(rows_.rows().begin(), rows_.rows().end(), [&](const TimelineRow& r) { return r.id == it->first; })
+             ? std::next(it)
+             : follows_.erase(it);
+}
+
 double Viewer::wait_seconds() const {
   if (settle_frames_ > 0 || export_requested_) return 0.0;
   if (clock_.playing() && clock_.num_frames() > 1) return 0.0;
@@ -313,6 +432,11 @@ double Viewer::wait_seconds() const {
     const double since = std::chrono::duration<double>(SteadyClock::now() - typed_at_).count();
     wait = std::max(estimate_delay_ - since, 0.0);
   }
+  for (const auto& [id, f] : follows_)
+    if (f.due && worker_) {
+      const double since = std::chrono::duration<double>(SteadyClock::now() - f.typed_at).count();
+      wait = std::min(wait, std::max(estimate_delay_ - since, 0.0));
+    }
   if (worker_) {
     const GenerationStatus st = worker_->status();
     if (st.busy() || st.phase == GenerationPhase::Loading) wait = std::min(wait, kBusyTickSeconds);
@@ -378,6 +502,43 @@ std::string Viewer::state_json() const {
     j["untrained"] = coverage(current_->untrained);
     for (const auto& smp : current_->result.samples)
       samples.push_back({{"frames", smp.frames}, {"length_sampled", smp.length_sampled}});
+  }
+  // The Timeline tab: its rows with their problems and histograms, and a timeline result's samples
+  // with their segments and the one each plays now.
+  j["mode"] = mode_ == Mode::Timeline ? "timeline" : "prompt";
+  {
+    const TimelineTiming t = timing();
+    const std::vector<std::string> problems = row_problems(rows_, t);
+    json rows = json::array();
+    for (std::size_t i = 0; i < rows_.size(); ++i) {
+      const TimelineRow& r = rows_.rows()[i];
+      const auto f = follows_.find(r.id);
+      const bool hist = f != follows_.end() && f->second.estimate && f->second.estimate->ok &&
+                        f->second.estimate->distribution && f->second.estimate->text == r.text;
+      rows.push_back({{"text", r.text},
+                      {"length", r.length == RowLength::Automatic ? "automatic"
+                                 : r.length == RowLength::Seconds ? "seconds"
+                                                                  : "frames"},
+                      {"seconds", r.seconds},
+                      {"frames", r.frames},
+                      {"problem", problems[i]},
+                      {"histogram", hist ? json(f->second.estimate->distribution->probabilities.size()) : json(nullptr)}});
+    }
+    j["timeline"] = {{"rows", rows}, {"ok", timeline_ok(rows_, t)}};
+  }
+  if (current_ && current_->timeline) {
+    json tl = json::array();
+    for (const auto& smp : current_->timeline->samples) {
+      json starts = json::array();
+      for (const auto& g : smp.segments) starts.push_back(g.start_frame);
+      tl.push_back({{"frames", smp.frames}, {"starts", starts}, {"playing_segment", playing_segment(smp.index)}});
+      samples.push_back({{"frames", smp.frames}, {"length_sampled", false}});
+    }
+    json texts = json::array();
+    for (const auto& t : current_->timeline->texts) texts.push_back(t.text);
+    j["timeline_result"] = {{"samples", tl}, {"texts", texts}};
+  } else {
+    j["timeline_result"] = nullptr;
   }
   j["samples"] = samples;
   j["selected"] = selected_;
@@ -445,7 +606,23 @@ void Viewer::playback_panel(glm::ivec2 window) {
     clock_.seek(position);
   }
   note_rect("timeline");
+  segment_marks(ImGui::GetItemRectMin().x, ImGui::GetItemRectMin().y, ImGui::GetItemRectMax().x,
+                ImGui::GetItemRectMax().y);
   ImGui::End();
+}
+
+void Viewer::segment_marks(float x0, float y0, float x1, float y1) {
+  // The selected timeline sample's segment starts over the playback slider, where its grab's centre
+  // would stand at that frame (ImGui's slider: 2 px padding, a grab of GrabMinSize).
+  if (!current_ || !current_->timeline || !showing_generated_ || clock_.num_frames() < 2) return;
+  const timeline::TimelineSample& s = current_->timeline->samples[static_cast<std::size_t>(selected_)];
+  const float grab = ImGui::GetStyle().GrabMinSize, pad = 2.0f;
+  const float left = x0 + pad + grab * 0.5f, usable = (x1 - x0) - 2.0f * pad - grab;
+  ImDrawList* draw = ImGui::GetWindowDrawList();
+  for (std::size_t j = 1; j < s.segments.size(); ++j) {
+    const float x = left + usable * static_cast<float>(s.segments[j].start_frame) / static_cast<float>(clock_.num_frames() - 1);
+    draw->AddLine(ImVec2(x, y0), ImVec2(x, y1), kSegmentColour, 2.0f);
+  }
 }
 
 void Viewer::scene_panel() {
@@ -478,14 +655,7 @@ void Viewer::scene_panel() {
     if (showing_generated_ ? ImGui::Button("Show the loaded files") : ImGui::Button("Show the generated samples")) {
       showing_generated_ = !showing_generated_;
       if (showing_generated_) {
-        std::vector<render::LoadedMotion> motions;
-        for (const auto& s : current_->result.samples) {
-          char label[96];
-          std::snprintf(label, sizeof label, "sample %d  %.1f s", s.index + 1,
-                        seconds_of_frames(s.frames, s.features.fps));
-          motions.push_back(loaded_from_sample(s, worker_->skeleton(), label));
-        }
-        set_motions(std::move(motions), last_window_);
+        set_motions(generated_motions(), last_window_);
       } else {
         set_motions(file_motions_, last_window_);
       }
@@ -683,6 +853,22 @@ void Viewer::progress_widget(const GenerationStatus& status) {
 }
 
 void Viewer::samples_widget() {
+  if (current_->timeline) {
+    const auto& samples = current_->timeline->samples;
+    ImGui::TextUnformatted("Selected");
+    for (const auto& s : samples) {
+      ImGui::SameLine();
+      ImGui::RadioButton(std::to_string(s.index + 1).c_str(), &selected_, s.index);
+    }
+    const timeline::TimelineSample& s = samples[static_cast<std::size_t>(selected_)];
+    std::string starts;
+    for (const auto& g : s.segments) starts += (starts.empty() ? "" : ", ") + std::to_string(g.start_frame);
+    ImGui::TextDisabled("%d frames, %.2f s, %zu segments starting at frames %s; seed %llu, sample seed %llu", s.frames,
+                        seconds_of_frames(s.frames, s.features.fps), s.segments.size(), starts.c_str(),
+                        static_cast<unsigned long long>(current_->request.seed),
+                        static_cast<unsigned long long>(sampler::sample_seed(current_->request.seed, s.index)));
+    return;
+  }
   const auto& samples = current_->result.samples;
   ImGui::TextUnformatted("Selected");
   for (const auto& s : samples) {
@@ -704,6 +890,36 @@ void Viewer::attention_widget() {
   const std::vector<float> row = attention_row(s, text.cap_len, frame, unit);
   const std::vector<std::string> labels = attention_labels(text);
   ImGui::TextDisabled("frame %d, step %d of %d", frame, attention_step(frame, unit, s.codes) + 1, s.codes);
+  float top = 0.0f;
+  for (float w : row) top = std::max(top, w);
+  const float label_w = ImGui::GetContentRegionAvail().x * 0.38f;
+  for (std::size_t i = 0; i < row.size(); ++i) {
+    ImGui::TextUnformatted(labels[i].c_str());
+    ImGui::SameLine(label_w);
+    char value[16];
+    std::snprintf(value, sizeof value, "%.2f", row[i]);
+    ImGui::PushStyleColor(ImGuiCol_PlotHistogram, row[i] == top ? ImVec4(0.12f, 0.43f, 0.78f, 1.0f)
+                                                                : ImVec4(0.47f, 0.55f, 0.67f, 1.0f));
+    ImGui::ProgressBar(top > 0.0f ? row[i] / top : 0.0f, ImVec2(-1.0f, ImGui::GetTextLineHeight()), value);
+    ImGui::PopStyleColor();
+  }
+}
+
+void Viewer::timeline_attention_widget() {
+  const timeline::TimelineSample& s = current_->timeline->samples[static_cast<std::size_t>(selected_)];
+  const int frame = std::min(clock_.frame(), std::max(s.frames - 1, 0));
+  const int j = segment_at(s.segments, frame);
+  if (j < 0) return;
+  const generation::SegmentResult& g = s.segments[static_cast<std::size_t>(j)];
+  const sampler::TextInput& text = current_->timeline->texts.at(static_cast<std::size_t>(g.text));
+  const int unit = g.codes > 0 ? g.frames / g.codes : 4;
+  ImGui::PushStyleColor(ImGuiCol_Text, ImGui::ColorConvertU32ToFloat4(kSegmentColour));
+  ImGui::TextWrapped("segment %d of %zu: %s", j + 1, s.segments.size(), text.text.c_str());
+  ImGui::PopStyleColor();
+  note_rect("playing_segment");
+  const std::vector<float> row = segment_attention_row(g, text.cap_len, frame, unit);
+  const std::vector<std::string> labels = attention_labels(text);
+  ImGui::TextDisabled("frame %d, its step %d of %d", frame, segment_step(g, frame, unit) + 1, g.codes);
   float top = 0.0f;
   for (float w : row) top = std::max(top, w);
   const float label_w = ImGui::GetContentRegionAvail().x * 0.38f;
@@ -749,6 +965,8 @@ void Viewer::export_widget() {
   ImGui::Checkbox("GIF", &export_gif_);
   note_rect("export_gif");
   // "##write": the header above is also "Export", and one ID for both made the button dead.
+  if (current_ && current_->timeline)
+    ImGui::TextDisabled("timeline: joints and features .npy, the segments' .json and timeline.txt, at 20 fps");
   if (ImGui::Button("Export##write")) export_requested_ = true;  // runs in draw_scene, where GL may be used
   note_rect("export_button");
   if (!export_message_.empty()) ImGui::TextWrapped("%s", export_message_.c_str());
@@ -781,6 +999,179 @@ void Viewer::history_widget() {
   }
 }
 
+bool Viewer::prompt_widget() {
+  ImGui::TextUnformatted("Description");
+  captions_widget();
+  ImGui::SetNextItemWidth(-1.0f);
+  const bool enter = ImGui::InputText("##text", text_, sizeof text_, ImGuiInputTextFlags_EnterReturnsTrue);
+  note_rect("text");
+  // The tokens of the text as typed (the estimate), else of the last generated text.
+  if (estimate_ && estimate_->ok) {
+    tokens_widget(estimate_->input);
+    note_rect("tokens");
+    untrained_widget(estimate_->untrained);
+    if (estimate_->text != text_) ImGui::TextDisabled("(reading the new text...)");
+  } else if (estimate_ && !estimate_->ok) {
+    ImGui::PushStyleColor(ImGuiCol_Text, kProblemColour);
+    ImGui::TextWrapped("%s", estimate_->error.c_str());
+    ImGui::PopStyleColor();
+    note_rect("tokens");
+  } else if (current_ && !current_->timeline) {
+    tokens_widget(current_->result.text);
+    note_rect("tokens");
+    untrained_widget(current_->untrained);
+    if (current_->result.text.text != text_) ImGui::TextDisabled("(tokens of the last generated text)");
+  }
+  ImGui::Separator();
+  ImGui::TextUnformatted("Length");
+  ImGui::SameLine();
+  length_widget();
+  return enter;
+}
+
+void Viewer::row_histogram(TimelineRow& row, const RowFollow& f, std::size_t index) {
+  const sampler::LengthDistribution* d = f.estimate && f.estimate->ok && f.estimate->distribution &&
+                                                 f.estimate->text == row.text
+                                             ? &*f.estimate->distribution
+                                             : nullptr;
+  if (!d) {
+    ImGui::TextDisabled(row.text.find_first_not_of(" \t") == std::string::npos ? "(type what happens in this segment)"
+                        : f.estimate && f.estimate->ok && !f.estimate->distribution
+                            ? "(this bundle has no length estimator)"
+                            : "(estimating the length...)");
+    return;
+  }
+  // Like the description's histogram, smaller: click a bar to give the row that length.
+  const int bars = static_cast<int>(d->probabilities.size());
+  const float width = ImGui::GetContentRegionAvail().x;
+  const ImVec2 origin = ImGui::GetCursorScreenPos();
+  ImGui::InvisibleButton("##rowhist", ImVec2(width, kRowHistogramHeight));
+  note_rect(("tl_histogram_" + std::to_string(index)).c_str());
+  const bool hovered = ImGui::IsItemHovered();
+  const int hover_bar = hovered ? histogram_bar_at(ImGui::GetIO().MousePos.x, origin.x, width, bars) : -1;
+  if (hover_bar >= 0 && ImGui::IsItemClicked(ImGuiMouseButton_Left))
+    if (std::optional<int> frames = length_of_bar(hover_bar, d->unit_length)) {
+      row.length = RowLength::Seconds;
+      row.seconds = *frames / d->fps;
+    }
+  double top = 0.0;
+  for (double p : d->probabilities) top = std::max(top, p);
+  ImDrawList* draw = ImGui::GetWindowDrawList();
+  draw->AddRectFilled(origin, ImVec2(origin.x + width, origin.y + kRowHistogramHeight), IM_COL32(255, 255, 255, 160));
+  const float bar_w = width / std::max(bars, 1);
+  // The given length's bar, in frames as the pipeline rounds it.
+  int given = -1;
+  if (row.length != RowLength::Automatic) {
+    const timeline::SegmentSpec spec = segment_of(row, index);
+    try {
+      given = generation::resolve_length_frames(*spec.length, d->fps, d->unit_length) / d->unit_length;
+    } catch (const std::exception&) {
+      given = -1;  // out of range: the row's problem says so
+    }
+  }
+  for (int c = 0; c < bars; ++c) {
+    const float h = top > 0 ? static_cast<float>(d->probabilities[static_cast<std::size_t>(c)] / top) * (kRowHistogramHeight - 2.0f)
+                            : 0.0f;
+    const float x0 = origin.x + c * bar_w;
+    const ImU32 colour = c == given ? kFixedColour : (c == hover_bar ? kBarHover : kBarColour);
+    draw->AddRectFilled(ImVec2(x0 + 0.5f, origin.y + kRowHistogramHeight - std::max(h, 1.0f)),
+                        ImVec2(x0 + std::max(bar_w - 0.5f, 1.0f), origin.y + kRowHistogramHeight), colour);
+  }
+  if (hover_bar >= 0)
+    ImGui::SetTooltip("%.1f s (%d frames): p = %.3f%s", d->seconds_of(hover_bar), hover_bar * d->unit_length,
+                      d->probabilities[static_cast<std::size_t>(hover_bar)],
+                      length_of_bar(hover_bar, d->unit_length) ? "\nclick to give this row that length" : "");
+}
+
+void Viewer::timeline_widget() {
+  const TimelineTiming t = timing();
+  const std::vector<std::string> problems = row_problems(rows_, t);
+  const int playing = mode_ == Mode::Timeline ? playing_segment(selected_) : -1;
+  std::optional<std::size_t> remove, add_after;
+  std::optional<std::pair<std::size_t, int>> move;
+  const float button = ImGui::GetFrameHeight();
+  for (std::size_t i = 0; i < rows_.size(); ++i) {
+    TimelineRow& row = rows_.row(i);
+    const std::string n = std::to_string(i);
+    ImGui::PushID(static_cast<int>(row.id));
+    // The segment the selected sample plays now, in the segment colour.
+    const bool now = playing == static_cast<int>(i) && current_ && current_->timeline &&
+                     current_->request.timeline.size() == rows_.size();
+    if (now) ImGui::PushStyleColor(ImGuiCol_Text, ImGui::ColorConvertU32ToFloat4(kSegmentColour));
+    ImGui::AlignTextToFramePadding();
+    ImGui::Text("%zu%s", i + 1, now ? ">" : " ");
+    if (now) ImGui::PopStyleColor();
+    ImGui::SameLine();
+    char buf[512];
+    std::snprintf(buf, sizeof buf, "%s", row.text.c_str());
+    ImGui::SetNextItemWidth(-1.0f);
+    if (ImGui::InputText("##text", buf, sizeof buf)) row.text = buf;
+    note_rect(("tl_text_" + n).c_str());
+    int mode = static_cast<int>(row.length);
+    ImGui::SetNextItemWidth(ImGui::GetFontSize() * 6.5f);
+    if (ImGui::Combo("##mode", &mode, "automatic\0seconds\0frames\0")) {
+      const RowLength was = row.length;
+      row.length = static_cast<RowLength>(mode);
+      // Switching units keeps the length.
+      if (was == RowLength::Seconds && row.length == RowLength::Frames)
+        row.frames = static_cast<int>(std::lround(row.seconds * t.fps));
+      if (was == RowLength::Frames && row.length == RowLength::Seconds) row.seconds = row.frames / t.fps;
+    }
+    note_rect(("tl_mode_" + n).c_str());
+    ImGui::SameLine();
+    const float controls = 3.0f * (button + ImGui::GetStyle().ItemSpacing.x);
+    ImGui::SetNextItemWidth(std::max(ImGui::GetContentRegionAvail().x - controls, 40.0f));
+    if (row.length == RowLength::Seconds) {
+      ImGui::InputDouble("##seconds", &row.seconds, 0.2, 1.0, "%.2f s");
+      note_rect(("tl_length_" + n).c_str());
+    } else if (row.length == RowLength::Frames) {
+      ImGui::InputInt("##frames", &row.frames, t.unit_length, 5 * t.unit_length);
+      note_rect(("tl_length_" + n).c_str());
+    } else {
+      ImGui::TextDisabled("drawn per sample");
+    }
+    ImGui::SameLine(ImGui::GetWindowContentRegionMax().x - controls + ImGui::GetStyle().ItemSpacing.x);
+    ImGui::BeginDisabled(i == 0);
+    if (ImGui::ArrowButton("##up", ImGuiDir_Up)) move = {i, -1};
+    ImGui::EndDisabled();
+    note_rect(("tl_up_" + n).c_str());
+    ImGui::SameLine();
+    ImGui::BeginDisabled(i + 1 == rows_.size());
+    if (ImGui::ArrowButton("##down", ImGuiDir_Down)) move = {i, 1};
+    ImGui::EndDisabled();
+    note_rect(("tl_down_" + n).c_str());
+    ImGui::SameLine();
+    ImGui::BeginDisabled(!rows_.can_remove());
+    if (ImGui::Button("x", ImVec2(button, button))) remove = i;
+    ImGui::EndDisabled();
+    if (ImGui::IsItemHovered(ImGuiHoveredFlags_AllowWhenDisabled)) ImGui::SetTooltip("remove this row");
+    note_rect(("tl_remove_" + n).c_str());
+    row_histogram(row, follows_[row.id], i);
+    if (const RowFollow& f = follows_[row.id]; f.estimate && f.estimate->ok && !f.estimate->input.unknown_words.empty()) {
+      std::string w;
+      for (const auto& u : f.estimate->input.unknown_words) w += (w.empty() ? "" : ", ") + u;
+      ImGui::TextColored(kUnknownColour, "not in the vocabulary: %s", w.c_str());
+    }
+    if (!problems[i].empty()) {
+      ImGui::PushStyleColor(ImGuiCol_Text, kProblemColour);
+      ImGui::TextWrapped("%s", problems[i].c_str());
+      ImGui::PopStyleColor();
+      note_rect(("tl_problem_" + n).c_str());
+    }
+    ImGui::PopID();
+    ImGui::Separator();
+  }
+  ImGui::BeginDisabled(!rows_.can_add());
+  if (ImGui::Button("+ add a row")) add_after = rows_.size();
+  ImGui::EndDisabled();
+  note_rect("tl_add");
+  // Applied after the loop, so no row is drawn half-moved.
+  if (add_after) rows_.insert(*add_after);
+  if (remove) rows_.remove(*remove);
+  if (move) rows_.move(move->first, move->second);
+  if (add_after || remove || move) settle_frames_ = kSettleFrames;
+}
+
 void Viewer::generate_panel(glm::ivec2 window) {
   const float w = side_width(window);
   ImGui::SetNextWindowPos(ImVec2(window.x - w - kPanelMargin, kPanelMargin), ImGuiCond_Always);
@@ -802,50 +1193,52 @@ void Viewer::generate_panel(glm::ivec2 window) {
     ImGui::TextDisabled("Loaded motions still play.");
     ImGui::Separator();
   }
-  ImGui::TextUnformatted("Description");
-  captions_widget();
-  ImGui::SetNextItemWidth(-1.0f);
-  const bool enter = ImGui::InputText("##text", text_, sizeof text_, ImGuiInputTextFlags_EnterReturnsTrue);
-  note_rect("text");
-  // The tokens of the text as typed (the estimate), else of the last generated text.
-  if (estimate_ && estimate_->ok) {
-    tokens_widget(estimate_->input);
-    note_rect("tokens");
-    untrained_widget(estimate_->untrained);
-    if (estimate_->text != text_) ImGui::TextDisabled("(reading the new text...)");
-  } else if (estimate_ && !estimate_->ok) {
-    ImGui::PushStyleColor(ImGuiCol_Text, kProblemColour);
-    ImGui::TextWrapped("%s", estimate_->error.c_str());
-    ImGui::PopStyleColor();
-    note_rect("tokens");
-  } else if (current_) {
-    tokens_widget(current_->result.text);
-    note_rect("tokens");
-    untrained_widget(current_->untrained);
-    if (current_->result.text.text != text_) ImGui::TextDisabled("(tokens of the last generated text)");
+  bool enter = false;
+  if (ImGui::BeginTabBar("##mode")) {
+    const bool select = select_tab_;
+    select_tab_ = false;
+    const bool prompt_open = ImGui::BeginTabItem(
+        "Prompt", nullptr, select && mode_ == Mode::Prompt ? ImGuiTabItemFlags_SetSelected : ImGuiTabItemFlags_None);
+    note_rect("tab_prompt");
+    if (prompt_open) {
+      if (!select) mode_ = Mode::Prompt;
+      enter = prompt_widget();
+      ImGui::EndTabItem();
+    }
+    const bool timeline_open = ImGui::BeginTabItem(
+        "Timeline", nullptr, select && mode_ == Mode::Timeline ? ImGuiTabItemFlags_SetSelected : ImGuiTabItemFlags_None);
+    note_rect("tab_timeline");
+    if (timeline_open) {
+      if (!select) mode_ = Mode::Timeline;
+      timeline_widget();
+      ImGui::EndTabItem();
+    }
+    ImGui::EndTabBar();
   }
-  ImGui::Separator();
-  ImGui::TextUnformatted("Length");
-  ImGui::SameLine();
-  length_widget();
+  const bool timeline = mode_ == Mode::Timeline;
+  const bool rows_ok = !timeline || timeline_ok(rows_, timing());
   ImGui::SetNextItemWidth(-1.0f);
-  ImGui::SliderInt("##samples", &num_samples_, 1, kViewerMaxSamples, "%d samples");
+  ImGui::SliderInt("##samples", &num_samples_, 1, kViewerMaxSamples, timeline ? "%d samples of the timeline" : "%d samples");
   note_rect("samples");
   ImGui::Checkbox("random seed", &random_seed_);
   ImGui::SameLine();
   ImGui::SetNextItemWidth(-1.0f);
   if (ImGui::InputScalar("##seed", ImGuiDataType_U64, &seed_)) random_seed_ = false;  // typed: fixed
-  ImGui::BeginDisabled(!available || status.phase == GenerationPhase::Loading);
-  const bool clicked = ImGui::Button("Generate", ImVec2(status.busy() ? w * 0.6f : -1.0f, 0.0f));
+  ImGui::BeginDisabled(!available || status.phase == GenerationPhase::Loading || !rows_ok);
+  const bool clicked = ImGui::Button(timeline ? "Generate the timeline" : "Generate",
+                                     ImVec2(status.busy() ? w * 0.6f : -1.0f, 0.0f));
   note_rect("generate");
   ImGui::EndDisabled();
-  if ((clicked || enter) && available) generate();
+  if (timeline && !rows_ok) ImGui::TextDisabled("(fix the rows marked in red to generate)");
+  if (clicked && available && timeline) generate_timeline();
+  if ((clicked || enter) && available && !timeline) generate();
   if (status.busy()) {
     ImGui::SameLine();
     if (ImGui::Button("Cancel", ImVec2(-1.0f, 0.0f))) {
       worker_->cancel();
       pending_id_ = 0;
     }
+    note_rect("cancel");
     progress_widget(status);
   } else if (status.phase == GenerationPhase::Loading) {
     progress_widget(status);
@@ -855,17 +1248,22 @@ void Viewer::generate_panel(glm::ivec2 window) {
     ImGui::TextWrapped("%s", message_.c_str());
     ImGui::PopStyleColor();
   }
-  if (current_ && !current_->result.samples.empty()) {
+  if (result_count() > 0) {
     ImGui::Separator();
     samples_widget();
-    if (ImGui::CollapsingHeader("Words attended now", ImGuiTreeNodeFlags_DefaultOpen)) attention_widget();
+    if (ImGui::CollapsingHeader("Words attended now", ImGuiTreeNodeFlags_DefaultOpen)) {
+      if (current_->timeline)
+        timeline_attention_widget();
+      else
+        attention_widget();
+    }
     const bool export_open = ImGui::CollapsingHeader("Export");
     note_rect("export_header");
     // Opened at the foot of a full panel, its controls would be below the fold: bring them up.
     if (export_open && ImGui::IsItemToggledOpen()) ImGui::SetScrollHereY(0.0f);
     if (export_open) export_widget();
   }
-  if (ImGui::CollapsingHeader("History")) history_widget();
+  if (!timeline && ImGui::CollapsingHeader("History")) history_widget();
   ImGui::End();
 }
 
@@ -895,6 +1293,7 @@ void Viewer::build_ui(glm::ivec2 window) {
   scene_panel();
   generate_panel(window);
   follow_text();
+  follow_rows();
   playback_panel(window);
   // Each cell's label (top-right: the View panel is top-left) and the separators, in window units.
   const auto c = cells(window, 1.0f);
@@ -910,6 +1309,17 @@ void Viewer::build_ui(glm::ivec2 window) {
     const float w = ImGui::CalcTextSize(label.c_str()).x;
     draw->AddText(ImVec2(c[i].x + c[i].w - w - 12.0f, c[i].y + 10.0f),
                   selected ? kSelectedColour : IM_COL32(43, 47, 54, 255), label.c_str());
+    // A timeline sample: the segment it plays now, under its label.
+    const int k = overlay_ ? selected_ : static_cast<int>(i);
+    if (showing_generated_ && current_ && current_->timeline && k < result_count()) {
+      const int j = playing_segment(k);
+      const timeline::TimelineSample& smp = current_->timeline->samples[static_cast<std::size_t>(k)];
+      const std::string seg = "segment " + std::to_string(j + 1) + "/" + std::to_string(smp.segments.size()) + ": " +
+                              current_->timeline->texts[static_cast<std::size_t>(smp.segments[static_cast<std::size_t>(j)].text)].text;
+      const float sw = ImGui::CalcTextSize(seg.c_str()).x;
+      draw->AddText(ImVec2(std::max(c[i].x + 6.0f, c[i].x + c[i].w - sw - 12.0f), c[i].y + 10.0f + ImGui::GetTextLineHeightWithSpacing()),
+                    kSegmentColour, seg.c_str());
+    }
     if (c[i].x > 0)
       draw->AddLine(ImVec2(c[i].x, c[i].y), ImVec2(c[i].x, c[i].y + c[i].h), IM_COL32(210, 210, 206, 255));
     if (c[i].y > 0)
@@ -921,24 +1331,60 @@ void Viewer::build_ui(glm::ivec2 window) {
 
 void Viewer::run_export() {
   export_requested_ = false;
-  if (!current_ || current_->result.samples.empty()) return;
+  if (result_count() == 0) return;
   try {
     const fs::path dir = export_dir_;
     if (dir.empty()) fail("export", "folder", "give a folder to export into");
     std::error_code ec;
     fs::create_directories(dir, ec);
     if (!fs::is_directory(dir)) fail(dir.string(), "", "cannot create the export folder");
-    const auto& samples = current_->result.samples;
     std::vector<int> which;
     if (export_what_ == static_cast<int>(ExportWhat::All)) {
-      for (const auto& s : samples) which.push_back(s.index);
+      for (int k = 0; k < result_count(); ++k) which.push_back(k);
     } else {
       which.push_back(selected_);
     }
     const std::string skeleton = worker_->skeleton();
     int files = 0;
     std::vector<render::LoadedMotion> motions;
-    for (int k : which) {
+    std::vector<std::vector<render::FrameMark>> marks;  // per motion: its segment starts (timelines)
+    std::string title = current_->result.text.text;
+    if (current_->timeline) {
+      // As `t2m sample --timeline` writes them (app/timeline_export.h), with the timeline file beside
+      // them, so `t2m sample --timeline DIR/timeline.txt --seed S` regenerates the same motions.
+      timeline::TimelineRequest req;
+      req.segments = current_->request.timeline;
+      req.num_samples = current_->request.num_samples;
+      req.seed = current_->request.seed;
+      const fs::path source = dir / "timeline.txt";
+      write_file_atomic(source, timeline_file_text(req.segments));
+      ++files;
+      title.clear();
+      for (const auto& seg : req.segments) title += (title.empty() ? "" : ", then ") + seg.text;
+      for (int k : which) {
+        const timeline::TimelineSample& s = current_->timeline->samples[static_cast<std::size_t>(k)];
+        char stem[32];
+        std::snprintf(stem, sizeof stem, "timeline_%02d", k);
+        TimelineExport where;
+        where.dir = dir;
+        where.stem = stem;
+        where.source = source;
+        where.seed = req.seed;
+        where.bundle = worker_->bundle_dir();
+        where.bvh = export_bvh_ && skeleton == "t2m";
+        where.glb = export_glb_ && skeleton == "t2m";
+        files += static_cast<int>(write_timeline_files(where, req, *current_->timeline, static_cast<std::size_t>(k)).size());
+        char label[64];
+        std::snprintf(label, sizeof label, "timeline %d (%.1f s)", k + 1, seconds_of_frames(s.frames, s.features.fps));
+        motions.push_back(loaded_from_generated(s.features, s.joints, skeleton, label));
+        std::vector<render::FrameMark> m;
+        for (std::size_t j = 0; j < s.segments.size(); ++j)
+          m.push_back({s.segments[j].start_frame, std::to_string(j + 1) + " " + req.segments[j].text});
+        marks.push_back(std::move(m));
+      }
+    }
+    for (int k : current_->timeline ? std::vector<int>{} : which) {
+      const auto& samples = current_->result.samples;
       const sampler::Sample& s = samples[static_cast<std::size_t>(k)];
       char stem[32];
       std::snprintf(stem, sizeof stem, "sample_%02d", k);
@@ -959,9 +1405,10 @@ void Viewer::run_export() {
       std::snprintf(label, sizeof label, "sample %d (%.1f s)", k + 1, seconds_of_frames(s.frames, s.features.fps));
       motions.push_back(loaded_from_sample(s, skeleton, label));
     }
-    const std::string base = which.size() == 1 ? "sample_" + std::string(which[0] < 10 ? "0" : "") +
+    const std::string kind = current_->timeline ? "timeline" : "sample";
+    const std::string base = which.size() == 1 ? kind + "_" + std::string(which[0] < 10 ? "0" : "") +
                                                      std::to_string(which[0])
-                                               : std::string("samples");
+                                               : kind + "s";
     std::vector<render::MotionTrack> tracks;
     for (const auto& m : motions) {
       tracks.push_back(render::track_of(m));
@@ -969,11 +1416,12 @@ void Viewer::run_export() {
     if ((export_png_ || export_gif_) && !font_) font_ = std::make_unique<render::Font>(render::Font::load_default());
     if (export_png_) {
       render::FigureOptions fig;
-      fig.title = current_->result.text.text;
+      fig.title = title;
       fig.scene = scene_;
       fig.scene.onion_count = 0;  // ghosts would clutter key frames
       std::vector<render::FigureRow> rows;
-      for (const auto& t : tracks) rows.push_back({t, t.label});
+      for (std::size_t i = 0; i < tracks.size(); ++i)
+        rows.push_back({tracks[i], tracks[i].label, i < marks.size() ? marks[i] : std::vector<render::FrameMark>{}});
       render::write_png(dir / (base + "_keyframes.png"), render::render_figure(renderer_, rows, fig, *font_));
       ++files;
     }

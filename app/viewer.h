@@ -11,7 +11,10 @@
 // needed (0 while something moves), so an idle or paused viewer costs nothing.
 //
 // Generating: the Generate panel sends requests to a GenerationWorker (app/generation_worker.h) and
-// takes its results each frame, so the window never waits on the networks. Without a worker, or
+// takes its results each frame, so the window never waits on the networks. Its Timeline tab holds
+// rows of (text, length) with a histogram each, estimated on the worker as they are typed; Generate
+// there sends N samples of the whole timeline (app/timeline_panel.h has the rows' logic), and
+// playback names the segment each sample is in and shows that segment's words' attention. Without a worker, or
 // with one whose bundle failed to load, the panel says why and the loaded motions still play.
 #pragma once
 
@@ -29,6 +32,7 @@
 #include <glm/vec2.hpp>
 
 #include "app/generation_worker.h"
+#include "app/timeline_panel.h"
 #include "model/sampler.h"
 #include "render/camera.h"
 #include "render/figure.h"  // Rect
@@ -128,6 +132,15 @@ class Viewer {
   void set_num_samples(int n);
   void set_seed(std::uint64_t seed);  // fixed seed
   void set_fixed_length(std::optional<int> frames);
+  // The Timeline tab: shown (true) or the single-prompt tab; its rows; what its Generate does (false,
+  // with the reason, when there is no worker or a row has a problem).
+  void set_timeline_mode(bool on);
+  bool timeline_mode() const { return mode_ == Mode::Timeline; }
+  TimelineRows& timeline_rows() { return rows_; }
+  bool generate_timeline();
+  // The segment sample `k` of the current timeline result plays now (-1: no timeline result).
+  int playing_segment(int k) const;
+
   // What the Export button does: the selected sample or all of the current result into `dir` (made
   // if missing), with the panel's file choices; runs in the next draw_scene (it renders with GL).
   void request_export(const std::filesystem::path& dir, bool all);
@@ -150,6 +163,15 @@ class Viewer {
     std::optional<int> length_frames;
   };
   enum class ExportWhat { Selected, All };
+  enum class Mode { Prompt, Timeline };
+  // A timeline row's text as typed and its estimate (the histogram), debounced like the description's.
+  struct RowFollow {
+    std::string typed;
+    std::chrono::steady_clock::time_point typed_at{};
+    bool due = false;
+    std::uint64_t asked = 0;
+    std::optional<TextEstimate> estimate;
+  };
 
   void set_motions(std::vector<render::LoadedMotion> motions, glm::ivec2 window);
   std::vector<render::Rect> cells(glm::ivec2 size, float scale) const;
@@ -158,6 +180,15 @@ class Viewer {
   void scene_panel();
   void playback_panel(glm::ivec2 window);
   void generate_panel(glm::ivec2 window);
+  bool prompt_widget();  // true: Enter in the description
+  void timeline_widget();
+  void row_histogram(TimelineRow& row, const RowFollow& follow, std::size_t index);
+  void follow_rows();
+  TimelineTiming timing() const;
+  std::vector<render::LoadedMotion> generated_motions() const;
+  int result_count() const;
+  void timeline_attention_widget();
+  void segment_marks(float x0, float y0, float x1, float y1);  // over the playback slider
   void tokens_widget(const sampler::TextInput& text);
   void length_widget();
   void progress_widget(const GenerationStatus& status);
@@ -216,6 +247,12 @@ class Viewer {
   std::map<std::string, UiRect> rects_;
   std::vector<DatasetCaption> captions_;
   int caption_ = -1;                       // the chosen dataset caption
+
+  // The Timeline tab.
+  Mode mode_ = Mode::Prompt;
+  bool select_tab_ = false;  // set_timeline_mode: select the tab on the next frame
+  TimelineRows rows_;
+  std::map<std::uint64_t, RowFollow> follows_;  // by row id
 
   // Export.
   char export_dir_[512] = "t2m_export";

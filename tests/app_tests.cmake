@@ -5,6 +5,11 @@
 if(TARGET t2m_generation)
   t2m_add_test(generation_worker_test SOURCES generation_worker_test.cpp LIBS t2m_generation)
   t2m_add_test(sample_export_test SOURCES sample_export_test.cpp LIBS t2m_generation)
+  t2m_add_test(timeline_panel_test SOURCES timeline_panel_test.cpp LIBS t2m_generation)  # the viewer's Timeline rows
+  # A viewer timeline against `t2m sample --timeline`'s files (skipped where t2m is not built).
+  if(TARGET t2m)
+    target_compile_definitions(generation_worker_test PRIVATE T2M_CLI="$<TARGET_FILE:t2m>")
+  endif()
 endif()
 # glTF export through the CLI, the Khronos validator on every kind of glTF file written (issue 16).
 if(TARGET t2m AND TARGET t2m_generation)

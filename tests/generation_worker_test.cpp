@@ -1,16 +1,24 @@
 // app/generation_worker.h on the fixture bundle (seeded official networks at small sizes): bad
 // states and bad requests come back as messages, a request's result arrives off the calling thread,
 // several requests in a row arrive in order and reproduce by seed, cancel drops them, and
-// destroying the worker while it loads or samples is safe. Also run under ThreadSanitizer
+// destroying the worker while it loads or samples is safe; a timeline from the viewer's rows is
+// `t2m sample --timeline`'s motion for the same segments and seed, bit for bit. Also run under ThreadSanitizer
 // (T2M_TSAN=ON build, see the report of the viewer work / scripts/test_sanitize.sh).
 #include "app/generation_worker.h"
 
 #include <gtest/gtest.h>
 
+#include <sys/wait.h>
+
 #include <atomic>
 #include <chrono>
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
 #include <thread>
 
+#include "app/timeline_export.h"
+#include "app/timeline_panel.h"
 #include "bundle_fixture.h"
 #include "skeleton/atomic_file.h"
 #include "skeleton/error.h"
@@ -347,6 +355,146 @@ TEST_F(GenerationWorkerTest, UntrainedWordsAreNamedWithTheirNearestCoveredWords)
   EXPECT_EQ(out[0].untrained[0].word, "jump");
   EXPECT_TRUE(out[1].coverage_known);
   EXPECT_TRUE(out[1].untrained.empty());
+}
+
+
+// ---- timelines ------------------------------------------------------------------------------------
+
+std::string file_bytes(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+// The viewer's rows for a walk (drawn length), a wave of 2.4 s and a kick of 40 frames.
+app::TimelineRows three_rows() {
+  app::TimelineRows rows;
+  rows.row(0).text = "a man walks forward";
+  rows.insert(1);
+  rows.row(1).text = "a person waves with the right hand";
+  rows.row(1).length = app::RowLength::Seconds;
+  rows.row(1).seconds = 2.4;
+  rows.insert(2);
+  rows.row(2).text = "a person kicks with his left leg";
+  rows.row(2).length = app::RowLength::Frames;
+  rows.row(2).frames = 40;
+  return rows;
+}
+
+GenerationRequest timeline_of(const app::TimelineRows& rows, int n, std::uint64_t seed) {
+  const timeline::TimelineRequest tr = app::timeline_request(rows, n, seed);
+  GenerationRequest r;
+  r.num_samples = tr.num_samples;
+  r.seed = tr.seed;
+  r.timeline = tr.segments;
+  return r;
+}
+
+TEST_F(GenerationWorkerTest, BadTimelinesComeBackAsMessages) {
+  auto w = worker();
+  app::TimelineRows rows = three_rows();
+  rows.row(1).seconds = 30.0;  // 600 frames
+  w->submit(timeline_of(rows, 1, 1));
+  rows = three_rows();
+  rows.row(2).text = "   ";
+  w->submit(timeline_of(rows, 1, 1));
+  w->submit(timeline_of(three_rows(), 65, 1));
+  const auto out = take(*w, 3);
+  ASSERT_EQ(out.size(), 3u);
+  for (const auto& o : out) {
+    EXPECT_FALSE(o.ok);
+    EXPECT_FALSE(o.timeline);
+  }
+  EXPECT_NE(out[0].error.find("row 2"), std::string::npos) << out[0].error;
+  EXPECT_NE(out[0].error.find("outside 4..196 frames"), std::string::npos) << out[0].error;
+  EXPECT_NE(out[1].error.find("row 3"), std::string::npos) << out[1].error;
+  EXPECT_NE(out[2].error.find("65 samples"), std::string::npos) << out[2].error;
+}
+
+TEST_F(GenerationWorkerTest, TimelineEqualsTimelineGenerateAndReproducesBySeed) {
+  auto w = worker();
+  const app::TimelineRows rows = three_rows();
+  const std::uint64_t a = w->submit(timeline_of(rows, 2, 42));
+  w->submit(timeline_of(rows, 2, 43));
+  w->submit(timeline_of(rows, 2, 42));
+  const auto out = take(*w, 3);
+  ASSERT_EQ(out.size(), 3u);
+  EXPECT_EQ(out[0].id, a);
+  for (const auto& o : out) {
+    ASSERT_TRUE(o.ok) << o.error;
+    ASSERT_TRUE(o.timeline);
+    EXPECT_TRUE(o.result.samples.empty());  // a timeline's result is o.timeline
+  }
+  const timeline::TimelineResult& r = *out[0].timeline;
+  ASSERT_EQ(r.samples.size(), 2u);
+  ASSERT_EQ(r.texts.size(), 3u);
+  EXPECT_EQ(r.texts[1].text, "a person waves with the right hand");
+  for (const auto& s : r.samples) {
+    ASSERT_EQ(s.segments.size(), 3u);
+    EXPECT_TRUE(s.segments[0].length_sampled);
+    EXPECT_EQ(s.segments[1].frames, 48);  // 2.4 s at 20 fps
+    EXPECT_EQ(s.segments[2].frames, 40);
+    EXPECT_EQ(s.segments[1].start_frame, s.segments[0].frames);
+    EXPECT_EQ(s.frames, s.joints.num_frames);
+    EXPECT_EQ(app::segment_at(s.segments, s.segments[2].start_frame), 2);
+  }
+  EXPECT_EQ(out[0].timeline->samples[1].joints.positions, out[2].timeline->samples[1].joints.positions);
+  EXPECT_NE(out[0].timeline->samples[1].joints.positions, out[1].timeline->samples[1].joints.positions);
+  // The function `t2m sample --timeline` calls, on a sampler of its own: the same motions, bit for bit.
+  sampler::SamplerOptions so;
+  so.threads = 1;
+  sampler::Sampler direct(bundle::load_bundle(dir_), so);
+  const timeline::TimelineResult d = timeline::generate(direct.pipeline(), app::timeline_request(rows, 2, 42));
+  ASSERT_EQ(d.samples.size(), 2u);
+  for (std::size_t k = 0; k < 2; ++k) {
+    EXPECT_EQ(d.samples[k].features.values, r.samples[k].features.values) << "sample " << k;
+    EXPECT_EQ(d.samples[k].joints.positions, r.samples[k].joints.positions) << "sample " << k;
+    for (std::size_t j = 0; j < 3; ++j) {
+      EXPECT_EQ(d.samples[k].segments[j].start_frame, r.samples[k].segments[j].start_frame);
+      EXPECT_EQ(d.samples[k].segments[j].attention, r.samples[k].segments[j].attention);
+    }
+  }
+}
+
+TEST_F(GenerationWorkerTest, ViewerTimelineIsTheCliTimelineBitForBit) {
+#ifndef T2M_CLI
+  GTEST_SKIP() << "t2m is not part of this build";
+#else
+  if (::access(T2M_CLI, X_OK) != 0) GTEST_SKIP() << "t2m is not built at " << T2M_CLI;
+  const app::TimelineRows rows = three_rows();
+  constexpr std::uint64_t kSeed = 2024;
+  // The CLI from the timeline file the viewer's export writes for these rows.
+  const fs::path file = tmp_.path / "timeline.txt";
+  write_file_atomic(file, app::timeline_file_text(app::timeline_request(rows, 2, kSeed).segments));
+  const fs::path cli = tmp_.path / "cli", viewer = tmp_.path / "viewer";
+  fs::create_directories(viewer);
+  const std::string cmd = std::string("'") + T2M_CLI + "' sample --timeline '" + file.string() + "' --bundle '" +
+                          dir_.string() + "' -n 2 --seed " + std::to_string(kSeed) + " --threads 1 --out '" +
+                          cli.string() + "' >'" + (tmp_.path / "cli.log").string() + "' 2>&1";
+  const int status = std::system(cmd.c_str());
+  ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << file_bytes(tmp_.path / "cli.log");
+  // The viewer: its rows through the worker, written by the export's writer.
+  auto w = worker();
+  w->submit(timeline_of(rows, 2, kSeed));
+  const auto out = take(*w, 1);
+  ASSERT_EQ(out.size(), 1u);
+  ASSERT_TRUE(out[0].ok && out[0].timeline) << out[0].error;
+  for (std::size_t k = 0; k < 2; ++k) {
+    app::TimelineExport where;
+    where.dir = viewer;
+    where.stem = "timeline_0" + std::to_string(k);
+    where.source = file;
+    where.seed = kSeed;
+    where.bundle = w->bundle_dir();
+    app::write_timeline_files(where, app::timeline_request(rows, 2, kSeed), *out[0].timeline, k);
+    for (const char* suffix : {"_features.npy", "_joints.npy", ".bvh", ".json"}) {
+      const std::string name = where.stem + suffix;
+      ASSERT_TRUE(fs::exists(cli / name)) << name;
+      EXPECT_EQ(file_bytes(viewer / name), file_bytes(cli / name)) << name << " differs";
+    }
+  }
+#endif
 }
 
 }  // namespace

@@ -10,10 +10,18 @@
 // launch -> first frame, Enter -> first sample playing, and the viewer's CPU time over 10 s idle,
 // playing 8 skeletons and paused (/proc/PID/stat utime + stime).
 //
+// The timeline script: the Timeline tab -> one empty row, Generate off with the row's problem; two
+// rows typed -> a histogram each; a bar clicked on each -> its length given; Generate -> 3 samples
+// of the timeline play, the playing segment goes from 1 to 2; Export -> the joints, features, BVH,
+// JSON (segments, texts, start frames) and timeline.txt, which `t2m sample --timeline` turns into
+// the same joints, byte for byte.
+//
 // Skips, saying which, without Xvfb, xdotool, import, WordNet or the bundled model.
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
+
+#include <set>
 
 #include <chrono>
 #include <cstdio>
@@ -299,4 +307,104 @@ TEST_F(ScriptedViewer, EveryKeyAndClickHasItsEffect) {
   RecordProperty("cpu_idle_pct", std::to_string(idle));
   RecordProperty("cpu_playing8_pct", std::to_string(playing));
   RecordProperty("cpu_paused_pct", std::to_string(paused));
+}
+
+TEST_F(ScriptedViewer, TimelineRowsGeneratePlaySegmentsAndExport) {
+  state_file_ = tmp_.path / "state.json";
+  const fs::path out = tmp_.path / "timeline_export";
+  const auto t0 = Clock::now();
+  viewer_pid_ = spawn({T2M_BINARY, "view", "--size", "1280x720", "--threads", "2", "--state-file", state_file_.string()},
+                      {"DISPLAY=" + display_, "OMP_WAIT_POLICY=PASSIVE"});
+  ASSERT_TRUE(until([](const json& s) { return s["phase"] == "ready"; })) << state().dump();
+  click("tab_timeline");
+  ASSERT_TRUE(until([](const json& s) { return s["mode"] == "timeline" && s["rects"].contains("tl_text_0"); }, 30.0));
+  json s = state();
+  ASSERT_EQ(s["timeline"]["rows"].size(), 1u);
+  EXPECT_FALSE(s["timeline"]["ok"].get<bool>()) << "an empty row must keep Generate off";
+  EXPECT_EQ(s["timeline"]["rows"][0]["problem"], "row 1: the text is empty");
+
+  const std::vector<std::string> texts = {"a person walks forward", "a person waves with the right hand"};
+  click("tl_text_0");
+  xdo({"type", "--delay", "1", texts[0]});
+  click("tl_add");
+  ASSERT_TRUE(until([](const json& st) { return st["timeline"]["rows"].size() == 2u && st["rects"].contains("tl_text_1"); }, 30.0));
+  click("tl_text_1");
+  xdo({"type", "--delay", "1", texts[1]});
+  // Each row's histogram follows its text (estimated on the worker).
+  ASSERT_TRUE(until([&](const json& st) {
+    const auto& r = st["timeline"]["rows"];
+    return r[0]["text"] == texts[0] && r[1]["text"] == texts[1] && !r[0]["histogram"].is_null() &&
+           !r[1]["histogram"].is_null() && st["rects"].contains("tl_histogram_1");
+  })) << state()["timeline"].dump();
+  // A bar clicked on each row gives it that length: 10 codes (2 s) and 12 codes (2.4 s).
+  const int bars = state()["timeline"]["rows"][0]["histogram"];
+  click("tl_histogram_0", (10 + 0.5f) / bars, 0.6f);
+  click("tl_histogram_1", (12 + 0.5f) / bars, 0.6f);
+  ASSERT_TRUE(until([](const json& st) {
+    const auto& r = st["timeline"]["rows"];
+    return r[0]["length"] == "seconds" && r[1]["length"] == "seconds" && st["timeline"]["ok"] == true;
+  }, 30.0)) << state()["timeline"].dump();
+  s = state();
+  EXPECT_DOUBLE_EQ(s["timeline"]["rows"][0]["seconds"].get<double>(), 2.0);
+  EXPECT_DOUBLE_EQ(s["timeline"]["rows"][1]["seconds"].get<double>(), 2.4);
+
+  // Generate: 3 samples of the whole timeline play, each 40 + 48 frames.
+  click("generate");
+  ASSERT_TRUE(until([](const json& st) { return !st["timeline_result"].is_null() && st["playing"] == true; }))
+      << state()["message"];
+  const double generated = seconds_since(t0);
+  s = state();
+  ASSERT_EQ(s["timeline_result"]["samples"].size(), 3u);
+  for (const auto& smp : s["timeline_result"]["samples"]) {
+    EXPECT_EQ(smp["frames"], 88);
+    EXPECT_EQ(smp["starts"], json::array({0, 40}));
+  }
+  EXPECT_EQ(s["timeline_result"]["texts"], json(texts));
+  // The playing segment: the first, then the second (frame 40 is 2 s in).
+  std::set<int> seen;
+  ASSERT_TRUE(until([&](const json& st) {
+    seen.insert(st["timeline_result"]["samples"][0]["playing_segment"].get<int>());
+    return st["timeline_result"]["samples"][0]["playing_segment"] == 1;
+  }, 30.0)) << state().dump();
+  EXPECT_TRUE(seen.count(0)) << "segment 1 was never seen playing";
+  EXPECT_TRUE(state()["rects"].contains("playing_segment"));
+  EXPECT_GT(drawn_in(screenshot("timeline"), json::array({20, 40, 400, 260})), 1.0) << "the scene shows no figure";
+
+  // Export, as the single-prompt test does.
+  click("play");  // Pause
+  click("export_header");
+  ASSERT_TRUE(until([](const json& st) {
+    return st["idle"] == true && visible(st, "export_button") && visible(st, "export_folder");
+  }, 30.0)) << "the Export panel did not open in sight";
+  click("export_folder");
+  xdo({"key", "--delay", "1", "ctrl+a"});
+  xdo({"type", "--delay", "1", out.string()});
+  ASSERT_TRUE(until([&](const json& st) { return st["export_dir"] == out.string() && visible(st, "export_button"); }, 30.0));
+  click("export_button");
+  ASSERT_TRUE(until([](const json& st) {
+    return st["export_message"].get<std::string>().find("files written") != std::string::npos;
+  })) << state()["export_message"];
+  for (const char* f : {"timeline_00_joints.npy", "timeline_00_features.npy", "timeline_00.bvh", "timeline_00.json",
+                        "timeline.txt", "timeline_00_keyframes.png"})
+    EXPECT_TRUE(fs::exists(out / f)) << f << ": " << state()["export_message"];
+  std::ifstream jf(out / "timeline_00.json");
+  const json meta = json::parse(jf);
+  EXPECT_EQ(meta["frames"], 88);
+  EXPECT_EQ(meta["boundaries"], json::array({40}));
+  ASSERT_EQ(meta["segments"].size(), 2u);
+  EXPECT_EQ(meta["segments"][1]["text"], texts[1]);
+  EXPECT_EQ(meta["segments"][1]["start_frame"], 40);
+  EXPECT_EQ(meta["segments"][1]["given_length"]["unit"], "s");
+  // The exported timeline.txt regenerates the same motion with the CLI.
+  const fs::path again = tmp_.path / "cli";
+  const std::string cmd = std::string(T2M_BINARY) + " sample --timeline " + (out / "timeline.txt").string() +
+                          " --seed " + std::to_string(meta["seed"].get<std::uint64_t>()) + " -n 1 --threads 2 --out " +
+                          again.string() + " >/dev/null 2>&1";
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  std::ifstream a(out / "timeline_00_joints.npy", std::ios::binary), b(again / "timeline_00_joints.npy", std::ios::binary);
+  const std::string ja((std::istreambuf_iterator<char>(a)), {}), jb((std::istreambuf_iterator<char>(b)), {});
+  EXPECT_FALSE(ja.empty());
+  EXPECT_EQ(ja, jb) << "the viewer's timeline and t2m sample --timeline differ";
+  std::printf("[ measured ] timeline script: launch -> 3 timeline samples playing %.2f s, whole script %.2f s\n", generated,
+              seconds_since(t0));
 }

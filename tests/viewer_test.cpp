@@ -11,6 +11,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <limits>
 #include <string>
 #include <thread>
@@ -430,4 +431,72 @@ TEST_F(ViewerFrame, PlaybackBarLabelsDoNotCollide) {
     }
     EXPECT_FALSE(r.at("timeline").overlaps(r.at("frame_label")));
   }
+}
+
+TEST_F(ViewerFrame, TimelineTabGeneratesPlaysSegmentsAndExports) {
+  T2M_REQUIRE_FIXTURE_BUNDLE();
+  if (!fs::exists("/usr/share/wordnet")) GTEST_SKIP() << "WordNet (wordnet-base) is not installed";
+  test::TempDir tmp;
+  auto fb = test::make_fixture_contents();
+  bundle::write_bundle(tmp.path / "b", fb->contents);
+  app::GenerationWorkerOptions o;
+  o.bundle_dir = tmp.path / "b";
+  o.sampler.threads = 1;
+  app::GenerationWorker worker(o);
+  app::ViewerOptions vo;
+  vo.estimate_delay_seconds = 0.05;
+  app::Viewer viewer({}, kSize, vo, &worker);
+  render::InputQueue q;
+  app::ImGuiInput input;
+  viewer.set_timeline_mode(true);
+  ASSERT_TRUE(frames_until(viewer, *context_, kSize, q, input, [&] { return viewer.rects().count("tl_text_0") > 0; }, 10));
+  EXPECT_TRUE(viewer.timeline_mode());
+  // One empty row: Generate refuses with the row's problem.
+  EXPECT_FALSE(viewer.generate_timeline());
+  EXPECT_EQ(viewer.message(), "row 1: the text is empty");
+  app::TimelineRows& rows = viewer.timeline_rows();
+  rows.row(0).text = "a man walks forward";
+  rows.row(0).length = app::RowLength::Frames;
+  rows.row(0).frames = 24;
+  ASSERT_TRUE(rows.insert(1));
+  rows.row(1).text = "a person kicks with his left leg";
+  rows.row(1).length = app::RowLength::Seconds;
+  rows.row(1).seconds = 1.2;
+  // Each row's histogram arrives from the worker.
+  ASSERT_TRUE(frames_until(viewer, *context_, kSize, q, input, [&] {
+    const auto s = nlohmann::json::parse(viewer.state_json());
+    return !s["timeline"]["rows"][0]["histogram"].is_null() && !s["timeline"]["rows"][1]["histogram"].is_null();
+  }));
+  EXPECT_TRUE(viewer.rects().count("tl_histogram_1"));
+  viewer.set_num_samples(2);
+  viewer.set_seed(9);
+  ASSERT_TRUE(viewer.generate_timeline()) << viewer.message();
+  ASSERT_TRUE(frames_until(viewer, *context_, kSize, q, input, [&] { return viewer.current().has_value(); }));
+  ASSERT_TRUE(viewer.current()->timeline);
+  EXPECT_EQ(viewer.num_motions(), 2);
+  EXPECT_EQ(viewer.history_size(), 0u);
+  EXPECT_EQ(viewer.playing_segment(0), 0);
+  ui_frame(viewer, *context_, kSize, 1.3);  // frame 26: the kick (segment 2 starts at frame 24)
+  EXPECT_EQ(viewer.playing_segment(0), 1);
+  EXPECT_EQ(viewer.playing_segment(1), 1);
+  EXPECT_EQ(viewer.playing_segment(2), -1);
+  EXPECT_TRUE(viewer.rects().count("playing_segment"));
+  // Export: the CLI's files for the selected sample, the timeline file and key frames.
+  const fs::path out = tmp.path / "export";
+  viewer.request_export(out, false);
+  ui_frame(viewer, *context_, kSize, 0.0);
+  EXPECT_NE(viewer.export_message().find("6 files"), std::string::npos) << viewer.export_message();
+  for (const char* f : {"timeline_00_features.npy", "timeline_00_joints.npy", "timeline_00.bvh", "timeline_00.json",
+                        "timeline.txt", "timeline_00_keyframes.png"})
+    EXPECT_TRUE(fs::exists(out / f)) << f;
+  EXPECT_EQ(read_npy(out / "timeline_00_joints.npy").shape, (std::vector<std::size_t>{48, 22, 3}));
+  const std::vector<timeline::SegmentSpec> back = timeline::read_timeline(out / "timeline.txt");
+  ASSERT_EQ(back.size(), 2u);
+  EXPECT_EQ(back[1].text, "a person kicks with his left leg");
+  EXPECT_EQ(back[1].length->value, 1.2);
+  std::ifstream jf(out / "timeline_00.json");
+  const auto meta = nlohmann::json::parse(jf);
+  EXPECT_EQ(meta["boundaries"], nlohmann::json::array({24}));
+  EXPECT_EQ(meta["seed"], 9);
+  EXPECT_EQ(meta["timeline"], fs::absolute(out / "timeline.txt").string());
 }
