@@ -1034,17 +1034,22 @@ void Viewer::row_histogram(TimelineRow& row, const RowFollow& f, std::size_t ind
                                                  f.estimate->text == row.text
                                              ? &*f.estimate->distribution
                                              : nullptr;
+  const float width = ImGui::GetContentRegionAvail().x;
+  const ImVec2 origin = ImGui::GetCursorScreenPos();
   if (!d) {
-    ImGui::TextDisabled(row.text.find_first_not_of(" \t") == std::string::npos ? "(type what happens in this segment)"
-                        : f.estimate && f.estimate->ok && !f.estimate->distribution
-                            ? "(this bundle has no length estimator)"
-                            : "(estimating the length...)");
+    // The histogram's place is kept, so the rows below do not jump when it arrives.
+    const char* say = row.text.find_first_not_of(" \t") == std::string::npos ? "(type what happens in this segment)"
+                      : f.estimate && f.estimate->ok && !f.estimate->distribution
+                          ? "(this bundle has no length estimator)"
+                          : "(estimating the length...)";
+    ImGui::Dummy(ImVec2(width, kRowHistogramHeight));
+    ImGui::GetWindowDrawList()->AddText(
+        ImVec2(origin.x + 4.0f, origin.y + 0.5f * (kRowHistogramHeight - ImGui::GetTextLineHeight())),
+        ImGui::GetColorU32(ImGuiCol_TextDisabled), say);
     return;
   }
   // Like the description's histogram, smaller: click a bar to give the row that length.
   const int bars = static_cast<int>(d->probabilities.size());
-  const float width = ImGui::GetContentRegionAvail().x;
-  const ImVec2 origin = ImGui::GetCursorScreenPos();
   ImGui::InvisibleButton("##rowhist", ImVec2(width, kRowHistogramHeight));
   note_rect(("tl_histogram_" + std::to_string(index)).c_str());
   const bool hovered = ImGui::IsItemHovered();

@@ -311,11 +311,12 @@ TEST_F(ScriptedViewer, EveryKeyAndClickHasItsEffect) {
 
 TEST_F(ScriptedViewer, TimelineRowsGeneratePlaySegmentsAndExport) {
   state_file_ = tmp_.path / "state.json";
-  const fs::path out = tmp_.path / "timeline_export";
+  const fs::path out = tmp_.path / "e";  // short: every character is typed
   const auto t0 = Clock::now();
   viewer_pid_ = spawn({T2M_BINARY, "view", "--size", "1280x720", "--threads", "2", "--state-file", state_file_.string()},
                       {"DISPLAY=" + display_, "OMP_WAIT_POLICY=PASSIVE"});
   ASSERT_TRUE(until([](const json& s) { return s["phase"] == "ready"; })) << state().dump();
+  const double ready = seconds_since(t0);
   click("tab_timeline");
   ASSERT_TRUE(until([](const json& s) { return s["mode"] == "timeline" && s["rects"].contains("tl_text_0"); }, 30.0));
   json s = state();
@@ -323,9 +324,14 @@ TEST_F(ScriptedViewer, TimelineRowsGeneratePlaySegmentsAndExport) {
   EXPECT_FALSE(s["timeline"]["ok"].get<bool>()) << "an empty row must keep Generate off";
   EXPECT_EQ(s["timeline"]["rows"][0]["problem"], "row 1: the text is empty");
 
-  const std::vector<std::string> texts = {"a person walks forward", "a person waves with the right hand"};
+  const std::vector<std::string> texts = {"a man walks forward", "a man waves his right hand"};
   click("tl_text_0");
   xdo({"type", "--delay", "1", texts[0]});
+  // Its histogram and the row's problem gone (the panel settled) before the next click.
+  ASSERT_TRUE(until([&](const json& st) {
+    const auto& r = st["timeline"]["rows"][0];
+    return r["text"] == texts[0] && !r["histogram"].is_null() && r["problem"] == "" && st["idle"] == true;
+  })) << state()["timeline"].dump();
   click("tl_add");
   ASSERT_TRUE(until([](const json& st) { return st["timeline"]["rows"].size() == 2u && st["rects"].contains("tl_text_1"); }, 30.0));
   click("tl_text_1");
@@ -336,19 +342,20 @@ TEST_F(ScriptedViewer, TimelineRowsGeneratePlaySegmentsAndExport) {
     return r[0]["text"] == texts[0] && r[1]["text"] == texts[1] && !r[0]["histogram"].is_null() &&
            !r[1]["histogram"].is_null() && st["rects"].contains("tl_histogram_1");
   })) << state()["timeline"].dump();
-  // A bar clicked on each row gives it that length: 10 codes (2 s) and 12 codes (2.4 s).
+  // A bar clicked on each row gives it that length: 6 codes (1.2 s) and 8 codes (1.6 s).
   const int bars = state()["timeline"]["rows"][0]["histogram"];
-  click("tl_histogram_0", (10 + 0.5f) / bars, 0.6f);
-  click("tl_histogram_1", (12 + 0.5f) / bars, 0.6f);
+  click("tl_histogram_0", (6 + 0.5f) / bars, 0.6f);
+  click("tl_histogram_1", (8 + 0.5f) / bars, 0.6f);
   ASSERT_TRUE(until([](const json& st) {
     const auto& r = st["timeline"]["rows"];
     return r[0]["length"] == "seconds" && r[1]["length"] == "seconds" && st["timeline"]["ok"] == true;
   }, 30.0)) << state()["timeline"].dump();
   s = state();
-  EXPECT_DOUBLE_EQ(s["timeline"]["rows"][0]["seconds"].get<double>(), 2.0);
-  EXPECT_DOUBLE_EQ(s["timeline"]["rows"][1]["seconds"].get<double>(), 2.4);
+  EXPECT_DOUBLE_EQ(s["timeline"]["rows"][0]["seconds"].get<double>(), 1.2);
+  EXPECT_DOUBLE_EQ(s["timeline"]["rows"][1]["seconds"].get<double>(), 1.6);
 
-  // Generate: 3 samples of the whole timeline play, each 40 + 48 frames.
+  // Generate: 3 samples of the whole timeline play, each 24 + 32 frames.
+  const double typed = seconds_since(t0);
   click("generate");
   ASSERT_TRUE(until([](const json& st) { return !st["timeline_result"].is_null() && st["playing"] == true; }))
       << state()["message"];
@@ -356,11 +363,11 @@ TEST_F(ScriptedViewer, TimelineRowsGeneratePlaySegmentsAndExport) {
   s = state();
   ASSERT_EQ(s["timeline_result"]["samples"].size(), 3u);
   for (const auto& smp : s["timeline_result"]["samples"]) {
-    EXPECT_EQ(smp["frames"], 88);
-    EXPECT_EQ(smp["starts"], json::array({0, 40}));
+    EXPECT_EQ(smp["frames"], 56);
+    EXPECT_EQ(smp["starts"], json::array({0, 24}));
   }
   EXPECT_EQ(s["timeline_result"]["texts"], json(texts));
-  // The playing segment: the first, then the second (frame 40 is 2 s in).
+  // The playing segment: the first, then the second (frame 24 is 1.2 s in).
   std::set<int> seen;
   ASSERT_TRUE(until([&](const json& st) {
     seen.insert(st["timeline_result"]["samples"][0]["playing_segment"].get<int>());
@@ -389,12 +396,13 @@ TEST_F(ScriptedViewer, TimelineRowsGeneratePlaySegmentsAndExport) {
     EXPECT_TRUE(fs::exists(out / f)) << f << ": " << state()["export_message"];
   std::ifstream jf(out / "timeline_00.json");
   const json meta = json::parse(jf);
-  EXPECT_EQ(meta["frames"], 88);
-  EXPECT_EQ(meta["boundaries"], json::array({40}));
+  EXPECT_EQ(meta["frames"], 56);
+  EXPECT_EQ(meta["boundaries"], json::array({24}));
   ASSERT_EQ(meta["segments"].size(), 2u);
   EXPECT_EQ(meta["segments"][1]["text"], texts[1]);
-  EXPECT_EQ(meta["segments"][1]["start_frame"], 40);
+  EXPECT_EQ(meta["segments"][1]["start_frame"], 24);
   EXPECT_EQ(meta["segments"][1]["given_length"]["unit"], "s");
+  const double exported = seconds_since(t0);
   // The exported timeline.txt regenerates the same motion with the CLI.
   const fs::path again = tmp_.path / "cli";
   const std::string cmd = std::string(T2M_BINARY) + " sample --timeline " + (out / "timeline.txt").string() +
@@ -405,6 +413,7 @@ TEST_F(ScriptedViewer, TimelineRowsGeneratePlaySegmentsAndExport) {
   const std::string ja((std::istreambuf_iterator<char>(a)), {}), jb((std::istreambuf_iterator<char>(b)), {});
   EXPECT_FALSE(ja.empty());
   EXPECT_EQ(ja, jb) << "the viewer's timeline and t2m sample --timeline differ";
-  std::printf("[ measured ] timeline script: launch -> 3 timeline samples playing %.2f s, whole script %.2f s\n", generated,
-              seconds_since(t0));
+  std::printf("[ measured ] timeline script (s from launch): ready %.2f, rows typed and given lengths %.2f, 3 samples "
+              "playing %.2f, exported %.2f, t2m sample --timeline done %.2f\n",
+              ready, typed, generated, exported, seconds_since(t0));
 }
