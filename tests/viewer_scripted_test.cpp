@@ -11,10 +11,9 @@
 // playing 8 skeletons and paused (/proc/PID/stat utime + stime).
 //
 // The timeline script: the Timeline tab -> one empty row, Generate off with the row's problem; two
-// rows typed -> a histogram each; a bar clicked on each -> its length given; Generate -> 3 samples
+// rows typed -> a histogram each; moved down and back up, a third added and removed; a bar clicked on each -> its length given; Generate -> 3 samples
 // of the timeline play, the playing segment goes from 1 to 2; Export -> the joints, features, BVH,
-// JSON (segments, texts, start frames) and timeline.txt, which `t2m sample --timeline` turns into
-// the same joints, byte for byte.
+// JSON (segments, texts, start frames) and timeline.txt (the rows as `text#1.2s` lines).
 //
 // Skips, saying which, without Xvfb, xdotool, import, WordNet or the bundled model.
 #include <signal.h>
@@ -40,6 +39,7 @@
 
 #include "bundle_fixture.h"  // TempDir
 #include "render/image.h"
+#include "skeleton/npy.h"
 
 namespace fs = std::filesystem;
 using json = nlohmann::json;
@@ -77,10 +77,11 @@ double cpu_seconds(pid_t pid) {
   return static_cast<double>(utime + stime) / static_cast<double>(::sysconf(_SC_CLK_TCK));
 }
 
-pid_t spawn(const std::vector<std::string>& argv, const std::vector<std::string>& env = {}) {
+pid_t spawn(const std::vector<std::string>& argv, const std::vector<std::string>& env = {}, const fs::path& cwd = {}) {
   const pid_t pid = ::fork();
   if (pid == 0) {
     for (const auto& e : env) ::putenv(const_cast<char*>(e.c_str()));
+    if (!cwd.empty() && ::chdir(cwd.c_str()) != 0) ::_exit(126);
     std::vector<char*> args;
     for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
     args.push_back(nullptr);
@@ -311,10 +312,11 @@ TEST_F(ScriptedViewer, EveryKeyAndClickHasItsEffect) {
 
 TEST_F(ScriptedViewer, TimelineRowsGeneratePlaySegmentsAndExport) {
   state_file_ = tmp_.path / "state.json";
-  const fs::path out = tmp_.path / "e";  // short: every character is typed
+  // The viewer runs in the temporary folder, so the export folder typed is one character ("e").
+  const fs::path out = tmp_.path / "e";
   const auto t0 = Clock::now();
   viewer_pid_ = spawn({T2M_BINARY, "view", "--size", "1280x720", "--threads", "2", "--state-file", state_file_.string()},
-                      {"DISPLAY=" + display_, "OMP_WAIT_POLICY=PASSIVE"});
+                      {"DISPLAY=" + display_, "OMP_WAIT_POLICY=PASSIVE"}, tmp_.path);
   ASSERT_TRUE(until([](const json& s) { return s["phase"] == "ready"; })) << state().dump();
   const double ready = seconds_since(t0);
   click("tab_timeline");
@@ -342,6 +344,21 @@ TEST_F(ScriptedViewer, TimelineRowsGeneratePlaySegmentsAndExport) {
     return r[0]["text"] == texts[0] && r[1]["text"] == texts[1] && !r[0]["histogram"].is_null() &&
            !r[1]["histogram"].is_null() && st["rects"].contains("tl_histogram_1");
   })) << state()["timeline"].dump();
+  // Reordered (row 1 down, then back up) and a third row added and removed.
+  auto order = [](const json& st) {
+    std::vector<std::string> t;
+    for (const auto& r : st["timeline"]["rows"]) t.push_back(r["text"]);
+    return t;
+  };
+  click("tl_down_0");
+  ASSERT_TRUE(until([&](const json& st) { return order(st) == std::vector<std::string>{texts[1], texts[0]}; }, 30.0));
+  click("tl_up_1");
+  ASSERT_TRUE(until([&](const json& st) { return order(st) == texts && st["idle"] == true; }, 30.0));
+  click("tl_add");
+  ASSERT_TRUE(until([](const json& st) { return st["timeline"]["rows"].size() == 3u && st["rects"].contains("tl_remove_2"); }, 30.0));
+  EXPECT_FALSE(state()["timeline"]["ok"].get<bool>()) << "the new empty row keeps Generate off";
+  click("tl_remove_2");
+  ASSERT_TRUE(until([&](const json& st) { return order(st) == texts && st["timeline"]["ok"] == true && st["idle"] == true; }, 30.0));
   // A bar clicked on each row gives it that length: 6 codes (1.2 s) and 8 codes (1.6 s).
   const int bars = state()["timeline"]["rows"][0]["histogram"];
   click("tl_histogram_0", (6 + 0.5f) / bars, 0.6f);
@@ -385,8 +402,8 @@ TEST_F(ScriptedViewer, TimelineRowsGeneratePlaySegmentsAndExport) {
   }, 30.0)) << "the Export panel did not open in sight";
   click("export_folder");
   xdo({"key", "--delay", "1", "ctrl+a"});
-  xdo({"type", "--delay", "1", out.string()});
-  ASSERT_TRUE(until([&](const json& st) { return st["export_dir"] == out.string() && visible(st, "export_button"); }, 30.0));
+  xdo({"type", "--delay", "1", "e"});
+  ASSERT_TRUE(until([&](const json& st) { return st["export_dir"] == "e" && visible(st, "export_button"); }, 30.0));
   click("export_button");
   ASSERT_TRUE(until([](const json& st) {
     return st["export_message"].get<std::string>().find("files written") != std::string::npos;
@@ -402,18 +419,14 @@ TEST_F(ScriptedViewer, TimelineRowsGeneratePlaySegmentsAndExport) {
   EXPECT_EQ(meta["segments"][1]["text"], texts[1]);
   EXPECT_EQ(meta["segments"][1]["start_frame"], 24);
   EXPECT_EQ(meta["segments"][1]["given_length"]["unit"], "s");
+  EXPECT_EQ(read_npy(out / "timeline_00_joints.npy").shape, (std::vector<std::size_t>{56, 22, 3}));
   const double exported = seconds_since(t0);
-  // The exported timeline.txt regenerates the same motion with the CLI.
-  const fs::path again = tmp_.path / "cli";
-  const std::string cmd = std::string(T2M_BINARY) + " sample --timeline " + (out / "timeline.txt").string() +
-                          " --seed " + std::to_string(meta["seed"].get<std::uint64_t>()) + " -n 1 --threads 2 --out " +
-                          again.string() + " >/dev/null 2>&1";
-  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
-  std::ifstream a(out / "timeline_00_joints.npy", std::ios::binary), b(again / "timeline_00_joints.npy", std::ios::binary);
-  const std::string ja((std::istreambuf_iterator<char>(a)), {}), jb((std::istreambuf_iterator<char>(b)), {});
-  EXPECT_FALSE(ja.empty());
-  EXPECT_EQ(ja, jb) << "the viewer's timeline and t2m sample --timeline differ";
-  std::printf("[ measured ] timeline script (s from launch): ready %.2f, rows typed and given lengths %.2f, 3 samples "
-              "playing %.2f, exported %.2f, t2m sample --timeline done %.2f\n",
-              ready, typed, generated, exported, seconds_since(t0));
+  // The rows as a timeline file, for `t2m sample --timeline` (which gives the same motions bit for bit:
+  // generation_worker_test ViewerTimelineIsTheCliTimelineBitForBit).
+  std::ifstream tf(out / "timeline.txt");
+  const std::string file((std::istreambuf_iterator<char>(tf)), {});
+  EXPECT_EQ(file, texts[0] + "#1.2s\n" + texts[1] + "#1.6s\n");
+  std::printf("[ measured ] timeline script (s from launch): ready %.2f, rows typed, reordered and given lengths %.2f, "
+              "3 samples playing %.2f, exported and checked %.2f\n",
+              ready, typed, generated, exported);
 }

@@ -468,6 +468,18 @@ TEST_F(ViewerFrame, TimelineTabGeneratesPlaysSegmentsAndExports) {
     return !s["timeline"]["rows"][0]["histogram"].is_null() && !s["timeline"]["rows"][1]["histogram"].is_null();
   }));
   EXPECT_TRUE(viewer.rects().count("tl_histogram_1"));
+  // A text without a word the model knows: the worker's message, on its row; Generate refuses.
+  rows.row(1).text = "xyzzy plugh";
+  ASSERT_TRUE(frames_until(viewer, *context_, kSize, q, input, [&] {
+    return nlohmann::json::parse(viewer.state_json())["timeline"]["rows"][1]["problem"] != "";
+  }));
+  EXPECT_EQ(nlohmann::json::parse(viewer.state_json())["timeline"]["rows"][1]["problem"].get<std::string>().rfind("row 2: ", 0), 0u);
+  EXPECT_FALSE(viewer.generate_timeline());
+  EXPECT_TRUE(viewer.rects().count("tl_problem_1"));
+  rows.row(1).text = "a person kicks with his left leg";
+  ASSERT_TRUE(frames_until(viewer, *context_, kSize, q, input, [&] {
+    return nlohmann::json::parse(viewer.state_json())["timeline"]["ok"] == true;
+  }));
   viewer.set_num_samples(2);
   viewer.set_seed(9);
   ASSERT_TRUE(viewer.generate_timeline()) << viewer.message();
