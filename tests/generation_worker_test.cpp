@@ -457,6 +457,23 @@ TEST_F(GenerationWorkerTest, TimelineEqualsTimelineGenerateAndReproducesBySeed) 
   }
 }
 
+TEST_F(GenerationWorkerTest, CancelDropsTimelinesAsItDropsPrompts) {
+  auto w = worker();
+  ASSERT_TRUE(w->wait_idle(kTimeout));
+  app::TimelineRows rows = three_rows();
+  rows.row(0).length = app::RowLength::Frames;
+  rows.row(0).frames = 196;
+  for (int i = 0; i < 4; ++i) w->submit(timeline_of(rows, 8, static_cast<std::uint64_t>(i)));
+  w->cancel();
+  ASSERT_TRUE(w->wait_idle(kTimeout));
+  EXPECT_FALSE(w->poll());
+  const std::uint64_t id = w->submit(timeline_of(three_rows(), 1, 5));
+  const auto out = take(*w, 1);
+  ASSERT_EQ(out.size(), 1u);
+  EXPECT_EQ(out[0].id, id);
+  EXPECT_TRUE(out[0].ok && out[0].timeline) << out[0].error;
+}
+
 TEST_F(GenerationWorkerTest, ViewerTimelineIsTheCliTimelineBitForBit) {
 #ifndef T2M_CLI
   GTEST_SKIP() << "t2m is not part of this build";
