@@ -10,10 +10,17 @@
 // launch -> first frame, Enter -> first sample playing, and the viewer's CPU time over 10 s idle,
 // playing 8 skeletons and paused (/proc/PID/stat utime + stime).
 //
+// The timeline script: the Timeline tab -> one empty row, Generate off with the row's problem; two
+// rows typed -> a histogram each; moved down and back up, a third added and removed; a bar clicked on each -> its length given; Generate -> 3 samples
+// of the timeline play, the playing segment goes from 1 to 2; Export -> the joints, features, BVH,
+// JSON (segments, texts, start frames) and timeline.txt (the rows as `text#1.2s` lines).
+//
 // Skips, saying which, without Xvfb, xdotool, import, WordNet or the bundled model.
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
+
+#include <set>
 
 #include <chrono>
 #include <cstdio>
@@ -32,6 +39,7 @@
 
 #include "bundle_fixture.h"  // TempDir
 #include "render/image.h"
+#include "skeleton/npy.h"
 
 namespace fs = std::filesystem;
 using json = nlohmann::json;
@@ -69,10 +77,11 @@ double cpu_seconds(pid_t pid) {
   return static_cast<double>(utime + stime) / static_cast<double>(::sysconf(_SC_CLK_TCK));
 }
 
-pid_t spawn(const std::vector<std::string>& argv, const std::vector<std::string>& env = {}) {
+pid_t spawn(const std::vector<std::string>& argv, const std::vector<std::string>& env = {}, const fs::path& cwd = {}) {
   const pid_t pid = ::fork();
   if (pid == 0) {
     for (const auto& e : env) ::putenv(const_cast<char*>(e.c_str()));
+    if (!cwd.empty() && ::chdir(cwd.c_str()) != 0) ::_exit(126);
     std::vector<char*> args;
     for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
     args.push_back(nullptr);
@@ -299,4 +308,125 @@ TEST_F(ScriptedViewer, EveryKeyAndClickHasItsEffect) {
   RecordProperty("cpu_idle_pct", std::to_string(idle));
   RecordProperty("cpu_playing8_pct", std::to_string(playing));
   RecordProperty("cpu_paused_pct", std::to_string(paused));
+}
+
+TEST_F(ScriptedViewer, TimelineRowsGeneratePlaySegmentsAndExport) {
+  state_file_ = tmp_.path / "state.json";
+  // The viewer runs in the temporary folder, so the export folder typed is one character ("e").
+  const fs::path out = tmp_.path / "e";
+  const auto t0 = Clock::now();
+  viewer_pid_ = spawn({T2M_BINARY, "view", "--size", "1280x720", "--threads", "2", "--state-file", state_file_.string()},
+                      {"DISPLAY=" + display_, "OMP_WAIT_POLICY=PASSIVE"}, tmp_.path);
+  ASSERT_TRUE(until([](const json& s) { return s["phase"] == "ready"; })) << state().dump();
+  const double ready = seconds_since(t0);
+  click("tab_timeline");
+  ASSERT_TRUE(until([](const json& s) { return s["mode"] == "timeline" && s["rects"].contains("tl_text_0"); }, 30.0));
+  json s = state();
+  ASSERT_EQ(s["timeline"]["rows"].size(), 1u);
+  EXPECT_FALSE(s["timeline"]["ok"].get<bool>()) << "an empty row must keep Generate off";
+  EXPECT_EQ(s["timeline"]["rows"][0]["problem"], "row 1: the text is empty");
+
+  const std::vector<std::string> texts = {"a man walks forward", "a man waves his right hand"};
+  click("tl_text_0");
+  xdo({"type", "--delay", "1", texts[0]});
+  // Its histogram and the row's problem gone (the panel settled) before the next click.
+  ASSERT_TRUE(until([&](const json& st) {
+    const auto& r = st["timeline"]["rows"][0];
+    return r["text"] == texts[0] && !r["histogram"].is_null() && r["problem"] == "" && st["idle"] == true;
+  })) << state()["timeline"].dump();
+  click("tl_add");
+  ASSERT_TRUE(until([](const json& st) { return st["timeline"]["rows"].size() == 2u && st["rects"].contains("tl_text_1"); }, 30.0));
+  click("tl_text_1");
+  xdo({"type", "--delay", "1", texts[1]});
+  // Each row's histogram follows its text (estimated on the worker).
+  ASSERT_TRUE(until([&](const json& st) {
+    const auto& r = st["timeline"]["rows"];
+    return r[0]["text"] == texts[0] && r[1]["text"] == texts[1] && !r[0]["histogram"].is_null() &&
+           !r[1]["histogram"].is_null() && st["rects"].contains("tl_histogram_1");
+  })) << state()["timeline"].dump();
+  // Reordered (row 1 down, then back up) and a third row added and removed.
+  auto order = [](const json& st) {
+    std::vector<std::string> t;
+    for (const auto& r : st["timeline"]["rows"]) t.push_back(r["text"]);
+    return t;
+  };
+  click("tl_down_0");
+  ASSERT_TRUE(until([&](const json& st) { return order(st) == std::vector<std::string>{texts[1], texts[0]}; }, 30.0));
+  click("tl_up_1");
+  ASSERT_TRUE(until([&](const json& st) { return order(st) == texts && st["idle"] == true; }, 30.0));
+  click("tl_add");
+  ASSERT_TRUE(until([](const json& st) { return st["timeline"]["rows"].size() == 3u && st["rects"].contains("tl_remove_2"); }, 30.0));
+  EXPECT_FALSE(state()["timeline"]["ok"].get<bool>()) << "the new empty row keeps Generate off";
+  click("tl_remove_2");
+  ASSERT_TRUE(until([&](const json& st) { return order(st) == texts && st["timeline"]["ok"] == true && st["idle"] == true; }, 30.0));
+  // A bar clicked on each row gives it that length: 6 codes (1.2 s) and 8 codes (1.6 s).
+  const int bars = state()["timeline"]["rows"][0]["histogram"];
+  click("tl_histogram_0", (6 + 0.5f) / bars, 0.6f);
+  click("tl_histogram_1", (8 + 0.5f) / bars, 0.6f);
+  ASSERT_TRUE(until([](const json& st) {
+    const auto& r = st["timeline"]["rows"];
+    return r[0]["length"] == "seconds" && r[1]["length"] == "seconds" && st["timeline"]["ok"] == true;
+  }, 30.0)) << state()["timeline"].dump();
+  s = state();
+  EXPECT_DOUBLE_EQ(s["timeline"]["rows"][0]["seconds"].get<double>(), 1.2);
+  EXPECT_DOUBLE_EQ(s["timeline"]["rows"][1]["seconds"].get<double>(), 1.6);
+
+  // Generate: 3 samples of the whole timeline play, each 24 + 32 frames.
+  const double typed = seconds_since(t0);
+  click("generate");
+  ASSERT_TRUE(until([](const json& st) { return !st["timeline_result"].is_null() && st["playing"] == true; }))
+      << state()["message"];
+  const double generated = seconds_since(t0);
+  s = state();
+  ASSERT_EQ(s["timeline_result"]["samples"].size(), 3u);
+  for (const auto& smp : s["timeline_result"]["samples"]) {
+    EXPECT_EQ(smp["frames"], 56);
+    EXPECT_EQ(smp["starts"], json::array({0, 24}));
+  }
+  EXPECT_EQ(s["timeline_result"]["texts"], json(texts));
+  // The playing segment: the first, then the second (frame 24 is 1.2 s in).
+  std::set<int> seen;
+  ASSERT_TRUE(until([&](const json& st) {
+    seen.insert(st["timeline_result"]["samples"][0]["playing_segment"].get<int>());
+    return st["timeline_result"]["samples"][0]["playing_segment"] == 1;
+  }, 30.0)) << state().dump();
+  EXPECT_TRUE(seen.count(0)) << "segment 1 was never seen playing";
+  EXPECT_TRUE(state()["rects"].contains("playing_segment"));
+  EXPECT_GT(drawn_in(screenshot("timeline"), json::array({20, 40, 400, 260})), 1.0) << "the scene shows no figure";
+
+  // Export, as the single-prompt test does.
+  click("play");  // Pause
+  click("export_header");
+  ASSERT_TRUE(until([](const json& st) {
+    return st["idle"] == true && visible(st, "export_button") && visible(st, "export_folder");
+  }, 30.0)) << "the Export panel did not open in sight";
+  click("export_folder");
+  xdo({"key", "--delay", "1", "ctrl+a"});
+  xdo({"type", "--delay", "1", "e"});
+  ASSERT_TRUE(until([&](const json& st) { return st["export_dir"] == "e" && visible(st, "export_button"); }, 30.0));
+  click("export_button");
+  ASSERT_TRUE(until([](const json& st) {
+    return st["export_message"].get<std::string>().find("files written") != std::string::npos;
+  })) << state()["export_message"];
+  for (const char* f : {"timeline_00_joints.npy", "timeline_00_features.npy", "timeline_00.bvh", "timeline_00.json",
+                        "timeline.txt", "timeline_00_keyframes.png"})
+    EXPECT_TRUE(fs::exists(out / f)) << f << ": " << state()["export_message"];
+  std::ifstream jf(out / "timeline_00.json");
+  const json meta = json::parse(jf);
+  EXPECT_EQ(meta["frames"], 56);
+  EXPECT_EQ(meta["boundaries"], json::array({24}));
+  ASSERT_EQ(meta["segments"].size(), 2u);
+  EXPECT_EQ(meta["segments"][1]["text"], texts[1]);
+  EXPECT_EQ(meta["segments"][1]["start_frame"], 24);
+  EXPECT_EQ(meta["segments"][1]["given_length"]["unit"], "s");
+  EXPECT_EQ(read_npy(out / "timeline_00_joints.npy").shape, (std::vector<std::size_t>{56, 22, 3}));
+  const double exported = seconds_since(t0);
+  // The rows as a timeline file, for `t2m sample --timeline` (which gives the same motions bit for bit:
+  // generation_worker_test ViewerTimelineIsTheCliTimelineBitForBit).
+  std::ifstream tf(out / "timeline.txt");
+  const std::string file((std::istreambuf_iterator<char>(tf)), {});
+  EXPECT_EQ(file, texts[0] + "#1.2s\n" + texts[1] + "#1.6s\n");
+  std::printf("[ measured ] timeline script (s from launch): ready %.2f, rows typed, reordered and given lengths %.2f, "
+              "3 samples playing %.2f, exported and checked %.2f\n",
+              ready, typed, generated, exported);
 }
