@@ -33,6 +33,7 @@ struct RenderArgs {
   std::vector<std::string> motions;
   std::vector<std::string> texts;
   std::string timeline;
+  std::string transition;  // empty: the default (model/timeline.h)
   int num_samples = 1;
   std::uint64_t seed = 0;
   std::string length, bundle;
@@ -93,6 +94,7 @@ void generate_timeline(const RenderArgs& a, std::vector<render::LoadedMotion>& m
 #ifdef T2M_HAVE_BUNDLE
   if (!a.length.empty()) fail("--length", "", "give lengths in the timeline file (text#3.2s) with --timeline");
   timeline::TimelineRequest req;
+  if (!a.transition.empty()) req.transition = a.transition;
   req.segments = timeline::read_timeline(a.timeline);
   req.num_samples = a.num_samples;
   req.seed = a.seed;
@@ -130,6 +132,12 @@ void generate_timeline(const RenderArgs& a, std::vector<render::LoadedMotion>& m
 void run_render(const RenderArgs& a) {
   if (a.out.empty() && a.frames_dir.empty() && a.gif.empty())
     fail("", "--out", "nothing to write: give --out FIG.png, --frames DIR and/or --gif FILE");
+  if (!a.transition.empty()) {
+    if (a.timeline.empty()) fail("--transition", "", "only with --timeline (how its segments meet)");
+#ifdef T2M_HAVE_BUNDLE
+    timeline::transition_by_name(a.transition);  // before the model loads
+#endif
+  }
   if (a.motions.empty() && a.texts.empty() && a.timeline.empty())
     fail("", "--motion", "give at least one motion file, --text or --timeline");
   if (a.captions.size() > a.motions.size())
@@ -233,6 +241,9 @@ void add_render_command(CLI::App& root) {
   cmd->add_option("--timeline", args->timeline,
                   "generate one motion of several prompts in a row: a file of 'text#3.2s' / 'text#64' / 'text#NA' "
                   "lines; the figure marks where each segment starts");
+#ifdef T2M_HAVE_BUNDLE
+  cmd->add_option("--transition", args->transition, "with --timeline: " + timeline::transition_help());
+#endif
   cmd->add_option("-n,--num-samples", args->num_samples, "with --text: samples per text; with --timeline: samples of the timeline")->capture_default_str();
   cmd->add_option("--seed", args->seed, "with --text: random seed (sample k of a seed is the same for any -n)")
       ->capture_default_str();

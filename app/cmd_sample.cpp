@@ -153,8 +153,9 @@ void progress(int done, int total) {
 // t2m sample --timeline: N samples of the whole timeline, a set of files each.
 // `files`: the --format switches; BVH and glTF need the t2m rig (features and joints are always written).
 void run_timeline(const CommonOptions& o, const fs::path& file, int n, std::uint64_t seed, const fs::path& out_dir,
-                  const app::SampleExport& files) {
+                  const app::SampleExport& files, const std::string& transition) {
   timeline::TimelineRequest req;
+  req.transition = transition;
   req.segments = timeline::read_timeline(file);
   req.num_samples = n;
   req.seed = seed;
@@ -213,6 +214,7 @@ void add_sample_commands(CLI::App& root) {
     auto formats = std::make_shared<std::string>("npy,bvh");
     auto fps = std::make_shared<double>(0.0);
     auto timeline_file = std::make_shared<std::string>();
+    auto transition = std::make_shared<std::string>(timeline::kDefaultTransition);
     auto* text_opt = cmd->add_option("--text", o->text, "The description");
     auto* prompts_opt = cmd->add_option("--prompts", *prompts, "File with one 'text#frames' or 'text#NA' per line");
     auto* timeline_opt = cmd->add_option(
@@ -220,6 +222,7 @@ void add_sample_commands(CLI::App& root) {
         "File of segments in a row, one 'text#3.2s', 'text#64' (frames) or 'text#NA' a line: one motion of them all");
     text_opt->excludes(prompts_opt);
     timeline_opt->excludes(text_opt)->excludes(prompts_opt);
+    auto* transition_opt = cmd->add_option("--transition", *transition, timeline::transition_help())->capture_default_str();
     cmd->add_option("-n,--num-samples", *n, "Samples per text (1-64)")->check(CLI::Range(1, sampler::kMaxSamples));
     cmd->add_option("--seed", *seed, "Random seed (sample k of a seed is the same for any -n)");
     cmd->add_option("--out", *out, "Output folder (created if missing)")->required();
@@ -240,14 +243,17 @@ void add_sample_commands(CLI::App& root) {
       app::SampleExport files;  // the switches of --format, checked before the model loads
       app::parse_export_formats(*formats, files);
       if (fps_opt->count() > 0) check_export_fps(*fps, "", "--fps");
+      if (transition_opt->count() > 0 && timeline_file->empty())
+        fail("--transition", "", "only with --timeline (how its segments meet)");
       if (!timeline_file->empty()) {
+        timeline::transition_by_name(*transition);  // before the model loads
         if (!length->empty()) fail("--length", "", "give lengths in the timeline file (text#3.2s) with --timeline");
         if (fps_opt->count() > 0) fail("--fps", "", "timelines are written at the model's 20 fps (resample with t2m motion convert --fps)");
         const fs::path out_dir = *out;
         std::error_code ec;
         fs::create_directories(out_dir, ec);
         if (!fs::is_directory(out_dir)) fail(out_dir.string(), "", "cannot create the output folder");
-        return run_timeline(*o, *timeline_file, *n, *seed, out_dir, files);
+        return run_timeline(*o, *timeline_file, *n, *seed, out_dir, files, *transition);
       }
       std::vector<Prompt> list;
       if (!prompts->empty()) {

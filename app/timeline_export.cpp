@@ -27,9 +27,13 @@ std::string timeline_json(const TimelineExport& where, const timeline::TimelineR
   j["fps"] = fps;
   j["frames"] = s.frames;
   j["seconds"] = s.frames / fps;
-  j["boundary"] = request.boundary == generation::Boundary::kCarryOver   ? "carry-over"
-                  : request.boundary == generation::Boundary::kCarryCode ? "code carry-over"
-                                                                          : "restart";
+  const timeline::Transition& tr = timeline::transition_by_name(request.transition);
+  j["transition"] = tr.name;
+  j["boundary"] = tr.boundary == generation::Boundary::kCarryOver   ? "carry-over"
+                  : tr.boundary == generation::Boundary::kCarryCode ? "code carry-over"
+                                                                     : "restart";
+  // Frames of each segment (but the last) that depend on the segment after it (docs/timeline.md).
+  j["tail_frames_depending_on_next"] = tr.tail_frames;
   j["bundle"] = where.bundle.empty() ? std::string() : fs::absolute(where.bundle).string();
   j["threads"] = result.threads;
   j["precision"] = generation::precision_name(result.precision);

@@ -87,6 +87,7 @@ struct Way {
 struct Summary {
   double pj = 0, auj = 0;
   int boundaries = 0, jumps = 0, snaps = 0;
+  int inherited = 0;  // jumps where the previous segment's own last step was already over the limit
   double worst_ratio_median = 0, worst_ratio_max = 0;
   double top3 = 0, top1 = 0, mm_dist = 0;
 };
@@ -171,18 +172,49 @@ int main(int argc, char** argv) try {
     }
     timelines.push_back(item);
   }
-  std::vector<Way> ways(5);
-  ways[0].name = "carry-over (states + code)";
-  ways[1].name = "carry-over, decoded whole";
-  ways[1].options.decode_whole = true;
-  ways[2].name = "code only, decoded whole";
-  ways[2].options.boundary = generation::Boundary::kCarryCode;
-  ways[2].options.decode_whole = true;
-  ways[3].name = "naive concatenation";
-  ways[3].options.boundary = generation::Boundary::kRestart;
-  ways[4].name = "naive + cross-fade " + std::to_string(a.crossfade);
-  ways[4].options.boundary = generation::Boundary::kRestart;
-  ways[4].options.crossfade_frames = a.crossfade;
+  // The floor: the same windows without a boundary. For each boundary (segment j of length Lj
+  // meeting segment j + 1 of length Lj1) a single prompt of segment j's text, min(Lj + Lj1, 196)
+  // frames, its window centred at frame min(Lj, frames - 33): the generator's own jerk there.
+  std::vector<generation::Item> floor_items;
+  std::vector<int> floor_at;
+  for (std::size_t t = 0; t < timelines.size(); ++t)
+    for (std::size_t j = 0; j + 1 < timelines[t].segments.size(); ++j) {
+      const int lj = static_cast<int>(timelines[t].segments[j].length->value);
+      const int lj1 = static_cast<int>(timelines[t].segments[j + 1].length->value);
+      const int frames = std::min(lj + lj1, generation::kMaxFrames);
+      generation::Item f;
+      f.seed = train::mix_seed(a.seed, t, 100 + j);
+      f.segments.push_back({timelines[t].segments[j].text, generation::LengthSpec{static_cast<double>(frames), false},
+                            "floor " + std::to_string(t)});
+      floor_items.push_back(f);
+      floor_at.push_back(std::min(lj, frames - 33));
+    }
+  std::vector<Way> ways;
+  auto add_way = [&](std::string name, generation::Boundary boundary) -> generation::GenerateOptions& {
+    ways.push_back(Way{std::move(name), {}, {}});
+    ways.back().options.boundary = boundary;
+    return ways.back().options;
+  };
+  using generation::Boundary;
+  add_way("carry-over (states + code)", Boundary::kCarryOver);
+  add_way("carry-over, decoded whole", Boundary::kCarryOver).decode_whole = true;
+  add_way("code only, decoded whole", Boundary::kCarryCode).decode_whole = true;
+  add_way("naive concatenation", Boundary::kRestart);
+  add_way("naive + cross-fade " + std::to_string(a.crossfade), Boundary::kRestart).crossfade_frames = a.crossfade;
+  for (int f : {16, 24}) {
+    generation::GenerateOptions& o = add_way("naive + smoothstep cross-fade " + std::to_string(f), Boundary::kRestart);
+    o.crossfade_frames = f;
+    o.crossfade_shape = generation::Fade::kSmooth;
+  }
+  for (int lead : {0, 8, 16})
+    for (int f : {8, 16, 24}) {
+      if (lead == 16 && f != 16) continue;
+      generation::GenerateOptions& o = add_way(
+          "inertialize " + std::to_string(f) + (lead ? ", lead-in " + std::to_string(lead) : std::string()), Boundary::kRestart);
+      o.inertialize_frames = f;
+      o.lead_in_frames = lead;
+    }
+
   for (Way& w : ways) {
     w.options.normalised = true;
     w.options.attention = false;
@@ -192,6 +224,18 @@ int main(int argc, char** argv) try {
   single_options.normalised = true;
   single_options.attention = false;
   const std::vector<generation::ItemResult> single = pipeline.generate(texts, singles, single_options);
+  const std::vector<generation::ItemResult> floor_made = pipeline.generate(texts, floor_items, single_options);
+  TransitionJerkJob floor_job;
+  floor_job.real_jerk = j_real;
+  std::vector<const JointMotion*> floor_ptrs;
+  for (std::size_t i = 0; i < floor_made.size(); ++i) {
+    floor_job.windows.push_back({&floor_made[i].joints, floor_at[i]});
+    floor_ptrs.push_back(&floor_made[i].joints);
+  }
+  const TransitionJerk floor_jerk = floor_job.run();
+  MeanJerkJob floor_mean;
+  floor_mean.motions = floor_ptrs;
+  const double j_gen = floor_mean.run();
 
   auto segment_scores = [&](const std::vector<generation::ItemResult>& results, std::vector<std::vector<float>>& keep) {
     std::vector<const generation::TextInput*> ts;
@@ -224,6 +268,10 @@ int main(int argc, char** argv) try {
               "segment top-1 | segment top-3 (of single prompts') | MM-Dist |\n|---|---|---|---|---|---|---|---|---|\n");
   std::printf("| real motions (mid-clip windows) | %.4f | %.4f | – | – | – | – | – | – |\n", real_jerk.peak_jerk,
               real_jerk.area_under_jerk);
+  std::printf("| single prompts, no boundary (the floor: same windows, %zu motions; mean jerk %.4f) | %.4f | %.4f | – | – | – | – | – | – |\n",
+              floor_made.size(), j_gen, floor_jerk.peak_jerk, floor_jerk.area_under_jerk);
+  report["floor"] = {{"pj", floor_jerk.peak_jerk}, {"auj", floor_jerk.area_under_jerk}, {"curve", floor_jerk.curve},
+                     {"mean_jerk", j_gen}, {"motions", floor_made.size()}};
   for (Way& w : ways) {
     Summary s;
     TransitionJerkJob jerk;
@@ -239,7 +287,12 @@ int main(int argc, char** argv) try {
         c.boundaries.push_back(r.segments[j].start_frame);
         jerk.windows.push_back({&r.joints, r.segments[j].start_frame});
       }
+      BoundaryContinuityJob inside = c;  // the previous segment's own last step (b-2 -> b-1)
+      for (int& b : inside.boundaries) b -= 1;
+      const std::vector<BoundaryCheck> own = inside.run();
+      std::size_t at = 0;
       for (const BoundaryCheck& k : c.run()) {
+        s.inherited += k.jump && own[at++].worst_ratio > 1.0;
         ++s.boundaries;
         s.jumps += k.jump;
         s.snaps += k.snap;
@@ -255,14 +308,15 @@ int main(int argc, char** argv) try {
     s.top1 = m.r_precision[0];
     s.top3 = m.r_precision[2];
     s.mm_dist = m.matching_score;
-    std::printf("| %s | %.4f | %.4f | %d / %d | %d | %.2f, %.2f | %.3f | %.3f (%.1f %%) | %.3f |\n", w.name.c_str(), s.pj,
-                s.auj, s.jumps, s.boundaries, s.snaps, s.worst_ratio_median, s.worst_ratio_max, s.top1, s.top3,
+    std::printf("| %s | %.4f | %.4f | %d / %d (%d inherited) | %d | %.2f, %.2f | %.3f | %.3f (%.1f %%) | %.3f |\n", w.name.c_str(), s.pj,
+                s.auj, s.jumps, s.boundaries, s.inherited, s.snaps, s.worst_ratio_median, s.worst_ratio_max, s.top1, s.top3,
                 100.0 * s.top3 / single_match.r_precision[2], s.mm_dist);
     report["ways"][w.name] = {{"pj", s.pj},
                               {"auj", s.auj},
                               {"curve", tj.curve},
                               {"boundaries", s.boundaries},
                               {"jumps", s.jumps},
+                              {"jumps_inherited", s.inherited},
                               {"snaps", s.snaps},
                               {"worst_ratio_median", s.worst_ratio_median},
                               {"worst_ratio_max", s.worst_ratio_max},
@@ -275,6 +329,10 @@ int main(int argc, char** argv) try {
               single_match.r_precision[0], single_match.r_precision[2], single_match.matching_score);
   std::fflush(stdout);
 
+  if (a.describe_samples < 1) {
+    if (!a.json_out.empty()) write_file_atomic(a.json_out, report.dump(1) + "\n");
+    return 0;
+  }
   // ---- the covered sentences, segment by segment ----
   const std::vector<std::pair<std::string, ActionLabel>> covered = {
       {"a person walks forward", ActionLabel::Walk},
@@ -333,7 +391,7 @@ int main(int argc, char** argv) try {
     ++h[1];
   }
   for (int w = 0; w < 3; ++w) {
-    generation::GenerateOptions o = ways[static_cast<std::size_t>(w == 0 ? 0 : w == 1 ? 2 : 3)].options;
+    generation::GenerateOptions o = ways[static_cast<std::size_t>(w == 0 ? 0 : w == 1 ? 2 : 3)].options;  // carry, code, naive
     o.normalised = false;
     for (const generation::ItemResult& r : pipeline.generate(ctexts, citems, o))
       for (const generation::SegmentResult& s : r.segments) {

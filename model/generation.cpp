@@ -103,6 +103,41 @@ nets::StepPrecision step_precision(Precision p) {
   }
 }
 
+float fade_weight(Fade shape, float s) {
+  return shape == Fade::kSmooth ? s * s * s * (s * (6.0f * s - 15.0f) + 10.0f) : s;
+}
+
+// Inertialization of a boundary at frame `at` of `m` (frames x dim, normalised features): frames
+// at .. at + own - 1 are the new segment's, those before it the previous segment's, which stay as
+// they are. Per channel, the previous end extrapolated one frame (value + velocity) is where the new
+// segment should start, with the previous velocity and acceleration; the differences to the new
+// segment's own (x0, v0, a0) are added and decay to zero at T frames along the quintic that meets
+// (x0, v0, a0) at 0 and (0, 0, 0) at T: the least-jerk curve with those ends.
+void inertialize(float* m, int at, int own, int dim, int frames) {
+  const int T = std::min(frames, own);
+  if (T < 1 || at < 1) return;
+  auto P = [&](int back, int c) {  // the previous segment's frame at - back (clamped to its first)
+    return static_cast<double>(m[static_cast<std::size_t>(std::max(0, at - back)) * dim + c]);
+  };
+  auto N = [&](int f, int c) {  // the new segment's frame f (clamped to its last)
+    return static_cast<double>(m[static_cast<std::size_t>(at + std::min(f, own - 1)) * dim + c]);
+  };
+  const double t = T, t2 = t * t, t3 = t2 * t, t4 = t3 * t, t5 = t4 * t;
+  for (int c = 0; c < dim; ++c) {
+    const double vp = P(1, c) - P(2, c), ap = P(1, c) - 2.0 * P(2, c) + P(3, c);
+    const double vn = N(1, c) - N(0, c), an = N(2, c) - 2.0 * N(1, c) + N(0, c);
+    const double x0 = P(1, c) + vp - N(0, c), v0 = vp - vn, a0 = ap - an;
+    const double C = -(20.0 * x0 + 12.0 * v0 * t + 3.0 * a0 * t2) / (2.0 * t3);
+    const double B = (30.0 * x0 + 16.0 * v0 * t + 3.0 * a0 * t2) / (2.0 * t4);
+    const double A = -(12.0 * x0 + 6.0 * v0 * t + a0 * t2) / (2.0 * t5);
+    for (int f = 0; f < T; ++f) {
+      const double u = f;
+      const double d = x0 + u * (v0 + u * (0.5 * a0 + u * (C + u * (B + u * A))));
+      m[static_cast<std::size_t>(at + f) * dim + c] += static_cast<float>(d);
+    }
+  }
+}
+
 constexpr auto kRows = static_cast<std::int64_t>(text::kTextSequence);
 constexpr auto kPos = static_cast<std::int64_t>(text::kPosCategories);
 
@@ -275,7 +310,15 @@ std::vector<ItemResult> Pipeline::Impl::generate(const std::vector<TextInput>& t
   if (o.crossfade_frames < 0 || o.crossfade_frames % unit != 0 || o.crossfade_frames > kMaxFrames / 2)
     fail("", "cross-fade", std::to_string(o.crossfade_frames) + " frames: give a multiple of " +
                                std::to_string(unit) + " up to " + std::to_string(kMaxFrames / 2));
-  const int extra_codes = o.boundary == Boundary::kRestart ? o.crossfade_frames / unit : 0;
+  for (const auto& [frames, what] : {std::pair{o.lead_in_frames, "lead-in"}, std::pair{o.inertialize_frames, "inertialization"}})
+    if (frames < 0 || frames % unit != 0 || frames > kMaxFrames / 2)
+      fail("", what, std::to_string(frames) + " frames: give a multiple of " + std::to_string(unit) + " up to " +
+                         std::to_string(kMaxFrames / 2));
+  if (o.crossfade_frames > 0 && o.inertialize_frames > 0)
+    fail("", "inertialization", "give a cross-fade or inertialization, not both");
+  if (o.boundary != Boundary::kRestart && (o.crossfade_frames > 0 || o.lead_in_frames > 0 || o.inertialize_frames > 0))
+    fail("", "boundary", "a cross-fade, lead-in or inertialization needs the restart boundary (each segment generated alone)");
+  const int extra_codes = o.boundary == Boundary::kRestart ? (o.crossfade_frames + o.lead_in_frames) / unit : 0;
   for (std::size_t t = 0; t < texts.size(); ++t) check_text(texts[t], texts[t].text.empty() ? "text " + std::to_string(t) : texts[t].text);
 
   // Every problem before any work: segments, text indices, given lengths, the estimator.
@@ -352,11 +395,9 @@ std::vector<ItemResult> Pipeline::Impl::generate(const std::vector<TextInput>& t
         }
         p.codes = std::clamp(cls, 1, max_codes);
       }
-      p.run = p.codes + (j > 0 ? extra_codes : 0);
-      if (p.run > max_codes)
-        fail(items[i].segments[j].source, "", "with the cross-fade's " + std::to_string(o.crossfade_frames) +
-                                                  " frames the segment is longer than " + std::to_string(kMaxFrames) +
-                                                  " frames");
+      // A lead-in (cross-fade, dropped frames) is cut short where the segment would pass the
+      // model's 196 frames: the cross-fade keeps the frames it can, the dropped ones go first.
+      p.run = std::min(p.codes + (j > 0 ? extra_codes : 0), std::max(p.codes, max_codes));
     }
     // Longest first, cut into calls of at most o.batch samples (results do not depend on the cut).
     std::stable_sort(active.begin(), active.end(), [&](std::size_t a, std::size_t b) { return plan[a][j].run > plan[b][j].run; });
@@ -509,13 +550,15 @@ std::vector<ItemResult> Pipeline::Impl::generate(const std::vector<TextInput>& t
         const int first = whole ? at : static_cast<int>(d.size(0)) - own;
         std::copy(src + static_cast<std::size_t>(first) * dim, src + static_cast<std::size_t>(first + own) * dim,
                   normalised.begin() + static_cast<std::ptrdiff_t>(at) * dim);
-        const int fade = o.boundary == Boundary::kRestart ? std::min({first, at, own}) : 0;
+        const int fade = o.boundary == Boundary::kRestart ? std::min({o.crossfade_frames, first, at, own}) : 0;
         for (int f = 0; f < fade && o.boundary == Boundary::kRestart; ++f) {
-          const float w = (static_cast<float>(f) + 0.5f) / static_cast<float>(fade);
+          const float w = fade_weight(o.crossfade_shape, (static_cast<float>(f) + 0.5f) / static_cast<float>(fade));
           float* dst = normalised.data() + static_cast<std::size_t>(at - fade + f) * dim;
           const float* lead = src + static_cast<std::size_t>(first - fade + f) * dim;
           for (int c = 0; c < dim; ++c) dst[c] = (1.0f - w) * dst[c] + w * lead[c];
         }
+        if (o.boundary == Boundary::kRestart && o.inertialize_frames > 0 && at > 0)
+          inertialize(normalised.data(), at, own, dim, o.inertialize_frames);
         SegmentResult s;
         s.text = items[i].segments[j].text;
         s.start_frame = at;

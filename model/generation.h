@@ -113,6 +113,10 @@ enum class Boundary {
                // text (z2init of its sentence), as if it began from the previous segment's pose
 };
 
+// The weights of a cross-fade over its frames: linear, or the quintic smoothstep 6s^5 - 15s^4 + 10s^3
+// (zero first and second derivatives at both ends).
+enum class Fade { kLinear, kSmooth };
+
 // Fills `out` (dim values) with the prior noise of `item` at its `step` (counted over all its
 // segments); a seam for tests and for reproducing the official fixtures. Unset: N(0, I) from the
 // item's own generator.
@@ -126,8 +130,18 @@ struct GenerateOptions {
   int batch = kMaxBatch;    // samples per step-loop call (results do not depend on it)
   Boundary boundary = Boundary::kCarryOver;
   // kRestart only: each later segment is generated this many frames (a multiple of unit_length)
-  // longer, and its first frames are cross-faded linearly with the previous segment's last ones.
+  // longer, and its first frames are cross-faded with the previous segment's last ones (which
+  // therefore change when a segment is appended).
   int crossfade_frames = 0;
+  Fade crossfade_shape = Fade::kLinear;
+  // kRestart only: each later segment is generated this many frames (a multiple of unit_length)
+  // longer and its first ones dropped, so that it begins past the generator's start from rest (c0).
+  int lead_in_frames = 0;
+  // kRestart only (not with a cross-fade): inertialization. The new segment's first frames get an
+  // offset, per feature channel, that makes them continue the previous segment's last frames (its
+  // value, velocity and acceleration extrapolated one frame) and decays to zero over this many
+  // frames along the quintic of least jerk; the previous segment is never changed.
+  int inertialize_frames = 0;
   // kCarryOver / kCarryCode: decode each item's codes in one pass. Smoother at a boundary, but a
   // segment's last 3 frames then depend on the next segment's first code. Default: segment j's
   // frames from the codes of segments 0..j only.

@@ -17,6 +17,58 @@ std::vector<SegmentSpec> read_timeline(const std::filesystem::path& path) {
   return out;
 }
 
+const std::vector<Transition>& transitions() {
+  using generation::Boundary;
+  using generation::Fade;
+  static const std::vector<Transition> all = {
+      {"inertialize", "each segment generated alone; the next one's first 16 frames carry a decaying least-jerk offset "
+                      "from the previous end (earlier frames never change)",
+       Boundary::kRestart, 0, Fade::kLinear, 0, 16, 0},
+      {"inertialize-lead", "as inertialize, the next segment generated 8 frames longer and its first 8 dropped (it "
+                           "begins past its start from rest)",
+       Boundary::kRestart, 0, Fade::kLinear, 8, 16, 0},
+      {"crossfade", "each segment generated alone, 8 frames longer; those frames cross-faded linearly over the "
+                    "previous segment's last 8",
+       Boundary::kRestart, 8, Fade::kLinear, 0, 0, 8},
+      {"smooth-crossfade", "as crossfade over 16 frames with smoothstep (quintic) weights",
+       Boundary::kRestart, 16, Fade::kSmooth, 0, 0, 16},
+      {"naive", "each segment generated alone from rest, the features concatenated (starts where the previous ends "
+                "and faces)",
+       Boundary::kRestart, 0, Fade::kLinear, 0, 0, 0},
+      {"carry-over", "one motion: the GRU states and the last code carry over, the text switches", Boundary::kCarryOver,
+       0, Fade::kLinear, 0, 0, 0},
+      {"carry-code", "one motion: only the last code carries over, the states start from the new text",
+       Boundary::kCarryCode, 0, Fade::kLinear, 0, 0, 0},
+  };
+  return all;
+}
+
+const Transition& transition_by_name(const std::string& name, const std::string& source) {
+  std::string names;
+  for (const Transition& t : transitions()) {
+    if (name == t.name) return t;
+    names += std::string(names.empty() ? "" : ", ") + t.name;
+  }
+  fail(source, "", "\"" + name + "\" is not a transition: give one of " + names);
+}
+
+std::string transition_help() {
+  std::string h = "how the segments meet (docs/timeline.md):";
+  for (const Transition& t : transitions())
+    h += std::string("\n  ") + t.name + (std::string(t.name) == kDefaultTransition ? " (default)" : "") + ": " + t.what;
+  return h;
+}
+
+generation::GenerateOptions transition_options(const Transition& t) {
+  generation::GenerateOptions o;
+  o.boundary = t.boundary;
+  o.crossfade_frames = t.crossfade_frames;
+  o.crossfade_shape = t.crossfade_shape;
+  o.lead_in_frames = t.lead_in_frames;
+  o.inertialize_frames = t.inertialize_frames;
+  return o;
+}
+
 TimelineResult generate(generation::Pipeline& pipeline, const TimelineRequest& request) {
   if (request.segments.empty()) fail("timeline", "", "the timeline has no segment");
   if (request.segments.size() > static_cast<std::size_t>(generation::kMaxSegments))
@@ -24,6 +76,7 @@ TimelineResult generate(generation::Pipeline& pipeline, const TimelineRequest& r
                              std::to_string(generation::kMaxSegments));
   if (request.num_samples < 1 || request.num_samples > kMaxSamples)
     fail("-n", "", std::to_string(request.num_samples) + " samples: ask for 1 to " + std::to_string(kMaxSamples));
+  transition_by_name(request.transition);
   const bundle::BundleInfo& info = pipeline.bundle().info;
   TimelineResult r;
   r.threads = pipeline.threads();
@@ -45,9 +98,7 @@ TimelineResult generate(generation::Pipeline& pipeline, const TimelineRequest& r
     for (std::size_t j = 0; j < request.segments.size(); ++j)
       item.segments.push_back({static_cast<int>(j), request.segments[j].length, request.segments[j].where});
   }
-  generation::GenerateOptions o;
-  o.boundary = request.boundary;
-  o.crossfade_frames = request.crossfade_frames;
+  generation::GenerateOptions o = transition_options(transition_by_name(request.transition));
   std::vector<generation::ItemResult> made = pipeline.generate(r.texts, items, o);
   for (std::size_t k = 0; k < made.size(); ++k) {
     TimelineSample s;

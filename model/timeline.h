@@ -33,15 +33,34 @@ struct SegmentSpec {
 // The segments of a timeline file; t2m::Error naming the file and the line for anything it cannot use.
 std::vector<SegmentSpec> read_timeline(const std::filesystem::path& path);
 
+// How segments meet: a named transition (`t2m sample|render --timeline FILE --transition NAME`,
+// docs/timeline.md has what each measures).
+struct Transition {
+  const char* name;
+  const char* what;  // one line for --help and errors
+  generation::Boundary boundary;
+  int crossfade_frames = 0;
+  generation::Fade crossfade_shape = generation::Fade::kLinear;
+  int lead_in_frames = 0;
+  int inertialize_frames = 0;
+  // The promise about the segments after: a segment's frames up to its last `tail_frames` are the
+  // same whatever segments follow it (every seed draw always is); 0: the whole segment.
+  int tail_frames = 0;
+};
+
+const std::vector<Transition>& transitions();  // the default first
+inline constexpr const char* kDefaultTransition = "inertialize";
+// The named transition; t2m::Error naming `source` and listing the names otherwise.
+const Transition& transition_by_name(const std::string& name, const std::string& source = "--transition");
+generation::GenerateOptions transition_options(const Transition& t);
+// "how the segments meet: NAME (what), ...", for --help.
+std::string transition_help();
+
 struct TimelineRequest {
   std::vector<SegmentSpec> segments;
   int num_samples = 1;
   std::uint64_t seed = 0;
-  // The measured winner (docs/timeline.md): each segment generated from its own start, the next
-  // one's first 8 frames cross-faded over the previous one's last 8. The carry-over of the GRU
-  // states keeps the previous action going (segment top-3 at 60 % of single prompts').
-  generation::Boundary boundary = generation::Boundary::kRestart;
-  int crossfade_frames = 8;  // kRestart only (generation::GenerateOptions)
+  std::string transition = kDefaultTransition;  // a name of transitions()
 };
 
 struct TimelineSample {

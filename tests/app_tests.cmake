@@ -16,3 +16,7 @@ endif()
 if(TARGET t2m_generation AND TARGET t2m_evaluation)
   t2m_add_test(generation_test SOURCES generation_test.cpp LIBS t2m_generation t2m_evaluation model)
 endif()
+# Timeline transitions on the bundled model (model/timeline.h, docs/timeline.md).
+if(TARGET t2m_generation)
+  t2m_add_test(timeline_test SOURCES timeline_test.cpp LIBS t2m_generation model)
+endif()

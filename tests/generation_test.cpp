@@ -110,9 +110,11 @@ TEST_F(GenerationTest, BadItems) {
   o.crossfade_frames = 6;
   expect_error_with([&] { p_->generate(texts_, {item(1, 0, {seg(0)})}, o); }, {"cross-fade", "multiple of 4"});
   o.crossfade_frames = 8;
-  expect_error_with(
-      [&] { p_->generate(texts_, {item(1, 0, {seg(0, LengthSpec{40, false}), {1, LengthSpec{196, false}, "line 2"}})}, o); },
-      {"line 2", "longer than 196 frames"});
+  // A cross-fade's lead-in that would pass 196 frames is cut short (no fade there), not refused.
+  const ItemResult longest =
+      p_->generate(texts_, {item(1, 0, {seg(0, LengthSpec{40, false}), {1, LengthSpec{196, false}, "line 2"}})}, o)[0];
+  EXPECT_EQ(longest.frames, 236);
+  EXPECT_EQ(longest.segments[1].frames, 196);
   std::vector<Segment> many(generation::kMaxSegments + 1, Segment{0, LengthSpec{4, false}, "tl.txt"});
   expect_error_with([&] { p_->generate(texts_, {item(1, 0, many)}); }, {"65 segments: at most 64"});
   // No item: nothing to do, no error.
