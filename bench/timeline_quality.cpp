@@ -2,7 +2,7 @@
 // (docs/timeline.md). The measuring run of issue 15, on a dataset folder's test split and a bundle:
 //
 //   timeline_quality --data DATASET [--bundle DIR] [--timelines 100] [--seed 1] [--threads 2]
-//                    [--crossfade 8] [--describe-samples 4] [--json FILE]
+//                    [--crossfade 8] [--describe-samples 4 (0: none)] [--only PART,PART] [--json FILE]
 //
 // 1. Real motions of the test split (new_joints/): J_real (mean jerk), the 99th percentile of each
 //    joint's frame-to-frame motion and of the pose change in the body frame, and the Peak Jerk / Area
@@ -51,6 +51,7 @@ using nlohmann::json;
 
 struct Args {
   fs::path data, bundle = fs::path(T2M_SOURCE_DIR) / "assets" / "default", json_out;
+  std::string only;
   int timelines = 100, threads = 2, crossfade = 8, describe_samples = 4;
   std::uint64_t seed = 1;
 };
@@ -66,6 +67,7 @@ Args parse(int argc, char** argv) {
     if (k == "--data") a.data = value();
     else if (k == "--bundle") a.bundle = value();
     else if (k == "--json") a.json_out = value();
+    else if (k == "--only") a.only = value();
     else if (k == "--timelines") a.timelines = std::stoi(value());
     else if (k == "--threads") a.threads = std::stoi(value());
     else if (k == "--crossfade") a.crossfade = std::stoi(value());
@@ -74,6 +76,7 @@ Args parse(int argc, char** argv) {
     else fail(k, "", "unknown option (see the comment at the top of bench/timeline_quality.cpp)");
   }
   if (a.data.empty()) fail("--data", "", "give the dataset folder (t2m dataset build, assets_spec/default_model.md)");
+  if (!a.only.empty() && a.describe_samples > 0) fail("--only", "", "give --describe-samples 0 with it (the label table needs every way)");
   if (a.timelines < 32) fail("--timelines", "", "at least 32 (R-precision needs a batch of 32 segments)");
   return a;
 }
@@ -214,6 +217,32 @@ int main(int argc, char** argv) try {
       o.inertialize_frames = f;
       o.lead_in_frames = lead;
     }
+  {
+    generation::GenerateOptions& o = add_way("inertialize 4", Boundary::kRestart);
+    o.inertialize_frames = 4;
+  }
+  for (int lead : {0, 8})
+    for (int f : {16, 32}) {  // these smooth the generator's own output after the boundary
+      generation::GenerateOptions& o = add_way(
+          "inertialize 8" + (lead ? ", lead-in " + std::to_string(lead) : std::string()) + ", smoothing " + std::to_string(f),
+          Boundary::kRestart);
+      o.inertialize_frames = 8;
+      o.lead_in_frames = lead;
+      o.smooth_frames = f;
+    }
+  if (!a.only.empty()) {  // --only: the ways whose names contain one of the comma-separated parts
+    std::vector<Way> kept;
+    for (Way& w : ways) {
+      bool keep = false;
+      for (std::size_t from = 0; from <= a.only.size();) {
+        const std::size_t to = std::min(a.only.find(',', from), a.only.size());
+        keep = keep || (to > from && w.name.find(a.only.substr(from, to - from)) != std::string::npos);
+        from = to + 1;
+      }
+      if (keep) kept.push_back(std::move(w));
+    }
+    ways = std::move(kept);
+  }
 
   for (Way& w : ways) {
     w.options.normalised = true;

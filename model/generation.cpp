@@ -138,6 +138,38 @@ void inertialize(float* m, int at, int own, int dim, int frames) {
   }
 }
 
+// Gaussian smoothing (sigma 1.5 frames, radius 4) of frames at .. at + n - 1 of `m` (frames x dim),
+// the new segment's first n (at most its `own`); the kernel reads the previous segment's frames and
+// the new segment's up to its last; its strength rises over the first 4 frames and falls over the
+// last 8 along a smoothstep, so the strength has no step either.
+void smooth_start(float* m, int at, int own, int dim, int frames) {
+  const int n = std::min(frames, own);
+  constexpr int kRadius = 4;
+  constexpr double kSigma = 1.5;
+  constexpr int kTaper = 8;  // frames back to the generated ones at the end
+  constexpr double kRamp = 4.0;  // frames from the previous segment's unsmoothed ones at the start
+  double kernel[2 * kRadius + 1];
+  for (int i = -kRadius; i <= kRadius; ++i) kernel[i + kRadius] = std::exp(-0.5 * i * i / (kSigma * kSigma));
+  const int first = std::max(0, at - kRadius), last = at + own - 1;  // frames the kernel may read
+  const std::vector<float> src(m + static_cast<std::size_t>(first) * dim, m + static_cast<std::size_t>(last + 1) * dim);
+  for (int f = 0; f < n; ++f) {
+    const int t = at + f;
+    const double s = std::min({1.0, (f + 0.5) / kRamp, (n - f - 0.5) / kTaper});
+    const double w = s * s * s * (s * (6.0 * s - 15.0) + 10.0);
+    for (int c = 0; c < dim; ++c) {
+      double sum = 0.0, norm = 0.0;
+      for (int i = -kRadius; i <= kRadius; ++i) {
+        const int u = t + i;
+        if (u < first || u > last) continue;
+        sum += kernel[i + kRadius] * src[static_cast<std::size_t>(u - first) * dim + c];
+        norm += kernel[i + kRadius];
+      }
+      float& v = m[static_cast<std::size_t>(t) * dim + c];
+      v = static_cast<float>((1.0 - w) * v + w * sum / norm);
+    }
+  }
+}
+
 constexpr auto kRows = static_cast<std::int64_t>(text::kTextSequence);
 constexpr auto kPos = static_cast<std::int64_t>(text::kPosCategories);
 
@@ -314,10 +346,13 @@ std::vector<ItemResult> Pipeline::Impl::generate(const std::vector<TextInput>& t
     if (frames < 0 || frames % unit != 0 || frames > kMaxFrames / 2)
       fail("", what, std::to_string(frames) + " frames: give a multiple of " + std::to_string(unit) + " up to " +
                          std::to_string(kMaxFrames / 2));
+  if (o.smooth_frames < 0 || o.smooth_frames > kMaxFrames / 2)
+    fail("", "smoothing", std::to_string(o.smooth_frames) + " frames: give 0 up to " + std::to_string(kMaxFrames / 2));
   if (o.crossfade_frames > 0 && o.inertialize_frames > 0)
     fail("", "inertialization", "give a cross-fade or inertialization, not both");
-  if (o.boundary != Boundary::kRestart && (o.crossfade_frames > 0 || o.lead_in_frames > 0 || o.inertialize_frames > 0))
-    fail("", "boundary", "a cross-fade, lead-in or inertialization needs the restart boundary (each segment generated alone)");
+  if (o.boundary != Boundary::kRestart &&
+      (o.crossfade_frames > 0 || o.lead_in_frames > 0 || o.inertialize_frames > 0 || o.smooth_frames > 0))
+    fail("", "boundary", "a cross-fade, lead-in, inertialization or smoothing needs the restart boundary (each segment generated alone)");
   const int extra_codes = o.boundary == Boundary::kRestart ? (o.crossfade_frames + o.lead_in_frames) / unit : 0;
   for (std::size_t t = 0; t < texts.size(); ++t) check_text(texts[t], texts[t].text.empty() ? "text " + std::to_string(t) : texts[t].text);
 
@@ -559,6 +594,8 @@ std::vector<ItemResult> Pipeline::Impl::generate(const std::vector<TextInput>& t
         }
         if (o.boundary == Boundary::kRestart && o.inertialize_frames > 0 && at > 0)
           inertialize(normalised.data(), at, own, dim, o.inertialize_frames);
+        if (o.boundary == Boundary::kRestart && o.smooth_frames > 0 && at > 0)
+          smooth_start(normalised.data(), at, own, dim, o.smooth_frames);
         SegmentResult s;
         s.text = items[i].segments[j].text;
         s.start_frame = at;

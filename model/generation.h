@@ -142,6 +142,11 @@ struct GenerateOptions {
   // value, velocity and acceleration extrapolated one frame) and decays to zero over this many
   // frames along the quintic of least jerk; the previous segment is never changed.
   int inertialize_frames = 0;
+  // kRestart only: a temporal smoothing of the new segment's first frames (this many; its strength
+  // rises over the first 4 and falls over the last 8 along a smoothstep): a Gaussian of sigma 1.5 frames over each feature
+  // channel, reading the previous segment's frames as they are (they never change). It smooths
+  // the generator's own output there, not only the boundary.
+  int smooth_frames = 0;
   // kCarryOver / kCarryCode: decode each item's codes in one pass. Smoother at a boundary, but a
   // segment's last 3 frames then depend on the next segment's first code. Default: segment j's
   // frames from the codes of segments 0..j only.

@@ -21,12 +21,16 @@ const std::vector<Transition>& transitions() {
   using generation::Boundary;
   using generation::Fade;
   static const std::vector<Transition> all = {
-      {"inertialize", "each segment generated alone; the next one's first 16 frames carry a decaying least-jerk offset "
+      {"inertialize-smooth",
+       "as inertialize, and the new segment's first 32 frames smoothed in time (a Gaussian of 1.5 frames): it "
+       "smooths the generator's own output there",
+       Boundary::kRestart, 0, Fade::kLinear, 0, 8, 0, 32},
+      {"inertialize", "each segment generated alone; the next one's first 8 frames carry a decaying least-jerk offset "
                       "from the previous end (earlier frames never change)",
-       Boundary::kRestart, 0, Fade::kLinear, 0, 16, 0},
+       Boundary::kRestart, 0, Fade::kLinear, 0, 8, 0},
       {"inertialize-lead", "as inertialize, the next segment generated 8 frames longer and its first 8 dropped (it "
                            "begins past its start from rest)",
-       Boundary::kRestart, 0, Fade::kLinear, 8, 16, 0},
+       Boundary::kRestart, 0, Fade::kLinear, 8, 8, 0},
       {"crossfade", "each segment generated alone, 8 frames longer; those frames cross-faded linearly over the "
                     "previous segment's last 8",
        Boundary::kRestart, 8, Fade::kLinear, 0, 0, 8},
@@ -66,6 +70,7 @@ generation::GenerateOptions transition_options(const Transition& t) {
   o.crossfade_shape = t.crossfade_shape;
   o.lead_in_frames = t.lead_in_frames;
   o.inertialize_frames = t.inertialize_frames;
+  o.smooth_frames = t.smooth_frames;
   return o;
 }
 

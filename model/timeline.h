@@ -1,11 +1,12 @@
 // A timeline of prompts (docs/timeline.md): segments in a row, each a text and a length (given in
 // frames or seconds, or drawn from that text's length distribution), generated as one motion through
-// the one generation pipeline (model/generation.h). How segments meet is TimelineRequest::boundary:
-// by default (the measured winner) each segment is generated from its own start and the features
-// are concatenated (the next starts where the previous ends and faces) with an 8-frame cross-fade;
-// the carry-over of states and code (generation::Boundary) is kept as a measured alternative.
-// Sample k of a seed: segment j's draws depend on segments 0..j only; with the cross-fade its last
-// 8 frames blend into the next segment's lead-in.
+// the one generation pipeline (model/generation.h). How segments meet is a named transition
+// (transitions(), `--transition NAME`): by default (the measured winner) each segment is generated
+// from its own start, the features concatenated (the next starts where the previous ends and
+// faces), the new segment's first 8 frames offset to continue the previous end (inertialization)
+// and its first 32 smoothed in time. Sample k of a seed: segment j depends on segments 0..j only,
+// bit for bit, for every transition but the cross-fades (whose blended last frames change when a
+// segment is appended: Transition::tail_frames).
 //
 // Timeline files (`t2m sample|render --timeline FILE`): one segment a line, `text#3.2s`,
 // `text#64` or `text#NA`, the prompt-file grammar (model/text/prompt_file.h).
@@ -46,10 +47,11 @@ struct Transition {
   // The promise about the segments after: a segment's frames up to its last `tail_frames` are the
   // same whatever segments follow it (every seed draw always is); 0: the whole segment.
   int tail_frames = 0;
+  int smooth_frames = 0;  // a smoothing of the new segment's first frames (generation::GenerateOptions)
 };
 
 const std::vector<Transition>& transitions();  // the default first
-inline constexpr const char* kDefaultTransition = "inertialize";
+inline constexpr const char* kDefaultTransition = "inertialize-smooth";
 // The named transition; t2m::Error naming `source` and listing the names otherwise.
 const Transition& transition_by_name(const std::string& name, const std::string& source = "--transition");
 generation::GenerateOptions transition_options(const Transition& t);

@@ -19,4 +19,8 @@ endif()
 # Timeline transitions on the bundled model (model/timeline.h, docs/timeline.md).
 if(TARGET t2m_generation)
   t2m_add_test(timeline_test SOURCES timeline_test.cpp LIBS t2m_generation model)
+  if(TARGET t2m)
+    target_compile_definitions(timeline_test PRIVATE T2M_CLI="$<TARGET_FILE:t2m>")
+    add_dependencies(timeline_test t2m)
+  endif()
 endif()

@@ -9,7 +9,14 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
+#include <fstream>
 #include <set>
+#include <sys/wait.h>
+#include <unistd.h>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
 
 #include "expect_error.h"
 #include "model/bundle.h"
@@ -106,6 +113,12 @@ TEST_F(TimelineTest, BadTransitionOptions) {
   cases.back().o.inertialize_frames = 10;
   cases.push_back({"inertialization too long", restart(), {"inertialization", "up to 98"}});
   cases.back().o.inertialize_frames = 100;
+  cases.push_back({"negative smoothing", restart(), {"smoothing", "-1 frames", "0 up to 98"}});
+  cases.back().o.smooth_frames = -1;
+  cases.push_back({"smoothing too long", restart(), {"smoothing", "99 frames"}});
+  cases.back().o.smooth_frames = 99;
+  cases.push_back({"smoothing on the carry-over", {}, {"needs the restart boundary"}});
+  cases.back().o.smooth_frames = 16;
   cases.push_back({"cross-fade and inertialization", restart(), {"inertialization", "not both"}});
   cases.back().o.crossfade_frames = 8;
   cases.back().o.inertialize_frames = 8;
@@ -138,6 +151,7 @@ TEST_F(TimelineTest, TheTransitionsTable) {
     EXPECT_EQ(o.crossfade_frames, t.crossfade_frames);
     EXPECT_EQ(o.lead_in_frames, t.lead_in_frames);
     EXPECT_EQ(o.inertialize_frames, t.inertialize_frames);
+    EXPECT_EQ(o.smooth_frames, t.smooth_frames);
     // Only a cross-fade changes the frames before a boundary, exactly those it blends.
     EXPECT_EQ(t.tail_frames, t.crossfade_frames) << t.name;
   }
@@ -221,14 +235,43 @@ TEST_F(TimelineTest, InertializationOnlyOffsetsTheNewSegmentsFirstFrames) {
   EXPECT_EQ(longest.frames, 236);
 }
 
+// The smoothing changes only the new segment's first 32 frames, lowers their jerk (the sum of
+// |third differences| of the normalised features there), and leaves everything before the boundary
+// and from frame 32 after it as the inertialization made it.
+TEST_F(TimelineTest, SmoothingOnlyTouchesTheNewSegmentsFirstFrames) {
+  GenerateOptions inert, smooth;
+  inert.boundary = smooth.boundary = Boundary::kRestart;
+  inert.normalised = smooth.normalised = true;
+  inert.inertialize_frames = smooth.inertialize_frames = 8;
+  smooth.smooth_frames = 32;
+  const Item it = item(11, 1, {2, 1}, {40, 64});
+  const ItemResult a = pipeline_->generate(texts_, {it}, inert)[0], b = pipeline_->generate(texts_, {it}, smooth)[0];
+  ASSERT_EQ(a.frames, 104);
+  const std::size_t dim = static_cast<std::size_t>(a.features.dim);
+  const auto& x = a.normalised;
+  const auto& y = b.normalised;
+  EXPECT_TRUE(std::equal(x.begin(), x.begin() + static_cast<std::ptrdiff_t>(40 * dim), y.begin()));
+  EXPECT_TRUE(std::equal(x.begin() + static_cast<std::ptrdiff_t>(72 * dim), x.end(), y.begin() + static_cast<std::ptrdiff_t>(72 * dim)));
+  EXPECT_FALSE(std::equal(x.begin() + static_cast<std::ptrdiff_t>(40 * dim), x.begin() + static_cast<std::ptrdiff_t>(72 * dim),
+                          y.begin() + static_cast<std::ptrdiff_t>(40 * dim)));
+  auto jerk = [&](const std::vector<float>& m) {
+    double sum = 0.0;
+    for (std::size_t t = 40; t + 3 < 72; ++t)
+      for (std::size_t c = 0; c < dim; ++c)
+        sum += std::abs(m[(t + 3) * dim + c] - 3.0 * m[(t + 2) * dim + c] + 3.0 * m[(t + 1) * dim + c] - m[t * dim + c]);
+    return sum;
+  };
+  EXPECT_LT(jerk(y), 0.7 * jerk(x));
+}
+
 // ---- continuity ----------------------------------------------------------------------------------------
 
-// Timelines of the covered sentences, 4 samples each, against the real clips' 99th percentiles
+// Timelines of four sentences, 4 samples each, against the real clips' 99th percentiles
 // (docs/timeline.md): 0.163 m of frame-to-frame motion at the pelvis (the smallest of any joint,
 // so stricter than the per-joint limits) and 0.076 m of pose change. A boundary jumps when a joint
 // moves across it more than that limit and more than 1.25 times its own step on the frame before
 // (the previous segment's own speed: a wave's wrist may move 0.3 m a frame); the inertialization
-// continues that velocity, so neither kind jumps, and neither snaps towards the rest pose. The
+// continues that velocity, so no kind of it jumps or snaps towards the rest pose. The
 // naive concatenation does jump (so the check bites).
 TEST_F(TimelineTest, InertializedBoundariesNeitherJumpNorSnapToRest) {
   const SkeletonDef& skeleton = skeleton_by_name(pipeline_->bundle().info.skeleton);
@@ -275,7 +318,7 @@ TEST_F(TimelineTest, InertializedBoundariesNeitherJumpNorSnapToRest) {
     }
     return n;
   };
-  for (const char* name : {"inertialize", "inertialize-lead"}) {
+  for (const char* name : {"inertialize-smooth", "inertialize", "inertialize-lead"}) {
     const Count n = count(name);
     EXPECT_EQ(n.boundaries, 24) << name;
     EXPECT_EQ(n.jumps, 0) << name << ": worst step " << n.worst << " of its limit";
@@ -284,6 +327,66 @@ TEST_F(TimelineTest, InertializedBoundariesNeitherJumpNorSnapToRest) {
   const Count naive = count("naive");
   EXPECT_GT(naive.jumps, 0) << "the naive concatenation: worst step " << naive.worst << " of its limit";
 }
+
+// ---- the command line -------------------------------------------------------------------------------
+
+#ifdef T2M_CLI
+struct CliRun {
+  int code = -1;
+  std::string out;
+};
+
+CliRun run_cli(const std::string& args, const fs::path& dir) {
+  const fs::path log = dir / "log.txt";
+  const int status = std::system((std::string(T2M_CLI) + " " + args + " >" + log.string() + " 2>&1").c_str());
+  std::ifstream in(log);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, ss.str()};
+}
+
+// `t2m sample|render --timeline FILE --transition NAME`: an unknown name or --transition without a
+// timeline is an error before the model loads (exit 1, nothing written); a known one is recorded in
+// each sample's JSON with its promise about the next segment.
+TEST_F(TimelineTest, TheTransitionOnTheCommandLine) {
+  const fs::path dir = fs::temp_directory_path() / ("t2m_timeline_test_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const fs::path file = dir / "tl.txt";
+  std::ofstream(file) << "a person walks forward#40\na person waves with the right hand#40\n";
+  const std::string bundle = " --bundle " + kBundle.string();
+  CliRun r = run_cli("sample --timeline " + file.string() + " --transition blend --out " + (dir / "a").string() + bundle, dir);
+  EXPECT_EQ(r.code, 1) << r.out;
+  EXPECT_NE(r.out.find("t2m: error: --transition: \"blend\" is not a transition: give one of inertialize"), std::string::npos) << r.out;
+  EXPECT_FALSE(fs::exists(dir / "a" / "timeline_00.json"));
+  r = run_cli("sample --text 'a person walks' --transition naive --out " + (dir / "b").string() + bundle, dir);
+  EXPECT_EQ(r.code, 1) << r.out;
+  EXPECT_NE(r.out.find("--transition: only with --timeline"), std::string::npos) << r.out;
+  r = run_cli("render --timeline " + file.string() + " --transition Naive --out " + (dir / "f.png").string() + bundle, dir);
+  EXPECT_EQ(r.code, 1) << r.out;
+  EXPECT_NE(r.out.find("\"Naive\" is not a transition"), std::string::npos) << r.out;
+  EXPECT_FALSE(fs::exists(dir / "f.png"));
+  if (!fs::exists("/usr/share/wordnet")) GTEST_SKIP() << "WordNet (wordnet-base) is not installed: sample tokenises";
+  for (const char* name : {"crossfade"}) {
+    const fs::path out = dir / name;
+    r = run_cli("sample --timeline " + file.string() + " --transition " + std::string(name) + " --threads 1 --format npy --out " +
+                    out.string() + bundle,
+                dir);
+    ASSERT_EQ(r.code, 0) << r.out;
+    std::ifstream in(out / "timeline_00.json");
+    const nlohmann::json j = nlohmann::json::parse(in);
+    EXPECT_EQ(j.at("transition"), name);
+    EXPECT_EQ(j.at("boundary"), "restart");
+    EXPECT_EQ(j.at("tail_frames_depending_on_next"), timeline::transition_by_name(name).tail_frames);
+  }
+  // The default when none is given.
+  r = run_cli("sample --timeline " + file.string() + " --threads 1 --format npy --out " + (dir / "d").string() + bundle, dir);
+  ASSERT_EQ(r.code, 0) << r.out;
+  std::ifstream in(dir / "d" / "timeline_00.json");
+  EXPECT_EQ(nlohmann::json::parse(in).at("transition"), timeline::kDefaultTransition);
+  fs::remove_all(dir);
+}
+#endif
 
 }  // namespace
 }  // namespace t2m
