@@ -11,9 +11,13 @@
 //    random test item with that item's length (so every boundary's 60-frame window fits), one sample
 //    each, seed mix(seed, timeline). Generated with the carry-over, the naive concatenation (each
 //    segment alone, restarted from c0; the features concatenated, so it starts where the previous
-//    one ends and faces) and the naive one with a --crossfade of the overlapping frames.
+//    one ends and faces), the naive one with a --crossfade of the overlapping frames (linear) or
+//    16/24 smoothstep ones, and the inertialization of 4..24 frames with and without a lead-in and
+//    smoothing (generation::GenerateOptions; --only keeps the ways whose names contain a part).
+//    The floor: the same windows in single-prompt motions with no boundary (see the code).
 // 3. For each way: PJ and AUJ over all boundaries (skeleton/transitions.h), the boundaries with a
-//    jump (a joint moving more than its real p99) or a snap towards the rest pose, and the
+//    jump (a joint moving more than its real p99; "inherited" when the previous segment's own last
+//    step already did) or a snap towards the rest pose, and the
 //    evaluator's R-precision of the segments against their own texts in batches of 32, beside
 //    single-prompt generation of the same texts, lengths and seeds.
 // 4. Timelines of the sentences the bundled model covers: the label `t2m motion describe` gives
