@@ -52,12 +52,8 @@ std::string row_problem(const TimelineRow& row, std::size_t index, const Timelin
     const timeline::SegmentSpec s = segment_of(row, index);
     if (!std::isfinite(s.length->value)) return error_message(where, "", "the length is not a number");
     try {
-      const int frames = generation::resolve_length_frames(*s.length, timing.fps, timing.unit_length, where);
-      // The pipeline's own check (model/generation.cpp): a later segment runs the cross-fade longer.
-      if (index > 0 && frames + timing.crossfade_frames > generation::kMaxFrames)
-        return error_message(where, "", "with the cross-fade's " + std::to_string(timing.crossfade_frames) +
-                                            " frames the segment is longer than " +
-                                            std::to_string(generation::kMaxFrames) + " frames");
+      // The pipeline's own check (model/generation.cpp). A transition's lead-in is shortened, never refused.
+      generation::resolve_length_frames(*s.length, timing.fps, timing.unit_length, where);
     } catch (const std::exception& e) {
       return e.what();
     }
@@ -86,8 +82,10 @@ timeline::SegmentSpec segment_of(const TimelineRow& row, std::size_t index) {
   return s;
 }
 
-timeline::TimelineRequest timeline_request(const TimelineRows& rows, int num_samples, std::uint64_t seed) {
+timeline::TimelineRequest timeline_request(const TimelineRows& rows, int num_samples, std::uint64_t seed,
+                                           const std::string& transition) {
   timeline::TimelineRequest r;
+  r.transition = timeline::transition_by_name(transition, "transition").name;
   for (std::size_t i = 0; i < rows.size(); ++i) r.segments.push_back(segment_of(rows.rows()[i], i));
   r.num_samples = num_samples;
   r.seed = seed;

@@ -31,7 +31,6 @@ struct TimelineRow {
 struct TimelineTiming {
   double fps = 20.0;
   int unit_length = 4;
-  int crossfade_frames = 8;  // timeline::TimelineRequest's default: later segments run this much longer
 };
 
 class TimelineRows {
@@ -70,7 +69,9 @@ std::string row_name(std::size_t index);
 // The segment of a row as the timeline file's line `text#3.2s` / `text#64` / `text#NA` reads.
 timeline::SegmentSpec segment_of(const TimelineRow& row, std::size_t index);
 // The request Generate sends: the rows' segments, `num_samples`, `seed`, the default boundary.
-timeline::TimelineRequest timeline_request(const TimelineRows& rows, int num_samples, std::uint64_t seed);
+// `transition`: a name of timeline::transitions() (t2m::Error otherwise).
+timeline::TimelineRequest timeline_request(const TimelineRows& rows, int num_samples, std::uint64_t seed,
+                                           const std::string& transition = timeline::kDefaultTransition);
 // Segments as a timeline file says them, one `text#3.2s` / `text#64` / `text#NA` line each, which
 // timeline::read_timeline reads back as the same segments (the viewer's export writes it, so
 // `t2m sample --timeline` can regenerate what was exported).

@@ -259,7 +259,6 @@ TimelineTiming Viewer::timing() const {
     t.fps = d->fps;
     t.unit_length = d->unit_length;
   }
-  t.crossfade_frames = timeline::TimelineRequest{}.crossfade_frames;
   return t;
 }
 
@@ -274,7 +273,7 @@ bool Viewer::generate_timeline() {
       return false;
     }
   if (random_seed_) seed_ = seed_source_() >> 1;
-  const timeline::TimelineRequest tr = timeline_request(rows_, num_samples_, seed_);
+  const timeline::TimelineRequest tr = timeline_request(rows_, num_samples_, seed_, transition_);
   GenerationRequest r;
   r.num_samples = tr.num_samples;
   r.seed = tr.seed;
@@ -1222,6 +1221,18 @@ void Viewer::generate_panel(glm::ivec2 window) {
   }
   const bool timeline = mode_ == Mode::Timeline;
   const bool rows_ok = !timeline || timeline_ok(rows_, timing());
+  if (timeline) {
+    // How the segments meet, as `t2m sample --timeline --transition NAME` (docs/timeline.md).
+    ImGui::SetNextItemWidth(-1.0f);
+    if (ImGui::BeginCombo("##transition", ("transition: " + transition_).c_str())) {
+      for (const timeline::Transition& t : timeline::transitions()) {
+        if (ImGui::Selectable(t.name, transition_ == t.name)) transition_ = t.name;
+        if (ImGui::IsItemHovered()) ImGui::SetTooltip("%s", t.what);
+      }
+      ImGui::EndCombo();
+    }
+    note_rect("transition");
+  }
   ImGui::SetNextItemWidth(-1.0f);
   ImGui::SliderInt("##samples", &num_samples_, 1, kViewerMaxSamples, timeline ? "%d samples of the timeline" : "%d samples");
   note_rect("samples");

@@ -225,6 +225,7 @@ class Viewer {
   GenerationWorker* worker_ = nullptr;
   char text_[512] = {};
   int num_samples_ = 3;
+  std::string transition_ = timeline::kDefaultTransition;  // of the Timeline tab
   bool random_seed_ = true;
   std::uint64_t seed_ = 0;
   std::mt19937_64 seed_source_;

@@ -10,6 +10,7 @@
 #include <limits>
 
 #include "bundle_fixture.h"  // TempDir
+#include "expect_error.h"
 #include "skeleton/atomic_file.h"
 #include "skeleton/error.h"
 
@@ -95,9 +96,9 @@ TEST(TimelineRowsInvalid, EveryProblemTheCliReportsIsOnItsRow) {
       {"inf", "walk", RowLength::Seconds, inf, 60, 0, "", "row 1: the length is not a number"},
       {"frames 0", "walk", RowLength::Frames, 3, 0, 0, "", "row 1: 0 frames is outside 4..196 frames"},
       {"frames 197", "walk", RowLength::Frames, 3, 197, 0, "", "197 frames is outside"},
-      // A later segment runs 8 frames longer for the cross-fade: 196 fits the first row only.
-      {"cross-fade", "walk", RowLength::Frames, 3, 196, 1, "", "row 2: with the cross-fade's 8 frames"},
-      {"cross-fade s", "walk", RowLength::Seconds, 9.8, 60, 3, "", "row 4: with the cross-fade's 8 frames"},
+      // A transition's lead-in is shortened, so 196 frames fit every row.
+      {"later row 196", "walk", RowLength::Frames, 3, 196, 1, "", ""},
+      {"later row 9.8 s", "walk", RowLength::Seconds, 9.8, 60, 3, "", ""},
       {"worker", "zzzz", RowLength::Automatic, 3, 60, 1, "no word the model knows", "row 2: no word the model knows"},
       // Fine: a problem of the unused unit is none.
       {"automatic ignores lengths", "walk", RowLength::Automatic, nan, -5, 4, "", ""},
@@ -190,8 +191,9 @@ TEST(TimelineRows, RequestHasTheSegmentsATimelineFileWouldGive) {
   const timeline::TimelineRequest r = app::timeline_request(rows, 3, 77);
   EXPECT_EQ(r.num_samples, 3);
   EXPECT_EQ(r.seed, 77u);
-  EXPECT_EQ(r.boundary, timeline::TimelineRequest{}.boundary);
-  EXPECT_EQ(r.crossfade_frames, 8);
+  EXPECT_EQ(r.transition, timeline::kDefaultTransition);
+  EXPECT_EQ(app::timeline_request(rows, 1, 0, "naive").transition, "naive");
+  t2m::test::expect_error_with([&] { app::timeline_request(rows, 1, 0, "blend"); }, {"transition", "blend"});
   ASSERT_EQ(r.segments.size(), 3u);
   EXPECT_FALSE(r.segments[0].length);
   ASSERT_TRUE(r.segments[1].length && r.segments[2].length);
