@@ -18,7 +18,7 @@ if(TARGET model)
   # Sampling off the UI thread (generation_worker.h) and the sample files of t2m sample / the viewer
   # (sample_export.h): torch-free headers over the model library.
   find_package(Threads REQUIRED)
-  add_library(t2m_generation STATIC generation_worker.cpp sample_export.cpp timeline_export.cpp)
+  add_library(t2m_generation STATIC generation_worker.cpp generation_soak.cpp sample_export.cpp timeline_export.cpp)
   target_include_directories(t2m_generation PUBLIC ${PROJECT_SOURCE_DIR})
   target_link_libraries(t2m_generation PUBLIC model Threads::Threads PRIVATE nlohmann_json::nlohmann_json)
   target_link_libraries(t2m PRIVATE t2m_generation)

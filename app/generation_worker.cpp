@@ -105,11 +105,16 @@ std::uint64_t GenerationWorker::submit(GenerationRequest request) {
   return id;
 }
 
-void GenerationWorker::cancel() {
+int GenerationWorker::cancel() {
   std::lock_guard<std::mutex> lock(mutex_);
+  int dropped = static_cast<int>(jobs_.size());
   jobs_.clear();
-  if (running_id_ != 0) discard_running_ = true;
+  if (running_id_ != 0 && !discard_running_) {
+    discard_running_ = true;
+    ++dropped;
+  }
   idle_.notify_all();
+  return dropped;
 }
 
 std::optional<GenerationOutcome> GenerationWorker::poll() {

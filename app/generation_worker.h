@@ -113,8 +113,9 @@ class GenerationWorker {
   std::uint64_t estimate(const std::string& text);
   // The newest finished estimate not yet taken (older ones are dropped).
   std::optional<TextEstimate> poll_estimate();
-  // Drops the queued requests and discards the result of the running one.
-  void cancel();
+  // Drops the queued requests and discards the result of the running one; returns how many
+  // requests will now never deliver a result (0: nothing was queued or running).
+  int cancel();
   // The oldest finished outcome not yet taken, if any.
   std::optional<GenerationOutcome> poll();
   GenerationStatus status() const;

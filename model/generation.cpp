@@ -109,6 +109,8 @@ constexpr auto kPos = static_cast<std::int64_t>(text::kPosCategories);
 }  // namespace
 
 struct Pipeline::Impl {
+  // First member, so it ends last: once no pipeline is left, their threads are let go.
+  nets::ThreadsLease threads_lease;
   bundle::Bundle bundle;
   PipelineOptions options;
   int threads = 1;

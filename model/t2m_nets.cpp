@@ -5,6 +5,7 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <exception>
 #include <limits>
@@ -47,6 +48,8 @@ class SingleThreadedBlas {
   int saved_ = 0;
 };
 
+std::atomic<int> g_torch_threads{0};  // what set_num_threads last gave libtorch (0: nothing yet)
+
 }  // namespace
 
 void set_num_threads(int threads) {
@@ -54,11 +57,32 @@ void set_num_threads(int threads) {
   runtime::set_threads(threads);
   // torch::set_num_threads rebuilds libtorch's pthreadpool at every call, even for the same count,
   // and the new workers spin for milliseconds on the cores the next sampling needs: only on a change.
-  if (torch::get_num_threads() != threads) torch::set_num_threads(threads);
+  // (get_num_threads is the calling thread's OpenMP setting, so the count given last is kept too.)
+  if (torch::get_num_threads() != threads || g_torch_threads.load() != threads) {
+    torch::set_num_threads(threads);
+    g_torch_threads.store(threads);
+  }
   runtime::set_blas_threads(threads);
 }
 
 int num_threads() { return runtime::threads(); }
+
+namespace {
+std::atomic<int> g_thread_users{0};
+}
+
+ThreadsLease::ThreadsLease() { g_thread_users.fetch_add(1); }
+
+ThreadsLease::~ThreadsLease() {
+  if (g_thread_users.fetch_sub(1) != 1) return;
+  runtime::pool().park();
+  // at::set_num_threads rebuilds caffe2's pthreadpool with that many threads (n - 1 workers), which
+  // nothing here uses between generations.
+  if (g_torch_threads.load() > 1) {
+    torch::set_num_threads(1);
+    g_torch_threads.store(1);
+  }
+}
 
 NoiseFn seeded_noise(at::Generator generator) {
   return [generator](std::int64_t, torch::IntArrayRef shape) {

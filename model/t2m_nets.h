@@ -42,6 +42,20 @@ const char* precision_name(StepPrecision precision);  // "fp32", "fp16", "int8",
 void set_num_threads(int threads);
 int num_threads();  // the runtime's count
 
+// Held by whatever runs the networks for a while (generation::Pipeline). When the last one ends,
+// the threads started for them are let go: the runtime's pool is parked (its workers joined; the
+// next stage starts them again) and libtorch's intra-op count drops to 1, which ends its
+// pthreadpool's workers (set_num_threads, called before any work, raises it again). So a process
+// that destroys its last pipeline, such as the viewer's worker, keeps no idle thread of theirs
+// (tests/generation_soak_test). OpenBLAS's own pool, started when the library loads, stays.
+class ThreadsLease {
+ public:
+  ThreadsLease();
+  ~ThreadsLease();
+  ThreadsLease(const ThreadsLease&) = delete;
+  ThreadsLease& operator=(const ThreadsLease&) = delete;
+};
+
 struct StepWeights;  // the reduced-precision snapshot
 
 // What a generation carries from one call into the next (a timeline's segment boundary): the

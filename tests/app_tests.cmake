@@ -5,6 +5,8 @@
 if(TARGET t2m_generation)
   t2m_add_test(generation_worker_test SOURCES generation_worker_test.cpp LIBS t2m_generation)
   t2m_add_test(sample_export_test SOURCES sample_export_test.cpp LIBS t2m_generation)
+  # Issue 14's soak: 1,000 generations through the worker on the fixture bundle (app/generation_soak.h).
+  t2m_add_test(generation_soak_test SOURCES generation_soak_test.cpp LIBS t2m_generation)
 endif()
 # glTF export through the CLI, the Khronos validator on every kind of glTF file written (issue 16).
 if(TARGET t2m AND TARGET t2m_generation)

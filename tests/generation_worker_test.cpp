@@ -234,7 +234,8 @@ TEST_F(GenerationWorkerTest, CancelDropsQueuedAndRunningRequests) {
   auto w = worker();
   ASSERT_TRUE(w->wait_idle(kTimeout));
   for (int i = 0; i < 5; ++i) w->submit(request(4, static_cast<std::uint64_t>(i), 196));
-  w->cancel();
+  EXPECT_EQ(w->cancel(), 5);  // the running one (its result discarded) and the 4 queued
+  EXPECT_EQ(w->cancel(), 0);  // nothing left to cancel
   ASSERT_TRUE(w->wait_idle(kTimeout));
   EXPECT_FALSE(w->poll());
   EXPECT_FALSE(w->status().busy());

@@ -2,6 +2,7 @@
 // modules (reference/fixtures/official_modules, run with Python torch 1.13), after the bad inputs.
 #include <unistd.h>
 
+#include <atomic>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -598,4 +599,35 @@ TEST_F(OfficialModules, StateRoundTripThroughSafetensorsF32AndF16) {
   const auto motions = copy.generator->mov_dec(c("mov_dec.in"));
   expect_close(motions, c("mov_dec.out"), "mov_dec.out from f16 weights", 1e-2);
   fs::remove_all(dir);
+}
+
+// The last ThreadsLease lets the networks' threads go (the runtime's pool parked, libtorch's
+// intra-op count at 1: its pthreadpool's workers end); set_num_threads brings them back.
+TEST(ThreadsLease, TheLastOneLetsTheThreadsGo) {
+  auto threads_now = [] {
+    int n = 0;
+    for (const auto& e : std::filesystem::directory_iterator("/proc/self/task")) n += e.is_directory() ? 1 : 0;
+    return n;
+  };
+  if (!std::filesystem::exists("/proc/self/task")) GTEST_SKIP() << "no /proc/self/task";
+  {
+    t2m::nets::ThreadsLease outer;
+    t2m::nets::set_num_threads(2);
+    t2m::runtime::pool().run(8, [](std::int64_t, int) {});
+    const int busy = threads_now();
+    {
+      t2m::nets::ThreadsLease inner;
+    }
+    EXPECT_FALSE(t2m::runtime::pool().parked());  // `outer` still holds them
+    EXPECT_EQ(threads_now(), busy);
+  }
+  EXPECT_TRUE(t2m::runtime::pool().parked());
+  EXPECT_EQ(torch::get_num_threads(), 1);
+  EXPECT_EQ(t2m::nets::num_threads(), 2);  // the runtime's setting is kept for the next stage
+  t2m::nets::set_num_threads(2);
+  EXPECT_EQ(torch::get_num_threads(), 2);
+  std::atomic<int> n{0};
+  t2m::runtime::pool().run(8, [&](std::int64_t, int) { ++n; });
+  EXPECT_EQ(n.load(), 8);
+  t2m::nets::set_num_threads(1);
 }

@@ -8,6 +8,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <filesystem>
 #include <stdexcept>
 #include <thread>
 #include <vector>
@@ -119,6 +120,44 @@ TEST(ThreadPool, ResizeKeepsWorking) {
     });
     EXPECT_EQ(n.load(), 100);
   }
+}
+
+int process_threads() {
+  int n = 0;
+  for (const auto& e : std::filesystem::directory_iterator("/proc/self/task")) n += e.is_directory() ? 1 : 0;
+  return n;
+}
+
+// park() joins the workers (no thread of the pool is left); the next shared stage starts them again
+// and they take part as before.
+TEST(ThreadPool, ParkedPoolHoldsNoThreadAndWakesAtTheNextStage) {
+  if (!std::filesystem::exists("/proc/self/task")) GTEST_SKIP() << "no /proc/self/task";
+  const int base = process_threads();
+  ThreadPool p(3);
+  p.set_adaptive(false);
+  EXPECT_EQ(process_threads(), base + 2);
+  p.park();
+  EXPECT_TRUE(p.parked());
+  EXPECT_EQ(p.threads(), 3);  // the size is kept
+  EXPECT_EQ(process_threads(), base);
+  p.park();  // twice: nothing more to stop
+  p.run(1, [](std::int64_t, int) {});  // a single chunk runs on the caller: still parked
+  EXPECT_TRUE(p.parked());
+  std::atomic<int> on_worker{0}, n{0};
+  for (int repeat = 0; repeat < 20 && on_worker == 0; ++repeat)
+    p.run(16, [&](std::int64_t, int worker) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+      on_worker += worker != 0;
+      ++n;
+    });
+  EXPECT_FALSE(p.parked());
+  EXPECT_GT(on_worker.load(), 0);
+  EXPECT_EQ(n.load() % 16, 0);
+  EXPECT_EQ(process_threads(), base + 2);
+  p.park();
+  p.resize(2);  // a resize starts the new size's workers at once
+  EXPECT_FALSE(p.parked());
+  EXPECT_EQ(process_threads(), base + 1);
 }
 
 // A stage whose claimed chunk keeps the caller waiting long (here: a chunk that sleeps 5 ms on the

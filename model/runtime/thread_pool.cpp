@@ -118,6 +118,7 @@ struct ThreadPool::State {
   std::exception_ptr error;
 
   bool adaptive = true;
+  bool parked = false;  // workers stopped by park(); the next shared stage starts them again
   int solo_left = 0;
   int solo_length = kSoloStages;  // the next solo spell
   int since_solo = kProbeStages;  // shared stages since the last solo spell
@@ -228,7 +229,21 @@ void ThreadPool::resize(int threads) {
   std::lock_guard<std::mutex> lock(st.run_mutex);
   if (threads == st.threads) return;
   st.halt();
+  st.parked = false;
   st.start(threads);
+}
+
+void ThreadPool::park() {
+  State& st = *state_;
+  std::lock_guard<std::mutex> lock(st.run_mutex);
+  if (st.parked || st.workers.empty()) return;
+  st.halt();
+  st.parked = true;
+}
+
+bool ThreadPool::parked() const {
+  std::lock_guard<std::mutex> lock(state_->run_mutex);
+  return state_->parked;
 }
 
 void ThreadPool::set_adaptive(bool adaptive) {
@@ -257,6 +272,10 @@ void ThreadPool::run(std::int64_t chunks, const ChunkFn& fn) {
     return st.inline_run(chunks, fn);
   }
   if (st.since_solo < kProbeStages && ++st.since_solo == kProbeStages) st.solo_length = kSoloStages;  // a probe without a stall
+  if (st.parked) {  // back from park(): the workers again (a thread start each, once)
+    st.parked = false;
+    st.start(st.threads);
+  }
 
   const auto stage_start = Clock::now();
   const std::uint32_t e = ++st.epoch;
@@ -319,6 +338,7 @@ ThreadPool& pool() {
   static ThreadPool p(threads());
   return p;
 }
+
 
 void set_threads(int n) {
   if (n <= 0) n = hardware_threads();

@@ -52,6 +52,11 @@ class ThreadPool {
   };
   Stats stats() const;
 
+  // Stops the workers (joined, so no thread of the pool is left) until the next stage that can
+  // share its chunks, which starts them again; threads() is unchanged. Waits for a run in progress.
+  void park();
+  bool parked() const;
+
   // Overload detection on or off (on by default; tests switch it off to make the workers take part).
   void set_adaptive(bool adaptive);
 
