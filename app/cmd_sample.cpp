@@ -4,6 +4,7 @@
 // length, seed, bundle and the attention weights of every step; or N samples of a timeline of
 // prompts (--timeline FILE, model/timeline.h), one motion each with a .json of its segments.
 #include <algorithm>
+#include <chrono>
 #include <cstdio>
 #include <fstream>
 #include <memory>
@@ -277,6 +278,8 @@ void add_sample_commands(CLI::App& root) {
         req.seed = *seed;
         req.length = list[i].length;
         sampler::SampleResult r;
+        if (!many) s->encode(req.text);  // loads the tokenizer (WordNet) once, outside the time below
+        const auto started = std::chrono::steady_clock::now();
         try {
           r = s->sample(req);
         } catch (const Error& e) {
@@ -284,6 +287,11 @@ void add_sample_commands(CLI::App& root) {
           throw Error(list[i].where + ": " + e.what());
         }
         if (!many) {
+          // The generation alone (the model and the tokenizer loaded, as in the viewer's worker):
+          // what the viewer's Generate is compared with (bench/viewer_generate_while_playing.sh).
+          std::fprintf(stderr, "sampled %d motion%s in %.3f s (%d threads, %s)\n", *n, *n == 1 ? "" : "s",
+                       std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count(), r.threads,
+                       sampler::precision_name(r.precision));
           report_text(r.text);
           report_untrained(untrained_of(*s, r.text));
         } else if (const auto u = untrained_of(*s, r.text); !u.empty()) {

@@ -40,6 +40,9 @@ struct ViewArgs {
   std::string size = "1280x720", layout = "grid", screenshot;
   std::string bundle, text, state_file;
   int threads = 0;
+  int num_samples = 0;             // 0: the panel's default
+  std::uint64_t seed = 0;
+  bool seed_given = false;  // else a random seed per Generate
   bool generate = false;  // generate `text` once at start
   int quit_after = 0;     // frames; 0: run until closed
 };
@@ -116,6 +119,8 @@ void run_view(const ViewArgs& a) {
   // Declared before the viewer so it outlives it; its destructor joins the sampling thread.
   std::unique_ptr<GenerationWorker> worker = make_worker(a);
   Viewer viewer(std::move(motions), window.window_size(), options, worker.get());
+  if (a.num_samples > 0) viewer.set_num_samples(a.num_samples);
+  if (a.seed_given) viewer.set_seed(a.seed);
   if (a.generate && !viewer.generate()) std::fprintf(stderr, "viewer: %s\n", viewer.message().c_str());
 
   using Clock = std::chrono::steady_clock;
@@ -187,6 +192,9 @@ void add_view_command(CLI::App& root) {
   add_bundle_option(cmd, args->bundle);
   cmd->add_option("--text", args->text, "the description the Generate panel starts with");
   cmd->add_flag("--generate", args->generate, "generate the --text at start");
+  cmd->add_option("-n,--num-samples", args->num_samples, "samples the Generate panel starts with")
+      ->check(CLI::Range(1, kViewerMaxSamples));
+  auto* seed = cmd->add_option("--seed", args->seed, "a fixed seed for the Generate panel (default: a random one each time)");
   cmd->add_option("--threads", args->threads, "threads for the networks (default: all cores)")
       ->check(CLI::NonNegativeNumber);
   cmd->add_option("--size", args->size, "window size WxH")->capture_default_str();
@@ -196,7 +204,10 @@ void add_view_command(CLI::App& root) {
   cmd->add_option("--state-file", args->state_file,
                   "rewrite this JSON file with the UI's state whenever it changes (scripted users, tests; "
                   "default: $T2M_VIEW_STATE_FILE)");
-  cmd->callback([args] { run_view(*args); });
+  cmd->callback([args, seed] {
+    args->seed_given = seed->count() > 0;
+    run_view(*args);
+  });
 }
 
 }  // namespace t2m::app

@@ -236,6 +236,8 @@ bool Viewer::generate() {
   r.seed = seed_;
   r.length_frames = fixed_length_;
   worker_->cancel();  // the newest request is the one the user waits for
+  generate_at_ = SteadyClock::now();
+  frames_while_generating_ = 0;
   pending_id_ = worker_->submit(r);
   message_.clear();
   return true;
@@ -280,6 +282,9 @@ void Viewer::take_results(glm::ivec2 window) {
     set_motions(std::move(motions), window);
     clock_.seek(0.0f);
     clock_.play();
+    last_timing_ = GenerationTiming{current_->id, static_cast<int>(current_->result.samples.size()),
+                                    std::chrono::duration<double>(SteadyClock::now() - generate_at_).count(),
+                                    current_->seconds, frames_while_generating_};
   }
 }
 
@@ -388,6 +393,18 @@ std::string Viewer::state_json() const {
   j["export_message"] = export_message_;
   j["export_dir"] = std::string(export_dir_);
   j["history"] = history_.size();
+  j["fps"] = fps_;  // frames drawn per second over the last span of a second or more
+  if (last_timing_) {
+    const GenerationTiming& t = *last_timing_;
+    j["last_generation"] = {{"id", t.id},
+                            {"samples", t.samples},
+                            {"seconds", t.seconds},
+                            {"worker_seconds", t.worker_seconds},
+                            {"frames_drawn", t.frames},
+                            {"fps", t.seconds > 0.0 ? t.frames / t.seconds : 0.0}};
+  } else {
+    j["last_generation"] = nullptr;
+  }
   j["idle"] = wait_seconds() > 0.0;  // settled: nothing will change until an event
   json captions = json::array();
   for (const auto& c : captions_) captions.push_back({{"caption", c.caption}, {"frames", c.frames}});
@@ -891,6 +908,17 @@ void Viewer::build_ui(glm::ivec2 window) {
   if (settle_frames_ > 0) --settle_frames_;
   rects_.clear();
   take_results(window);
+  if (pending_id_ != 0) ++frames_while_generating_;
+  const auto now = SteadyClock::now();
+  ++fps_frames_;
+  if (fps_since_ == SteadyClock::time_point{}) {
+    fps_since_ = now;
+    fps_frames_ = 0;
+  } else if (const double span = std::chrono::duration<double>(now - fps_since_).count(); span >= 1.0) {
+    fps_ = std::round(10.0 * fps_frames_ / span) / 10.0;
+    fps_since_ = now;
+    fps_frames_ = 0;
+  }
   handle_input();
   scene_panel();
   generate_panel(window);

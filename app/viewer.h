@@ -191,6 +191,7 @@ class Viewer {
   glm::ivec2 last_window_{0, 0};
 
   // Generating.
+  using SteadyClock = std::chrono::steady_clock;
   GenerationWorker* worker_ = nullptr;
   char text_[512] = {};
   int num_samples_ = 3;
@@ -199,13 +200,28 @@ class Viewer {
   std::mt19937_64 seed_source_;
   std::optional<int> fixed_length_;  // frames; unset: sampled per sample
   std::uint64_t pending_id_ = 0;
+  // The last request's timing as the user sees it (bench/viewer_generate_while_playing.sh): from
+  // Generate to its motions set in the scene, and the frames drawn meanwhile.
+  struct GenerationTiming {
+    std::uint64_t id = 0;
+    int samples = 0;
+    double seconds = 0.0;         // Generate -> motions in the scene
+    double worker_seconds = 0.0;  // the worker's own time for it (GenerationOutcome::seconds)
+    int frames = 0;               // UI frames drawn while it was pending
+  };
+  // Frames drawn per second, over spans of at least a second (the state's "fps").
+  SteadyClock::time_point fps_since_{};
+  int fps_frames_ = 0;
+  double fps_ = 0.0;
+  SteadyClock::time_point generate_at_{};
+  int frames_while_generating_ = 0;
+  std::optional<GenerationTiming> last_timing_;
   std::optional<GenerationOutcome> current_;
   int selected_ = 0;
   std::string message_;  // the last error or notice, shown in the panel
   bool problem_reported_ = false;
   std::vector<HistoryEntry> history_;
   // The typed text's estimate.
-  using SteadyClock = std::chrono::steady_clock;
   double estimate_delay_ = 0.25;
   std::string typed_;                      // the text as of the last frame
   SteadyClock::time_point typed_at_{};     // when it last changed
