@@ -18,6 +18,7 @@
 #include "app/sample_export.h"
 #include "app/timeline_export.h"
 #include "model/bundle.h"
+#include "model/runtime/thread_pool.h"
 #include "model/sampler.h"
 #include "model/text/prompt_file.h"
 #include "model/timeline.h"
@@ -280,6 +281,7 @@ void add_sample_commands(CLI::App& root) {
         sampler::SampleResult r;
         if (!many) s->encode(req.text);  // loads the tokenizer (WordNet) once, outside the time below
         const auto started = std::chrono::steady_clock::now();
+        const runtime::ThreadPool::Stats pool0 = runtime::pool().stats();
         try {
           r = s->sample(req);
         } catch (const Error& e) {
@@ -289,9 +291,14 @@ void add_sample_commands(CLI::App& root) {
         if (!many) {
           // The generation alone (the model and the tokenizer loaded, as in the viewer's worker):
           // what the viewer's Generate is compared with (bench/viewer_generate_while_playing.sh).
-          std::fprintf(stderr, "sampled %d motion%s in %.3f s (%d threads, %s)\n", *n, *n == 1 ? "" : "s",
+          const runtime::ThreadPool::Stats pool1 = runtime::pool().stats();
+          const double solo = pool1.stages > pool0.stages ? static_cast<double>(pool1.solo - pool0.solo) /
+                                                                static_cast<double>(pool1.stages - pool0.stages)
+                                                          : 0.0;
+          std::fprintf(stderr, "sampled %d motion%s in %.3f s (%d threads, %s; %.0f %% of the pool's stages solo)\n", *n,
+                       *n == 1 ? "" : "s",
                        std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count(), r.threads,
-                       sampler::precision_name(r.precision));
+                       sampler::precision_name(r.precision), 100.0 * solo);
           report_text(r.text);
           report_untrained(untrained_of(*s, r.text));
         } else if (const auto u = untrained_of(*s, r.text); !u.empty()) {

@@ -5,6 +5,7 @@
 #include <utility>
 
 #include "model/bundle.h"
+#include "model/runtime/thread_pool.h"
 
 namespace t2m::app {
 namespace {
@@ -255,6 +256,7 @@ TextEstimate GenerationWorker::run_estimate(std::uint64_t id, const std::string&
 
 GenerationOutcome GenerationWorker::generate(const Job& job) {
   const auto t0 = Clock::now();
+  const runtime::ThreadPool::Stats pool0 = runtime::pool().stats();
   GenerationOutcome out;
   out.id = job.id;
   out.request = job.request;
@@ -286,6 +288,9 @@ GenerationOutcome GenerationWorker::generate(const Job& job) {
     out.error = e.what();
   }
   out.seconds = seconds_since(t0);
+  const runtime::ThreadPool::Stats pool1 = runtime::pool().stats();
+  out.pool_stages = pool1.stages - pool0.stages;
+  out.pool_solo = pool1.solo - pool0.solo;
   return out;
 }
 

@@ -76,6 +76,9 @@ struct GenerationOutcome {
   std::vector<bundle::WordCoverage> untrained;
   bool coverage_known = false;
   double seconds = 0.0;                                      // wall time of the request
+  // The runtime pool's stages during the request, and how many ran on this thread alone
+  // (model/runtime/thread_pool.h: a single chunk, or overload sent it solo).
+  std::uint64_t pool_stages = 0, pool_solo = 0;
 };
 
 // The tokens and length distribution of a text, before any generation.

@@ -284,7 +284,10 @@ void Viewer::take_results(glm::ivec2 window) {
     clock_.play();
     last_timing_ = GenerationTiming{current_->id, static_cast<int>(current_->result.samples.size()),
                                     std::chrono::duration<double>(SteadyClock::now() - generate_at_).count(),
-                                    current_->seconds, frames_while_generating_};
+                                    current_->seconds, frames_while_generating_,
+                                    current_->pool_stages ? static_cast<double>(current_->pool_solo) /
+                                                                static_cast<double>(current_->pool_stages)
+                                                          : 0.0};
   }
 }
 
@@ -401,6 +404,7 @@ std::string Viewer::state_json() const {
                             {"seconds", t.seconds},
                             {"worker_seconds", t.worker_seconds},
                             {"frames_drawn", t.frames},
+                            {"pool_solo_share", t.pool_solo_share},
                             {"fps", t.seconds > 0.0 ? t.frames / t.seconds : 0.0}};
   } else {
     j["last_generation"] = nullptr;

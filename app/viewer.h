@@ -208,6 +208,7 @@ class Viewer {
     double seconds = 0.0;         // Generate -> motions in the scene
     double worker_seconds = 0.0;  // the worker's own time for it (GenerationOutcome::seconds)
     int frames = 0;               // UI frames drawn while it was pending
+    double pool_solo_share = 0.0;  // of the runtime pool's stages, run on the worker thread alone
   };
   // Frames drawn per second, over spans of at least a second (the state's "fps").
   SteadyClock::time_point fps_since_{};

@@ -1,9 +1,10 @@
 # Benchmarks of model/ (libtorch): one program per unit, timed on this 2-core machine.
-t2m_add_bench(metrics_bench SOURCES metrics_bench.cpp LIBS model)
 t2m_add_bench(dataset_bench SOURCES dataset_bench.cpp LIBS t2m_dataset)
 t2m_add_bench(text_bench SOURCES text_bench.cpp LIBS t2m_text)
 # Torch's imported targets are directory-scoped: find it here for the torch-including programs.
 find_package(Torch REQUIRED)
+# nets::set_num_threads (model/t2m_nets.h, a torch header): the one thread setter.
+t2m_add_bench(metrics_bench SOURCES metrics_bench.cpp LIBS model ${TORCH_LIBRARIES})
 t2m_add_bench(model_bench SOURCES model_bench.cpp LIBS model ${TORCH_LIBRARIES})
 # The bundled model (assets/default) is looked up in the source tree.
 target_compile_definitions(model_bench PRIVATE T2M_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

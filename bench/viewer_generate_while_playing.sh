@@ -108,7 +108,8 @@ run_viewer() {
     jq -c --argjson click "$c" --argjson pfps "$playing_fps" '{kind: "viewer", click: $click,
       playing_fps: $pfps, seconds: .last_generation.seconds,
       worker_seconds: .last_generation.worker_seconds, frames: .last_generation.frames_drawn,
-      fps: .last_generation.fps, samples: .last_generation.samples}' "$work/state.json" >>"$results"
+      fps: .last_generation.fps, samples: .last_generation.samples, solo: .last_generation.pool_solo_share,
+      frames_of_samples: [.samples[].frames]}' "$work/state.json" >>"$results"
     sleep 2.5
   done
   kill "$viewer_pid"
@@ -124,7 +125,10 @@ run_sample() {
     --out "$work/sampled" --format joints >"$work/sample.log" 2>&1
   t1=$(date +%s.%N)
   gen=$(sed -n 's/^sampled [0-9]* motions\? in \([0-9.]*\) s.*/\1/p' "$work/sample.log")
-  python3 -c "import json,sys; print(json.dumps({'kind': 'sample', 'wall_seconds': $t1 - $t0, 'seconds': float('$gen')}))" >>"$results"
+  solo=$(sed -n 's/^sampled .*; \([0-9.]*\) % of the pool.*/\1/p' "$work/sample.log")
+  frames=$(sed -n 's/.*: \([0-9]*\) frames (.*/\1/p' "$work/sample.log" | paste -sd, -)
+  python3 -c "import json,sys; print(json.dumps({'kind': 'sample', 'wall_seconds': $t1 - $t0, 'seconds': float('$gen'),
+    'solo': float('${solo:-0}') / 100, 'frames_of_samples': [$frames]}))" >>"$results"
 }
 
 for r in $(seq "$runs"); do
@@ -155,6 +159,8 @@ rep = {
     "viewer_cold_fps": med([r["fps"] for r in cold]), "viewer_warm_fps": med([r["fps"] for r in warm]),
     "viewer_cold_frames": med([r["frames"] for r in cold]),
     "viewer_playing_fps": med([r["playing_fps"] for r in viewer]),
+    "sample_solo_share": med([r["solo"] for r in sample]), "viewer_cold_solo_share": med([r["solo"] for r in cold]),
+    "same_lengths": all(r["frames_of_samples"] == sample[0]["frames_of_samples"] for r in viewer + sample),
     "rows": rows,
 }
 rep["ratio_cold_to_generation"] = rep["viewer_cold_s"] / s_gen
@@ -167,6 +173,8 @@ print(f"  viewer, playing 3 motions: Generate -> {samples} motions in the scene 
       f" (worker {rep['viewer_cold_worker_s']:.2f} s), {rep['viewer_warm_s']:.2f} s warm")
 print(f"  frames drawn meanwhile: {rep['viewer_cold_frames']:.0f} ({rep['viewer_cold_fps']:.1f} fps cold, "
       f"{rep['viewer_warm_fps']:.1f} fps warm; {rep['viewer_playing_fps']:.1f} fps playing just before)")
+print(f"  the pool's stages run solo: t2m sample {100 * rep['sample_solo_share']:.0f} %, viewer {100 * rep['viewer_cold_solo_share']:.0f} %;"
+      f" the same 8 lengths everywhere: {rep['same_lengths']}")
 print(f"  ratio viewer / t2m sample generation: {rep['ratio_cold_to_generation']:.2f} cold"
       + (f", {rep['ratio_warm_to_generation']:.2f} warm" if warm else "")
       + f"; viewer / whole t2m sample command: {rep['ratio_cold_to_whole_sample']:.2f} (limit 1.5)")
