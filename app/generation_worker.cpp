@@ -5,6 +5,7 @@
 #include <utility>
 
 #include "model/bundle.h"
+#include "model/runtime/thread_pool.h"
 
 namespace t2m::app {
 namespace {
@@ -107,11 +108,16 @@ std::uint64_t GenerationWorker::submit(GenerationRequest request) {
   return id;
 }
 
-void GenerationWorker::cancel() {
+int GenerationWorker::cancel() {
   std::lock_guard<std::mutex> lock(mutex_);
+  int dropped = static_cast<int>(jobs_.size());
   jobs_.clear();
-  if (running_id_ != 0) discard_running_ = true;
+  if (running_id_ != 0 && !discard_running_) {
+    discard_running_ = true;
+    ++dropped;
+  }
   idle_.notify_all();
+  return dropped;
 }
 
 std::optional<GenerationOutcome> GenerationWorker::poll() {
@@ -256,6 +262,7 @@ TextEstimate GenerationWorker::run_estimate(std::uint64_t id, std::uint64_t key,
 
 GenerationOutcome GenerationWorker::generate(const Job& job) {
   const auto t0 = Clock::now();
+  const runtime::ThreadPool::Stats pool0 = runtime::pool().stats();
   GenerationOutcome out;
   out.id = job.id;
   out.request = job.request;
@@ -273,6 +280,7 @@ GenerationOutcome GenerationWorker::generate(const Job& job) {
       tr.segments = rq.timeline;
       tr.num_samples = rq.num_samples;
       tr.seed = rq.seed;
+      tr.transition = rq.transition;
       {
         std::lock_guard<std::mutex> lock(mutex_);
         phase_ = GenerationPhase::Sampling;
@@ -303,6 +311,9 @@ GenerationOutcome GenerationWorker::generate(const Job& job) {
     out.error = e.what();
   }
   out.seconds = seconds_since(t0);
+  const runtime::ThreadPool::Stats pool1 = runtime::pool().stats();
+  out.pool_stages = pool1.stages - pool0.stages;
+  out.pool_solo = pool1.solo - pool0.solo;
   return out;
 }
 

@@ -45,9 +45,10 @@ struct GenerationRequest {
   int num_samples = 1;
   std::uint64_t seed = 0;
   std::optional<int> length_frames;  // unset: each sample draws its length from the estimator
-  // Non-empty: N samples of this timeline instead (text and length_frames unused), the default
-  // boundary of timeline::TimelineRequest.
+  // Non-empty: N samples of this timeline instead (text and length_frames unused), its segments
+  // joined by `transition` (a name of timeline::transitions()).
   std::vector<timeline::SegmentSpec> timeline;
+  std::string transition = timeline::kDefaultTransition;
 };
 
 enum class GenerationPhase {
@@ -85,6 +86,9 @@ struct GenerationOutcome {
   std::vector<bundle::WordCoverage> untrained;
   bool coverage_known = false;
   double seconds = 0.0;                                      // wall time of the request
+  // The runtime pool's stages during the request, and how many ran on this thread alone
+  // (model/runtime/thread_pool.h: a single chunk, or overload sent it solo).
+  std::uint64_t pool_stages = 0, pool_solo = 0;
 };
 
 // The tokens and length distribution of a text, before any generation.
@@ -123,8 +127,9 @@ class GenerationWorker {
   std::uint64_t estimate(const std::string& text, std::uint64_t key = 0);
   // The newest finished estimate of `key` not yet taken (older ones are dropped).
   std::optional<TextEstimate> poll_estimate(std::uint64_t key = 0);
-  // Drops the queued requests and discards the result of the running one.
-  void cancel();
+  // Drops the queued requests and discards the result of the running one; returns how many
+  // requests will now never deliver a result (0: nothing was queued or running).
+  int cancel();
   // The oldest finished outcome not yet taken, if any.
   std::optional<GenerationOutcome> poll();
   GenerationStatus status() const;
