@@ -903,14 +903,10 @@ void Viewer::samples_widget() {
                       static_cast<unsigned long long>(sampler::sample_seed(current_->request.seed, s.index)));
 }
 
-void Viewer::attention_widget() {
-  const sampler::Sample& s = current_->result.samples[static_cast<std::size_t>(selected_)];
-  const sampler::TextInput& text = current_->result.text;
-  const int unit = s.codes > 0 ? s.frames / s.codes : 4;
-  const int frame = std::min(clock_.frame(), std::max(s.frames - 1, 0));
-  const std::vector<float> row = attention_row(s, text.cap_len, frame, unit);
-  const std::vector<std::string> labels = attention_labels(text);
-  ImGui::TextDisabled("frame %d, step %d of %d", frame, attention_step(frame, unit, s.codes) + 1, s.codes);
+namespace {
+
+// One bar a word, scaled to the most attended one (highlighted), its weight written on it.
+void attention_bars(const std::vector<float>& row, const std::vector<std::string>& labels) {
   float top = 0.0f;
   for (float w : row) top = std::max(top, w);
   const float label_w = ImGui::GetContentRegionAvail().x * 0.38f;
@@ -924,6 +920,19 @@ void Viewer::attention_widget() {
     ImGui::ProgressBar(top > 0.0f ? row[i] / top : 0.0f, ImVec2(-1.0f, ImGui::GetTextLineHeight()), value);
     ImGui::PopStyleColor();
   }
+}
+
+}  // namespace
+
+void Viewer::attention_widget() {
+  const sampler::Sample& s = current_->result.samples[static_cast<std::size_t>(selected_)];
+  const sampler::TextInput& text = current_->result.text;
+  const int unit = s.codes > 0 ? s.frames / s.codes : 4;
+  const int frame = std::min(clock_.frame(), std::max(s.frames - 1, 0));
+  const std::vector<float> row = attention_row(s, text.cap_len, frame, unit);
+  const std::vector<std::string> labels = attention_labels(text);
+  ImGui::TextDisabled("frame %d, step %d of %d", frame, attention_step(frame, unit, s.codes) + 1, s.codes);
+  attention_bars(row, labels);
 }
 
 void Viewer::timeline_attention_widget() {
@@ -941,19 +950,7 @@ void Viewer::timeline_attention_widget() {
   const std::vector<float> row = segment_attention_row(g, text.cap_len, frame, unit);
   const std::vector<std::string> labels = attention_labels(text);
   ImGui::TextDisabled("frame %d, its step %d of %d", frame, segment_step(g, frame, unit) + 1, g.codes);
-  float top = 0.0f;
-  for (float w : row) top = std::max(top, w);
-  const float label_w = ImGui::GetContentRegionAvail().x * 0.38f;
-  for (std::size_t i = 0; i < row.size(); ++i) {
-    ImGui::TextUnformatted(labels[i].c_str());
-    ImGui::SameLine(label_w);
-    char value[16];
-    std::snprintf(value, sizeof value, "%.2f", row[i]);
-    ImGui::PushStyleColor(ImGuiCol_PlotHistogram, row[i] == top ? ImVec4(0.12f, 0.43f, 0.78f, 1.0f)
-                                                                : ImVec4(0.47f, 0.55f, 0.67f, 1.0f));
-    ImGui::ProgressBar(top > 0.0f ? row[i] / top : 0.0f, ImVec2(-1.0f, ImGui::GetTextLineHeight()), value);
-    ImGui::PopStyleColor();
-  }
+  attention_bars(row, labels);
 }
 
 void Viewer::export_widget() {
