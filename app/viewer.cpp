@@ -348,25 +348,17 @@ void Viewer::take_results(glm::ivec2 window) {
       std::fprintf(stderr, "viewer: %s\n", out->error.c_str());
       continue;
     }
-    if (out->timeline) {  // no history entry: the rows stay in the tab to regenerate from
-      current_ = std::move(*out);
-      settle_frames_ = kSettleFrames;
-      selected_ = 0;
-      showing_generated_ = true;
-      set_motions(generated_motions(), window);
-      clock_.seek(0.0f);
-      clock_.play();
-      continue;
+    if (!out->timeline) {  // a timeline gets no history entry: its rows stay in the tab to regenerate from
+      HistoryEntry h{out->request.text, out->request.seed, out->request.num_samples, out->request.length_frames};
+      history_.erase(std::remove_if(history_.begin(), history_.end(),
+                                    [&](const HistoryEntry& e) {
+                                      return e.text == h.text && e.seed == h.seed && e.num_samples == h.num_samples &&
+                                             e.length_frames == h.length_frames;
+                                    }),
+                     history_.end());
+      history_.insert(history_.begin(), h);
+      if (history_.size() > kMaxHistory) history_.pop_back();
     }
-    HistoryEntry h{out->request.text, out->request.seed, out->request.num_samples, out->request.length_frames};
-    history_.erase(std::remove_if(history_.begin(), history_.end(),
-                                  [&](const HistoryEntry& e) {
-                                    return e.text == h.text && e.seed == h.seed && e.num_samples == h.num_samples &&
-                                           e.length_frames == h.length_frames;
-                                  }),
-                   history_.end());
-    history_.insert(history_.begin(), h);
-    if (history_.size() > kMaxHistory) history_.pop_back();
     current_ = std::move(*out);
     settle_frames_ = kSettleFrames;
     selected_ = 0;
@@ -374,7 +366,7 @@ void Viewer::take_results(glm::ivec2 window) {
     set_motions(generated_motions(), window);
     clock_.seek(0.0f);
     clock_.play();
-    last_timing_ = GenerationTiming{current_->id, static_cast<int>(current_->result.samples.size()),
+    last_timing_ = GenerationTiming{current_->id, result_count(),
                                     std::chrono::duration<double>(SteadyClock::now() - generate_at_).count(),
                                     current_->seconds, frames_while_generating_,
                                     current_->pool_stages ? static_cast<double>(current_->pool_solo) /
