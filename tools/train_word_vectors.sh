@@ -96,7 +96,8 @@ mv "$tmp" "$out_dir/kit_fasttext_300d.txt"
 end=$(date +%s)
 
 vocab=$(grep -c . "$words")
-shared=$(( $(grep -c . "$work/selected_words.txt") - 3 ))  # rows besides sos/eos/unk
+rows=$(grep -c . "$work/selected_words.txt")
+shared=$(grep -vxE 'sos|eos|unk' "$work/selected_words.txt" | grep -cFxf "$work/corpus_words.txt" || true)
 corpus_lines=$(grep -c . "$work/kit_corpus.txt")
 corpus_tokens=$(wc -w < "$work/kit_corpus.txt")
 corpus_vocab=$(grep -c . "$work/corpus_words.txt")
@@ -104,17 +105,17 @@ failed=$(grep -c . "$work/tokenize.log" || true)
 jq -n --arg annotations "$annotations" --arg words "$words" --arg dataset "${dataset:-none}" --arg fasttext "$(dpkg-query -W -f='${Version}' fasttext 2>/dev/null || echo unknown)" \
   --argjson dim $dim --argjson epochs $epochs --argjson window $window --argjson min_count $min_count \
   --argjson seed $seed --argjson bucket $bucket --argjson corpus_lines "$corpus_lines" --argjson corpus_tokens "$corpus_tokens" \
-  --argjson corpus_vocab "$corpus_vocab" --argjson vocab "$vocab" --argjson shared "$shared" \
+  --argjson corpus_vocab "$corpus_vocab" --argjson vocab "$vocab" --argjson shared "$shared" --argjson rows "$rows" \
   --argjson seconds $((end - start)) --argjson tokenize_failures "${failed:-0}" \
   --arg anchors "${anchors:-none}" --argjson retrofitted "${retrofitted:-0}" \
   '{format: "GloVe text (word v1 ... v300)", method: "fasttext skipgram on KIT-ML captions lemmatized by t2m_tokenize --words --vocab words.txt, plus the dataset captions tokens",
     annotations: $annotations, dataset_captions: $dataset, t2m_vocabulary: $words, fasttext_version: $fasttext,
     params: {dim: $dim, epoch: $epochs, ws: $window, minCount: $min_count, bucket: $bucket, thread: 1, seed: $seed},
     corpus: {captions: $corpus_lines, tokens: $corpus_tokens, distinct_words: $corpus_vocab, tokenize_failures: $tokenize_failures},
-    coverage: {t2m_words: $vocab, shared_with_corpus: $shared, rows_written: ($shared + 3),
+    coverage: {t2m_words: $vocab, shared_with_corpus: $shared, rows_written: $rows,
                note: (if $anchors == "none" then "sos/eos/unk come from character n-grams; T2M words absent from KIT fall back to unk"
                       else "every T2M word has a row: words absent from the corpus from character n-grams, then retrofitted" end)},
     retrofit: (if $anchors == "none" then null else {method: "Faruqui et al. 2015 retrofitting to WordNet 3.0 (synonyms, hypernyms, similar, derivations; 3 senses), Jacobi, 10 iterations, alpha 1 (0 for words outside the corpus), anchored words unchanged (t2m_retrofit)",
               anchors: $anchors, rows_moved: $retrofitted} end),
     seconds: $seconds}' > "$out_dir/kit_fasttext_300d.json"
-echo "wrote $out_dir/kit_fasttext_300d.txt: $((shared + 3)) rows ($shared of $vocab T2M words), $((end - start)) s"
+echo "wrote $out_dir/kit_fasttext_300d.txt: $rows rows ($shared of $vocab T2M words in the corpus), $((end - start)) s"

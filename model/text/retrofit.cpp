@@ -44,8 +44,8 @@ std::size_t RetrofitJob::run() const {
         for (std::size_t d = 0; d < dim; ++d) out[d] += beta * current[j * dim + d];
       for (std::size_t d = 0; d < dim; ++d) out[d] /= a + 1.0f;
     }
+    // Rows not updated are the same in both buffers (never written), so a swap is enough.
     current.swap(next);
-    next = current;
   }
   vectors->data = std::move(current);
   return moved;

@@ -20,6 +20,18 @@
 
 namespace {
 
+int positive_int(const std::string& option, const std::string& value) {
+  std::size_t used = 0;
+  int v = 0;
+  try {
+    v = std::stoi(value, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used != value.size() || v < 1) t2m::fail("", option, "'" + value + "': give a whole number >= 1");
+  return v;
+}
+
 std::string nearest(const t2m::text::WordVectors& v, const std::string& word, const std::vector<bool>& anchored) {
   const float* q = v.find(word);
   if (q == nullptr) return "(not in the vectors)";
@@ -60,8 +72,8 @@ int main(int argc, char** argv) {
       if ((a == "--wordnet" || a == "--senses" || a == "--iterations" || a == "--show" || a == "--corpus") && i + 1 == argc)
         t2m::fail("", a, "needs a value");
       if (a == "--wordnet") wn.wordnet.dir = argv[++i];
-      else if (a == "--senses") wn.max_senses = std::stoi(argv[++i]);
-      else if (a == "--iterations") iterations = std::stoi(argv[++i]);
+      else if (a == "--senses") wn.max_senses = positive_int(a, argv[++i]);
+      else if (a == "--iterations") iterations = positive_int(a, argv[++i]);
       else if (a == "--show") show.emplace_back(argv[++i]);
       else if (a == "--corpus") corpus = argv[++i];
       else if (!a.empty() && a[0] == '-') t2m::fail("", a, "unknown option");
