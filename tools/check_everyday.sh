@@ -46,14 +46,8 @@ done
 [[ -f $sentences ]] || { echo "$0: $sentences: no such file" >&2; exit 2; }
 [[ -z $dataset || -d $dataset/texts ]] || { echo "$0: $dataset: no texts/ folder (a dataset)" >&2; exit 2; }
 
-if [[ -n ${T2M:-} ]]; then
-  t2m=$T2M
-elif command -v t2m > /dev/null; then
-  t2m=t2m
-else
-  t2m=$here/build/app/t2m
-fi
-[[ -x $(command -v "$t2m" || true) ]] || { echo "$0: no t2m executable (set T2M): $t2m" >&2; exit 2; }
+# shellcheck source=tools/find_t2m.sh
+source "$here/tools/find_t2m.sh"
 
 labels_known=" stand walk run turn-left turn-right walk-back walk-left walk-right wave-left wave-right wave-both raise-left raise-right raise-both "
 tmp=$(mktemp -d "${TMPDIR:-/tmp}/check_everyday.XXXXXX")

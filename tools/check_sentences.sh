@@ -18,14 +18,8 @@ n=${2:-10}
 [[ $n =~ ^[0-9]+$ && $n -ge 1 && $n -le 64 ]] || { echo "$0: N: must be 1-64, got '$n'" >&2; exit 2; }
 
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
-if [[ -n ${T2M:-} ]]; then
-  t2m=$T2M
-elif command -v t2m > /dev/null; then
-  t2m=t2m
-else
-  t2m=$here/build/app/t2m
-fi
-[[ -x $(command -v "$t2m" || true) ]] || { echo "$0: no t2m executable (set T2M): $t2m" >&2; exit 2; }
+# shellcheck source=tools/find_t2m.sh
+source "$here/tools/find_t2m.sh"
 
 # sentence|expected label. The sentences of the check, then a few more the training set covers.
 checks=(
