@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstddef>
 #include <cstdio>
 #include <fstream>
 #include <memory>
@@ -14,6 +15,21 @@
 
 #if defined(__linux__)
 #include <dirent.h>
+#endif
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
+
+#if defined(__SANITIZE_ADDRESS__)
+#define T2M_SOAK_ASAN 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define T2M_SOAK_ASAN 1
+#endif
+#endif
+#if defined(T2M_SOAK_ASAN)
+// Declared here: GCC ships no sanitizer/allocator_interface.h, the runtime exports it all the same.
+extern "C" std::size_t __sanitizer_get_current_allocated_bytes();
 #endif
 
 #include "app/generation_worker.h"
@@ -61,7 +77,22 @@ ProcessUsage process_usage() {
     if (line.rfind("VmRSS:", 0) == 0) u.rss_kb = std::atol(line.c_str() + 6);
   u.threads = count_entries("/proc/self/task");
   u.fds = count_entries("/proc/self/fd");
+#if defined(T2M_SOAK_ASAN)
+  u.heap_bytes = static_cast<long long>(__sanitizer_get_current_allocated_bytes());
+#elif defined(__GLIBC__) && (__GLIBC__ > 2 || (__GLIBC__ == 2 && __GLIBC_MINOR__ >= 33))
+  // Every arena: in-use chunks plus the blocks malloc mapped on its own (large tensors).
+  const struct mallinfo2 mi = ::mallinfo2();
+  u.heap_bytes = static_cast<long long>(mi.uordblks + mi.hblkhd);
+#endif
   return u;
+}
+
+bool rss_includes_sanitizer_quarantine() {
+#if defined(T2M_SOAK_ASAN)
+  return true;
+#else
+  return false;
+#endif
 }
 
 std::vector<std::string> soak_texts() {
@@ -92,19 +123,28 @@ double SoakReport::rss_growth() const {
   return static_cast<double>(end.rss_kb - after_warmup.rss_kb) / static_cast<double>(after_warmup.rss_kb);
 }
 
+double SoakReport::heap_growth() const {
+  if (after_warmup.heap_bytes <= 0) return 0.0;
+  return static_cast<double>(end.heap_bytes - after_warmup.heap_bytes) / static_cast<double>(after_warmup.heap_bytes);
+}
+
 bool SoakReport::within_limits(double max_growth) const {
-  return problems.empty() && rss_growth() < max_growth && after.threads <= before.threads && after.fds <= before.fds;
+  return problems.empty() && heap_growth() < max_growth && (!rss_bounded || rss_growth() < max_growth) &&
+         after.threads <= before.threads && after.fds <= before.fds;
 }
 
 std::string SoakReport::summary() const {
-  char buf[768];
+  char buf[1024];
   std::snprintf(buf, sizeof buf,
                 "%d generations in %.1f s (%d results, %ld motions; %d cancelled inside the networks, %d superseded, "
-                "%d bad requests rejected); RSS %.1f MB after the warm-up, %.1f MB at the end (%+.2f %%), peak %.1f MB; "
+                "%d bad requests rejected); heap in use %.1f MB after the warm-up, %.1f MB at the end (%+.2f %%); "
+                "RSS %.1f MB after the warm-up, %.1f MB at the end (%+.2f %%%s), peak %.1f MB; "
                 "threads %d before the worker, %d after it; open files %d before, %d after; %zu problems",
-                generations, seconds, completed, samples, cancelled, superseded, rejected, after_warmup.rss_kb / 1024.0,
-                end.rss_kb / 1024.0, 100.0 * rss_growth(), peak_rss_kb / 1024.0, before.threads, after.threads,
-                before.fds, after.fds, problems.size());
+                generations, seconds, completed, samples, cancelled, superseded, rejected,
+                after_warmup.heap_bytes / 1048576.0, end.heap_bytes / 1048576.0, 100.0 * heap_growth(),
+                after_warmup.rss_kb / 1024.0, end.rss_kb / 1024.0, 100.0 * rss_growth(),
+                rss_bounded ? "" : ", not bounded: ASan's quarantine", peak_rss_kb / 1024.0, before.threads,
+                after.threads, before.fds, after.fds, problems.size());
   std::string s = buf;
   for (std::size_t i = 0; i < problems.size() && i < 5; ++i) s += "\n  " + problems[i];
   return s;
@@ -112,6 +152,7 @@ std::string SoakReport::summary() const {
 
 SoakReport run_soak(const SoakOptions& options) {
   SoakReport rep;
+  rep.rss_bounded = !rss_includes_sanitizer_quarantine();
   const std::vector<std::string> texts = options.texts.empty() ? soak_texts() : options.texts;
   std::mt19937_64 rng(options.seed);
   auto one_in = [&](int n) { return n > 0 && std::uniform_int_distribution<int>(0, n - 1)(rng) == 0; };
@@ -243,7 +284,7 @@ SoakReport run_soak(const SoakOptions& options) {
     rep.seconds = seconds_since(t0);
     current.reset();
     rep.end = process_usage();
-    if (rep.after_warmup.rss_kb == 0) rep.after_warmup = rep.end;
+    if (rep.after_warmup.rss_kb == 0 && rep.after_warmup.heap_bytes == 0) rep.after_warmup = rep.end;
   }
   rep.after = process_usage();
   return rep;

@@ -3,8 +3,11 @@
 // current result, cancel and supersede), with varied texts (unknown words, a text too long for 20
 // tokens, one without any known word), sample counts (1..8) and lengths (drawn, the minimum, the
 // maximum, others, some not a multiple of the unit). It measures what the issue bounds:
-//   - resident memory (VmRSS of /proc/self/status) after the first `warmup` generations and at the
-//     end: the growth between them must stay under 5 %;
+//   - the heap in use (bytes allocated and not freed: glibc's mallinfo2, or ASan's own count in a
+//     sanitizer build) and resident memory (VmRSS of /proc/self/status) after the first `warmup`
+//     generations and at the end: each must grow by less than 5 % between them. Under ASan, RSS
+//     holds the quarantine of freed blocks (up to 256 MB, filling as the run goes) and the shadow,
+//     so there only the heap is bounded (LeakSanitizer checks the rest at exit);
 //   - threads (/proc/self/task) and open file descriptors (/proc/self/fd) before the worker starts
 //     and after it is destroyed: none may be left behind.
 // tests/generation_soak_test runs it on the small fixture bundle (1,000 generations in seconds);
@@ -22,10 +25,14 @@ namespace t2m::app {
 // What the process holds now (Linux /proc/self; zeros elsewhere).
 struct ProcessUsage {
   long rss_kb = 0;   // VmRSS
+  long long heap_bytes = 0;  // allocated and not yet freed (0 where the allocator cannot say)
   int threads = 0;   // entries of /proc/self/task
   int fds = 0;       // entries of /proc/self/fd (the directory's own descriptor not counted)
 };
 ProcessUsage process_usage();
+
+// True in an AddressSanitizer build, where RSS is no measure of leaks (see above).
+bool rss_includes_sanitizer_quarantine();
 
 struct SoakOptions {
   std::filesystem::path bundle_dir;
@@ -64,9 +71,13 @@ struct SoakReport {
   // a good request failing, a bad one succeeding, a timeout. Empty when all went as promised.
   std::vector<std::string> problems;
 
-  // (end - after_warmup) / after_warmup, in RSS.
+  bool rss_bounded = true;    // false under ASan (rss_includes_sanitizer_quarantine)
+
+  // (end - after_warmup) / after_warmup, in RSS and in heap bytes.
   double rss_growth() const;
-  // The issue's limits: growth < 5 %, no thread and no descriptor more after than before, no problem.
+  double heap_growth() const;
+  // The issue's limits: growth < 5 % (heap, and RSS where it is bounded), no thread and no
+  // descriptor more after than before, no problem.
   bool within_limits(double max_growth = 0.05) const;
   std::string summary() const;  // one paragraph, for logs and benchmarks
 };

@@ -38,7 +38,8 @@ int main(int argc, char** argv) {
   }
   o.progress = [every](int done, const t2m::app::ProcessUsage& u) {
     if (every > 0 && done % every == 0)
-      std::printf("%5d generations: RSS %.1f MB, %d threads, %d open files\n", done, u.rss_kb / 1024.0, u.threads, u.fds);
+      std::printf("%5d generations: heap %.1f MB, RSS %.1f MB, %d threads, %d open files\n", done,
+                  u.heap_bytes / 1048576.0, u.rss_kb / 1024.0, u.threads, u.fds);
     std::fflush(stdout);
   };
   const t2m::app::SoakReport r = t2m::app::run_soak(o);

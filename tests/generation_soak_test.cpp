@@ -1,9 +1,10 @@
 // Issue 14's soak on the fixture bundle (seeded official networks at small sizes, so 1,000
 // generations take seconds): app/generation_soak.h drives the viewer's worker as the viewer does,
 // with varied texts, sample counts 1..8, drawn, shortest, longest and unrounded lengths, requests
-// cancelled inside the networks and superseded by newer ones. Resident memory after the first 50
-// generations must grow by less than 5 % to the end, and no thread or open file may be left
-// behind once the worker is destroyed. bench/worker_soak runs the same on the bundled model.
+// cancelled inside the networks and superseded by newer ones. The heap in use and resident memory
+// after the first 50 generations must grow by less than 5 % to the end (under ASan only the heap:
+// its quarantine of freed blocks fills RSS as the run goes), and no thread or open file may be
+// left behind once the worker is destroyed. bench/worker_soak runs the same on the bundled model.
 #include "app/generation_soak.h"
 
 #include <fcntl.h>
@@ -14,6 +15,7 @@
 #include <atomic>
 #include <cstdio>
 #include <thread>
+#include <vector>
 
 #include "bundle_fixture.h"
 
@@ -41,6 +43,9 @@ TEST(GenerationSoak, MissingBundleIsAProblemNotACrash) {
 TEST(ProcessUsage, CountsThreadsFilesAndMemory) {
   const app::ProcessUsage a = app::process_usage();
   EXPECT_GT(a.rss_kb, 0);
+#if defined(__GLIBC__)
+  EXPECT_GT(a.heap_bytes, 0);
+#endif
   EXPECT_GE(a.threads, 1);
   EXPECT_GE(a.fds, 3);  // stdin, stdout, stderr
   const int fd = ::open("/proc/self/status", O_RDONLY);
@@ -60,16 +65,38 @@ TEST(ProcessUsage, CountsThreadsFilesAndMemory) {
   EXPECT_EQ(c.threads, a.threads);
 }
 
+TEST(ProcessUsage, HeapCountsWhatIsAllocatedAndFreed) {
+#if !defined(__GLIBC__)
+  GTEST_SKIP() << "the heap count needs glibc's mallinfo2 or ASan";
+#endif
+  const long long a = app::process_usage().heap_bytes;
+  constexpr std::size_t kBytes = 64u << 20;  // above malloc's mmap threshold and far above noise
+  static std::vector<char> held;  // static: the allocation escapes, so it cannot be elided
+  held.assign(kBytes, 1);
+  const long long b = app::process_usage().heap_bytes;
+  EXPECT_GE(b - a, static_cast<long long>(kBytes)) << a << " -> " << b;
+  std::vector<char>().swap(held);
+  const long long c = app::process_usage().heap_bytes;
+  EXPECT_LT(c - a, static_cast<long long>(kBytes / 16)) << a << " -> " << c;
+}
+
 TEST(SoakReport, LimitsAreTheIssues) {
   app::SoakReport r;
-  r.before = {100000, 4, 10};
-  r.after_warmup = {200000, 6, 12};
-  r.end = {209000, 6, 12};  // +4.5 %
-  r.after = {208000, 4, 10};
+  r.before = {100000, 1000, 4, 10};
+  r.after_warmup = {200000, 2000, 6, 12};
+  r.end = {209000, 2090, 6, 12};  // +4.5 % each
+  r.after = {208000, 1500, 4, 10};
   EXPECT_TRUE(r.within_limits());
   EXPECT_NEAR(r.rss_growth(), 0.045, 1e-9);
+  EXPECT_NEAR(r.heap_growth(), 0.045, 1e-9);
   r.end.rss_kb = 210000;  // +5 %: over
   EXPECT_FALSE(r.within_limits());
+  r.rss_bounded = false;  // ASan: RSS is reported, not bounded
+  EXPECT_TRUE(r.within_limits());
+  r.end.heap_bytes = 2100;  // but the heap is, always
+  EXPECT_FALSE(r.within_limits());
+  r.rss_bounded = true;
+  r.end.heap_bytes = 2090;
   r.end.rss_kb = 209000;
   r.after.threads = 5;  // a thread left behind
   EXPECT_FALSE(r.within_limits());
@@ -104,10 +131,15 @@ TEST(GenerationSoak, ThousandGenerationsLeakNothing) {
   EXPECT_GT(r.cancelled, 5);
   EXPECT_GT(r.superseded, 5);
   EXPECT_GT(r.rejected, 5);
-  EXPECT_LT(r.rss_growth(), 0.05) << r.summary();
+  EXPECT_LT(r.heap_growth(), 0.05) << r.summary();
+  EXPECT_EQ(r.rss_bounded, !app::rss_includes_sanitizer_quarantine());
+  if (r.rss_bounded) {
+    EXPECT_LT(r.rss_growth(), 0.05) << r.summary();
+  }
   EXPECT_LE(r.after.threads, r.before.threads) << r.summary();
   EXPECT_LE(r.after.fds, r.before.fds) << r.summary();
   RecordProperty("rss_growth_pct", std::to_string(100.0 * r.rss_growth()));
+  RecordProperty("heap_growth_pct", std::to_string(100.0 * r.heap_growth()));
   RecordProperty("seconds", std::to_string(r.seconds));
 }
 
