@@ -3,7 +3,7 @@
 // drawn, shortest, longest and other lengths, some cancelled inside the networks or superseded
 // (app/generation_soak.h). Prints the resident memory after the warm-up and at the end, the
 // threads and open files before the worker and after it, and exits 1 when a limit is broken
-// (RSS growth >= 5 %, a thread or a file left behind, a broken promise).
+// (heap or RSS growth >= 5 %, a thread or a file left behind, a broken promise).
 //
 //   worker_soak [--bundle DIR (assets/default)] [--generations 1000] [--warmup 50] [--threads 0]
 //               [--seed 1] [--every 50]

@@ -189,7 +189,8 @@ struct Pipeline::Impl {
   std::unique_ptr<nets::T2MNets> nets;
   torch::Tensor mean, std;  // (dim,)
 
-  void use_threads() const { nets::set_num_threads(threads); }
+  // OpenBLAS on one thread: see nets::set_num_threads.
+  void use_threads() const { nets::set_num_threads(threads, 1); }
 
   // The text's 22 rows as (1, 22, ·) tensors (views of its vectors: valid while `in` lives).
   std::pair<torch::Tensor, torch::Tensor> text_rows(const TextInput& in) const {

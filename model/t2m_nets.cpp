@@ -52,7 +52,7 @@ std::atomic<int> g_torch_threads{0};  // what set_num_threads last gave libtorch
 
 }  // namespace
 
-void set_num_threads(int threads) {
+void set_num_threads(int threads, int blas_threads) {
   if (threads <= 0) threads = runtime::hardware_threads();
   runtime::set_threads(threads);
   // torch::set_num_threads rebuilds libtorch's pthreadpool at every call, even for the same count,
@@ -62,7 +62,7 @@ void set_num_threads(int threads) {
     torch::set_num_threads(threads);
     g_torch_threads.store(threads);
   }
-  runtime::set_blas_threads(threads);
+  runtime::set_blas_threads(blas_threads > 0 ? blas_threads : threads);
 }
 
 int num_threads() { return runtime::threads(); }

@@ -16,7 +16,9 @@
 #include "bundle_fixture.h"
 #include "expect_error.h"
 #include "model/evaluation.h"
+#include "model/runtime/system_info.h"
 #include "model/sampler.h"
+#include "model/runtime/thread_pool.h"
 #include "model/text/word_vectorizer.h"
 #include "model/timeline.h"
 #include "skeleton/error.h"
@@ -174,6 +176,23 @@ TEST_F(GenerationTest, AnItemIsAFunctionOfItsOwnInputsOnly) {
     EXPECT_NE(together[0].features.values, together[1].features.values);
     EXPECT_NE(together[1].features.values, together[2].features.values);
   }
+}
+
+// ---- threads -------------------------------------------------------------------------------------------
+
+TEST_F(GenerationTest, GenerationKeepsOpenBlasOnOneThread) {
+  // OpenBLAS's helper thread, once a product woke it, spins on a core the runtime's threads need: in
+  // the viewer (which draws beside the worker) that made generating 2 to 3 times slower.
+  if (runtime::blas_config().empty()) GTEST_SKIP() << "the BLAS in this process is not OpenBLAS: nothing to set";
+  runtime::set_blas_threads(2);  // as training leaves it
+  EXPECT_EQ(runtime::blas_threads(), 2);
+  const auto two = make(2, Precision::kAuto);
+  const std::vector<ItemResult> r = two->generate(texts_, {item(5, 0, {seg(0, LengthSpec{24, false})})});
+  ASSERT_EQ(r.size(), 1u);
+  EXPECT_EQ(runtime::blas_threads(), 1);
+  (void)two->length_distribution(texts_[0]);
+  EXPECT_EQ(runtime::blas_threads(), 1);
+  EXPECT_EQ(runtime::threads(), 2);  // the runtime's own pool keeps the pipeline's count
 }
 
 // ---- the same motions for sample, the worker and eval ---------------------------------------------------
