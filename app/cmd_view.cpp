@@ -40,6 +40,7 @@ struct ViewArgs {
   std::string size = "1280x720", layout = "grid", screenshot;
   std::string bundle, text, state_file;
   int threads = 0;
+  double fps_while_generating = ViewerOptions{}.fps_while_generating;
   int num_samples = 0;             // 0: the panel's default
   std::uint64_t seed = 0;
   bool seed_given = false;  // else a random seed per Generate
@@ -90,6 +91,7 @@ void run_view(const ViewArgs& a) {
   ViewerOptions options;
   options.overlay = render::arrangement_from_name(a.layout, "--layout") == render::Arrangement::Overlay;
   options.text = a.text.empty() ? "a person walks forward and then turns around" : a.text;
+  options.fps_while_generating = a.fps_while_generating;
   if (!render::GlfwContext::display_available())
     fail("", "display", "no display available (DISPLAY is not set or cannot be opened); use `t2m render` to render "
                         "figures, frames or a GIF headless");
@@ -142,7 +144,8 @@ void run_view(const ViewArgs& a) {
         window.wait_events(std::min(wait, kMaxWait));
       } else {
         // Something moves: no more frames than the screen shows, still woken by input.
-        const double left = frame_interval - std::chrono::duration<double>(Clock::now() - last_drawn).count();
+        const double left =
+            viewer.frame_interval(frame_interval) - std::chrono::duration<double>(Clock::now() - last_drawn).count();
         window.wait_events(left);
       }
       if (window.should_close()) break;
@@ -197,6 +200,11 @@ void add_view_command(CLI::App& root) {
   auto* seed = cmd->add_option("--seed", args->seed, "a fixed seed for the Generate panel (default: a random one each time)");
   cmd->add_option("--threads", args->threads, "threads for the networks (default: all cores)")
       ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--generating-fps", args->fps_while_generating,
+                  "frames drawn per second at most while generating, so the networks keep the cores (0: the "
+                  "display's rate)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
   cmd->add_option("--size", args->size, "window size WxH")->capture_default_str();
   cmd->add_option("--layout", args->layout, "several motions: grid or overlay")->capture_default_str();
   cmd->add_option("--screenshot", args->screenshot, "with --quit-after: save the last frame as PNG");

@@ -133,6 +133,7 @@ Viewer::Viewer(std::vector<render::LoadedMotion> motions, glm::ivec2 window, con
     : overlay_(options.overlay), worker_(worker), seed_source_(std::random_device{}()) {
   std::snprintf(text_, sizeof text_, "%s", options.text.c_str());
   estimate_delay_ = std::max(options.estimate_delay_seconds, 0.0);
+  fps_while_generating_ = std::max(options.fps_while_generating, 0.0);
   captions_ = options.dataset_captions;
   for (std::size_t i = 0; i < captions_.size(); ++i)
     if (captions_[i].caption == options.text) caption_ = static_cast<int>(i);
@@ -442,6 +443,15 @@ double Viewer::wait_seconds() const {
     if (st.busy() || st.phase == GenerationPhase::Loading) wait = std::min(wait, kBusyTickSeconds);
   }
   return wait;
+}
+
+double frame_interval_for(double display_interval, bool generating, double fps_while_generating) {
+  if (!generating || !(fps_while_generating > 0.0)) return display_interval;
+  return std::max(display_interval, 1.0 / fps_while_generating);
+}
+
+double Viewer::frame_interval(double display_interval) const {
+  return frame_interval_for(display_interval, worker_ && worker_->status().busy(), fps_while_generating_);
 }
 
 void Viewer::note_rect(const char* name) {

@@ -75,6 +75,11 @@ struct ViewerOptions {
   // Captions of the (first) loaded dataset motion: offered as the description, their real length
   // marked on the histogram (the paper's Fig. 6).
   std::vector<DatasetCaption> dataset_captions;
+  // At most this many frames a second while the worker generates (0: the display's rate). Drawing
+  // competes with the networks for the cores: on the project's 2 cores a software-rendered window
+  // playing at 60 fps takes 1.3 of them. Playback goes on, a little coarser, for the fraction of a
+  // second a generation takes.
+  double fps_while_generating = 20.0;
 };
 
 // The captions of a motion file in a HumanML3D-layout folder (<root>/new_joints/<id>.npy or
@@ -88,6 +93,10 @@ struct UiRect {
   float x = 0, y = 0, w = 0, h = 0;
   bool overlaps(const UiRect& o) const { return x < o.x + o.w && o.x < x + w && y < o.y + o.h && o.y < y + h; }
 };
+
+// The shortest time between two drawn frames: the screen's refresh interval, or 1 / fps_while_generating
+// while a generation runs (when that is longer and fps_while_generating > 0).
+double frame_interval_for(double display_interval, bool generating, double fps_while_generating);
 
 // The viewer's Dear ImGui look (light, rounded); call after ImGui::CreateContext().
 void style_viewer();
@@ -110,6 +119,9 @@ class Viewer {
   // ImGui settles after a change, the time left until a due estimate, a slow tick while the worker
   // runs (the progress bar), infinity when nothing will change without an event.
   double wait_seconds() const;
+  // The shortest time between two drawn frames: `display_interval` (the screen's refresh), longer
+  // while the worker generates (ViewerOptions::fps_while_generating).
+  double frame_interval(double display_interval) const;
   // An input event reached the UI this frame: draw a few more frames while ImGui settles (hover,
   // scrolling, windows sizing themselves).
   void note_input() { settle_frames_ = std::max(settle_frames_, 3); }
@@ -256,6 +268,7 @@ class Viewer {
   std::vector<HistoryEntry> history_;
   // The typed text's estimate.
   double estimate_delay_ = 0.25;
+  double fps_while_generating_ = 20.0;
   std::string typed_;                      // the text as of the last frame
   SteadyClock::time_point typed_at_{};     // when it last changed
   bool estimate_due_ = false;              // changed since the last estimate was asked for

@@ -13,6 +13,7 @@
 #
 #   bench/viewer_generate_while_playing.sh [--t2m build/app/t2m] [--runs 5] [--threads 2]
 #       [--text "..."] [--seed 7] [--samples 8] [--clicks 2] [--json FILE] [--paused]
+#       [--generating-fps N (the viewer's default)]
 #
 # --paused: the control: the window paused before each Generate (it sleeps until the result), so
 # the difference to a playing window is the cost of drawing beside the generation.
@@ -21,7 +22,7 @@
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 t2m=$root/build/app/t2m
-runs=5 threads=2 seed=7 samples=8 clicks=2 json="" paused=0
+runs=5 threads=2 seed=7 samples=8 clicks=2 json="" paused=0 gen_fps=()
 text="a person walks forward and waves the right hand"
 while [ $# -gt 0 ]; do
   case $1 in
@@ -34,6 +35,7 @@ while [ $# -gt 0 ]; do
     --clicks) clicks=$2; shift 2 ;;
     --json) json=$2; shift 2 ;;
     --paused) paused=1; shift ;;
+    --generating-fps) gen_fps=(--generating-fps "$2"); shift 2 ;;
     *) echo "viewer_generate_while_playing: error: $1: unknown option" >&2; exit 2 ;;
   esac
 done
@@ -91,7 +93,7 @@ results=$work/results.jsonl
 run_viewer() {
   rm -f "$work/state.json"
   DISPLAY=$display OMP_WAIT_POLICY=PASSIVE "$t2m" view "${motions[@]}" --size 1280x720 --threads "$threads" \
-    --text "$text" -n "$samples" --seed "$seed" --state-file "$work/state.json" >"$work/viewer.log" 2>&1 &
+    --text "$text" -n "$samples" --seed "$seed" --state-file "$work/state.json" "${gen_fps[@]}" >"$work/viewer.log" 2>&1 &
   viewer_pid=$!
   until_state '.phase == "ready" and .playing == true and .num_samples == '"$samples"' and .rects.generate != null'
   sleep 2.5  # the first frames' layout settled; playing steadily, the fps meter past a full second

@@ -123,6 +123,28 @@ TEST(ViewerLogic, HistogramBarUnderTheMouse) {
     EXPECT_EQ(app::histogram_bar_at(c.x, c.left, c.width, c.bars), c.bar) << c.x << " " << c.width << " " << c.bars;
 }
 
+TEST(ViewerLogic, FramesAreSpacedOutWhileGenerating) {
+  struct Case {
+    double display;
+    bool generating;
+    double fps;
+    double want;
+  };
+  const Case cases[] = {
+      {1.0 / 60, false, 20.0, 1.0 / 60},  // idle: the screen's rate
+      {1.0 / 60, true, 20.0, 1.0 / 20},   // generating: at most 20 frames a second
+      {1.0 / 60, true, 0.0, 1.0 / 60},    // 0: no limit
+      {1.0 / 60, true, -5.0, 1.0 / 60},   // negative: no limit either
+      {1.0 / 10, true, 20.0, 1.0 / 10},   // a slower screen stays as slow
+      {1.0 / 60, true, 60.0, 1.0 / 60},   // the limit at the screen's rate changes nothing
+      {1.0 / 144, true, 1000.0, 1.0 / 144},
+  };
+  for (const Case& c : cases)
+    EXPECT_DOUBLE_EQ(app::frame_interval_for(c.display, c.generating, c.fps), c.want)
+        << c.display << " " << c.generating << " " << c.fps;
+  EXPECT_EQ(app::ViewerOptions{}.fps_while_generating, 20.0);  // the measured default (bench/viewer_generate_while_playing.sh)
+}
+
 TEST(ViewerLogic, BarClickFixesItsLength) {
   EXPECT_FALSE(app::length_of_bar(0, 4));   // an empty motion
   EXPECT_FALSE(app::length_of_bar(-1, 4));
@@ -205,6 +227,7 @@ class ViewerFrame : public ::testing::Test {
 TEST_F(ViewerFrame, OpensWithoutMotionsOrModel) {
   app::Viewer viewer({}, kSize);
   EXPECT_EQ(viewer.num_motions(), 0);
+  EXPECT_DOUBLE_EQ(viewer.frame_interval(1.0 / 60), 1.0 / 60);  // no worker: never generating
   EXPECT_FALSE(viewer.generate());
   EXPECT_NE(viewer.message().find("no model"), std::string::npos) << viewer.message();
   const Image shot = ui_frame(viewer, *context_, kSize, 1.0);
@@ -426,8 +449,10 @@ TEST_F(ViewerFrame, PlaybackBarLabelsDoNotCollide) {
     for (const char* a : row) {
       ASSERT_TRUE(r.count(a)) << a;
       EXPECT_LE(r.at(a).x + r.at(a).w, size.x - 10.0f) << a << " runs out of the window at " << size.x;
-      for (const char* b : row)
-        if (a != b) EXPECT_FALSE(r.at(a).overlaps(r.at(b))) << a << " overlaps " << b << " at " << size.x << "x" << size.y;
+      for (const char* b : row) {
+        if (a == b) continue;
+        EXPECT_FALSE(r.at(a).overlaps(r.at(b))) << a << " overlaps " << b << " at " << size.x << "x" << size.y;
+      }
     }
     EXPECT_FALSE(r.at("timeline").overlaps(r.at("frame_label")));
   }
