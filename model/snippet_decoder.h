@@ -1,0 +1,75 @@
+// The snippet decoder of text2motion (the official MovementConvDecoder: ConvTranspose1d(latent ->
+// hidden, kernel 4, stride 2, padding 1), LeakyReLU(0.2), ConvTranspose1d(hidden -> pose, 4, 2, 1),
+// LeakyReLU(0.2), Linear(pose -> pose), square), torch-free, on the runtime's batched products
+// (model/batched_gemv.h): it turns T snippet codes into 4 T frames of pose features.
+//
+// A transposed convolution with stride 2 and padding 1 is, per input step t, one matrix-vector
+// product with the weights laid out as (out channels x 4 taps) rows of `in` columns, whose 4 T
+// results are added into the output frames 2t - 1 + tap. The steps go through the product 8 at a
+// time (each weight row read once for 8 steps); every output frame then sums its two contributions
+// in the order of t, adds the bias and applies the slope. So a sample's numbers depend on its own
+// codes only (not on a batch or the threads), the same on every kernel path.
+//
+// Weights are copied (packed) when the decoder is built: a snapshot, to be built again after the
+// weights change. The torch module (model/nets.h MovementConvDecoder) is the reference it is tested
+// against (tests/snippet_decoder_test.cpp, within 1e-5).
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "model/batched_gemv.h"
+
+namespace t2m::snippet {
+
+// One transposed convolution's parameters as torch stores them: weight (in, out, 4), bias (out).
+struct ConvTransposeParams {
+  const float* weight = nullptr;
+  const float* bias = nullptr;
+  std::int64_t in = 0, out = 0;
+};
+
+// The decoder's parameters, borrowed (e.g. the module's own tensors, or a mapped bundle).
+struct DecoderParams {
+  ConvTransposeParams deconv1, deconv2;
+  const float* linear_weight = nullptr;  // (pose, pose), torch's (out, in)
+  const float* linear_bias = nullptr;    // (pose)
+  float slope = 0.2f;                    // LeakyReLU's negative slope
+
+  // Throws t2m::Error naming `source` and the field at fault: null data, sizes below 1, the second
+  // layer's input not the first's output, a slope that is not finite. (The linear layer is
+  // pose x pose, as in every T2M model.)
+  void validate(const std::string& source) const;
+};
+
+class Decoder {
+ public:
+  // Validates (DecoderParams::validate) and packs the weights.
+  Decoder(const DecoderParams& params, const std::string& source);
+
+  std::int64_t latent() const { return latent_; }
+  std::int64_t pose() const { return pose_; }
+  static constexpr int kFramesPerCode = 4;
+
+  // codes: `steps` rows of latent() floats; out: 4 * steps rows of pose() floats. Runs on the
+  // calling thread. steps < 1 or null pointers: t2m::Error naming `source`.
+  void run(const float* codes, std::int64_t steps, float* out, const std::string& source) const;
+
+ private:
+  struct Layer {
+    gemv::PackedWeights taps;  // (out * 4, in): row o * 4 + k is the tap k of output channel o
+    std::vector<float> bias;
+    std::int64_t in = 0, out = 0;
+  };
+  static Layer pack_layer(const ConvTransposeParams& p, const std::string& source);
+  // x: steps rows of in floats -> y: 2 * steps rows of out floats (bias and slope applied).
+  void deconv(const Layer& l, const float* x, std::int64_t steps, float* y, std::vector<float>& taps) const;
+
+  Layer l1_, l2_;
+  gemv::PackedWeights linear_;  // (pose, pose) with its bias
+  float slope_ = 0.2f;
+  std::int64_t latent_ = 0, hidden_ = 0, pose_ = 0;
+};
+
+}  // namespace t2m::snippet
