@@ -2,7 +2,6 @@
 
 #include <ATen/CPUGeneratorImpl.h>
 #include <ATen/Parallel.h>
-#include <omp.h>
 
 #include <algorithm>
 #include <atomic>
@@ -30,7 +29,7 @@ const char* precision_name(StepPrecision precision) {
 
 namespace {
 
-// While the runtime's threads share out the work (decode_each's samples), each BLAS call torch
+// While the runtime's threads share out the work (the prologue, the steps), each BLAS call torch
 // makes must stay on its thread (OpenBLAS's own pool, absent from other BLAS builds: nothing to set).
 class SingleThreadedBlas {
  public:
@@ -501,6 +500,7 @@ torch::Tensor rows_for(const torch::Tensor& t, std::int64_t batch) {
 void T2MGeneratorImpl::set_step_precision(StepPrecision precision) {
   torch::NoGradGuard no_grad;
   precision_ = precision;
+  snapshot_decoder();
   reduced_ = precision == StepPrecision::kFp32 ? nullptr
                                                : std::make_shared<const StepWeights>(step_weights(*this, precision));
 }
@@ -515,29 +515,49 @@ bool T2MGeneratorImpl::step_weights_fit_half() {
   return fits;
 }
 
+void T2MGeneratorImpl::snapshot_decoder() {
+  torch::NoGradGuard no_grad;
+  auto* d1 = mov_dec->main[0]->as<nn::ConvTranspose1d>();
+  auto* d2 = mov_dec->main[2]->as<nn::ConvTranspose1d>();
+  const auto f32 = [](const torch::Tensor& t) { return t.to(torch::kFloat32).contiguous(); };
+  // Contiguous float32 copies live only while the decoder packs its own.
+  const torch::Tensor w1 = f32(d1->weight), b1 = f32(d1->bias), w2 = f32(d2->weight), b2 = f32(d2->bias),
+                      wl = f32(mov_dec->out_net->weight), bl = f32(mov_dec->out_net->bias);
+  snippet::DecoderParams p;
+  p.deconv1 = {w1.data_ptr<float>(), b1.data_ptr<float>(), w1.size(0), w1.size(1)};
+  p.deconv2 = {w2.data_ptr<float>(), b2.data_ptr<float>(), w2.size(0), w2.size(1)};
+  p.linear_weight = wl.data_ptr<float>();
+  p.linear_bias = bl.data_ptr<float>();
+  p.slope = static_cast<float>(kLeakySlope);
+  if (w1.size(2) != snippet::Decoder::kFramesPerCode || w2.size(2) != snippet::Decoder::kFramesPerCode ||
+      wl.size(0) != w2.size(1) || wl.size(1) != w2.size(1))
+    fail("", "mov_dec", "not the official decoder's shape (kernel 4, a square linear layer on the pose)");
+  decoder_ = std::make_shared<const snippet::Decoder>(p, "mov_dec");
+}
+
 std::vector<torch::Tensor> T2MGeneratorImpl::decode_each(const torch::Tensor& codes,
                                                          const std::vector<std::int64_t>& lengths) {
   if (!codes.defined() || codes.dim() != 3 || codes.size(0) != static_cast<std::int64_t>(lengths.size()))
     fail("", "decode_each", "codes must be (B, T, latent) with one length per sample");
   for (std::int64_t k : lengths)
     if (k < 1 || k > codes.size(1)) fail("", "decode_each", "a length outside 1.." + std::to_string(codes.size(1)));
+  if (!decoder_) snapshot_decoder();
+  const snippet::Decoder& dec = *decoder_;
+  if (codes.size(2) != dec.latent())
+    fail("", "decode_each", "codes of " + std::to_string(codes.size(2)) + " values, the decoder takes " +
+                                std::to_string(dec.latent()));
+  const torch::Tensor c = codes.to(torch::kFloat32).contiguous();
   const auto n = static_cast<std::int64_t>(lengths.size());
   std::vector<torch::Tensor> out(lengths.size());
-  const SingleThreadedBlas one_thread_blas;
-  // The samples are the chunks of one pool stage. On each, libtorch's and oneDNN's own loops are
-  // held to the thread that runs it (OpenMP's thread count is a per-thread setting, restored after),
-  // so each sample's arithmetic is always the single-thread one.
+  for (std::int64_t k = 0; k < n; ++k)
+    out[static_cast<std::size_t>(k)] =
+        torch::empty({lengths[static_cast<std::size_t>(k)] * snippet::Decoder::kFramesPerCode, dec.pose()});
+  // The samples are the chunks of one pool stage, each decoded on one thread: the same numbers
+  // whatever the batch and the threads.
   runtime::pool().run(n, [&](std::int64_t k, int) {
-    torch::NoGradGuard no_grad;  // grad mode is per thread
-    const int saved = omp_get_max_threads();
-    omp_set_num_threads(1);
-    try {
-      out[static_cast<std::size_t>(k)] = mov_dec(codes.narrow(0, k, 1).narrow(1, 0, lengths[static_cast<std::size_t>(k)])).squeeze(0);
-    } catch (...) {
-      omp_set_num_threads(saved);
-      throw;
-    }
-    omp_set_num_threads(saved);
+    const auto i = static_cast<std::size_t>(k);
+    dec.run(c.data_ptr<float>() + k * c.size(1) * c.size(2), lengths[i], out[i].data_ptr<float>(),
+            "decode_each sample " + std::to_string(k));
   });
   return out;
 }

@@ -10,6 +10,7 @@
 #include <string>
 
 #include "model/nets.h"
+#include "model/snippet_decoder.h"
 
 namespace t2m::nets {
 
@@ -125,6 +126,9 @@ class T2MGeneratorImpl : public torch::nn::Module {
   // the threads: its numbers then do not depend on the batch or the thread count (libtorch splits a
   // convolution over threads differently for different shapes), and no BLAS pool is woken whose
   // idle workers would spin into the next call's step loop. Inference only (no gradients).
+  // The decoding itself is the runtime's torch-free snippet decoder (model/snippet_decoder.h, equal
+  // to mov_dec within 1e-5), on a snapshot of mov_dec's weights taken by set_step_precision or the
+  // first call: take it again (set_step_precision) after changing the weights.
   std::vector<torch::Tensor> decode_each(const torch::Tensor& codes, const std::vector<std::int64_t>& lengths);
   // The same loop module by module (the official code's calls, autograd-capable): the reference
   // the fast loop is tested against.
@@ -152,6 +156,8 @@ class T2MGeneratorImpl : public torch::nn::Module {
 
   StepPrecision precision_ = StepPrecision::kFp32;
   std::shared_ptr<const StepWeights> reduced_;
+  std::shared_ptr<const snippet::Decoder> decoder_;  // decode_each's snapshot of mov_dec
+  void snapshot_decoder();
 };
 TORCH_MODULE(T2MGenerator);
 
