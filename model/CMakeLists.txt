@@ -25,9 +25,9 @@ target_link_libraries(safetensors PUBLIC skeleton PRIVATE nlohmann_json::nlohman
 add_subdirectory(runtime)
 
 # Batched matrix-vector products for the generator's step loop (batched_gemv.h) and the snippet
-# decoder built on them (snippet_decoder.h), torch-free. No
+# decoder and bidirectional GRU built on them (snippet_decoder.h, bigru.h), torch-free. No
 # contraction of a*b+c into FMA: the AVX2, AVX-512 and portable code must round the same way.
-add_library(t2m_gemv STATIC batched_gemv.cpp snippet_decoder.cpp)
+add_library(t2m_gemv STATIC batched_gemv.cpp snippet_decoder.cpp bigru.cpp)
 target_include_directories(t2m_gemv PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(t2m_gemv PUBLIC skeleton PRIVATE safetensors)
 target_compile_options(t2m_gemv PRIVATE -ffp-contract=off)

@@ -1,0 +1,100 @@
+#include "model/bigru.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "skeleton/error.h"
+
+namespace t2m::bigru {
+namespace {
+
+constexpr std::int64_t kGates = 3;  // r, z, n
+constexpr std::int64_t kChunk = 8;  // input steps per product
+
+void check_direction(const DirectionParams& p, const std::string& source, const std::string& name) {
+  if (p.w_ih == nullptr) fail(source, name + ".w_ih", "no data");
+  if (p.w_hh == nullptr) fail(source, name + ".w_hh", "no data");
+  if (p.b_ih == nullptr) fail(source, name + ".b_ih", "no data");
+  if (p.b_hh == nullptr) fail(source, name + ".b_hh", "no data");
+  if (p.h0 == nullptr) fail(source, name + ".h0", "no data");
+}
+
+float sigmoid(float v) { return 1.0f / (1.0f + std::exp(-v)); }
+
+}  // namespace
+
+void Params::validate(const std::string& source) const {
+  if (input < 1) fail(source, "input", "needs at least one input value");
+  if (hidden < 1) fail(source, "hidden", "needs at least one hidden unit");
+  check_direction(forward, source, "forward");
+  check_direction(backward, source, "backward");
+}
+
+BiGru::Direction BiGru::pack_direction(const DirectionParams& p, std::int64_t input, std::int64_t hidden,
+                                       const std::string& source) {
+  Direction d;
+  d.ih = gemv::pack(p.w_ih, p.b_ih, kGates * hidden, input, gemv::WeightType::kF32, source + " w_ih");
+  d.hh = gemv::pack(p.w_hh, p.b_hh, kGates * hidden, hidden, gemv::WeightType::kF32, source + " w_hh");
+  d.h0.assign(p.h0, p.h0 + hidden);
+  for (float v : d.h0)
+    if (!std::isfinite(v)) fail(source, "h0", "a non-finite initial state");
+  return d;
+}
+
+BiGru::BiGru(const Params& params, const std::string& source) {
+  params.validate(source);
+  input_ = params.input;
+  hidden_ = params.hidden;
+  fwd_ = pack_direction(params.forward, input_, hidden_, source + " forward");
+  bwd_ = pack_direction(params.backward, input_, hidden_, source + " backward");
+}
+
+void BiGru::run_direction(const Direction& d, const float* x, std::int64_t steps, bool backward, float* sequence,
+                          std::int64_t offset, float* final_state) const {
+  const std::int64_t h3 = kGates * hidden_;
+  std::vector<float> gi(static_cast<std::size_t>(steps * h3)), gh(static_cast<std::size_t>(h3));
+  for (std::int64_t t0 = 0; t0 < steps; t0 += kChunk) {
+    gemv::Job job;
+    job.weights = d.ih.view();
+    job.row_begin = 0;
+    job.row_end = h3;
+    job.batch = std::min(kChunk, steps - t0);
+    job.x = x + t0 * input_;
+    job.x_stride = input_;
+    job.y = gi.data() + t0 * h3;
+    job.y_stride = h3;
+    job.run();
+  }
+  std::vector<float> h = d.h0;
+  gemv::Job rec;
+  rec.weights = d.hh.view();
+  rec.row_begin = 0;
+  rec.row_end = h3;
+  rec.batch = 1;
+  rec.x = h.data();
+  rec.x_stride = hidden_;
+  rec.y = gh.data();
+  rec.y_stride = h3;
+  for (std::int64_t i = 0; i < steps; ++i) {
+    const std::int64_t t = backward ? steps - 1 - i : i;
+    rec.run();  // gh = W_hh h + b_hh
+    const float* g = gi.data() + t * h3;
+    for (std::int64_t j = 0; j < hidden_; ++j) {
+      const float r = sigmoid(g[j] + gh[j]);
+      const float z = sigmoid(g[hidden_ + j] + gh[hidden_ + j]);
+      const float n = std::tanh(g[2 * hidden_ + j] + r * gh[2 * hidden_ + j]);
+      h[j] = (1.0f - z) * n + z * h[j];
+    }
+    if (sequence != nullptr) std::copy(h.begin(), h.end(), sequence + t * 2 * hidden_ + offset);
+  }
+  if (final_state != nullptr) std::copy(h.begin(), h.end(), final_state);
+}
+
+void BiGru::run(const float* x, std::int64_t steps, float* sequence, float* last, const std::string& source) const {
+  if (steps < 1) fail(source, "steps", "needs at least one step");
+  if (x == nullptr) fail(source, "inputs", "no data");
+  run_direction(fwd_, x, steps, false, sequence, 0, last);
+  run_direction(bwd_, x, steps, true, sequence, hidden_, last != nullptr ? last + hidden_ : nullptr);
+}
+
+}  // namespace t2m::bigru
