@@ -318,6 +318,25 @@ BENCHMARK(BM_GenerateLoop)
     ->UseRealTime();
 
 // load_bundle (checksums and finite scan on, as `t2m sample` loads) + Sampler construction.
+// One 196-frame sample's decoding (49 codes) on one thread at the official sizes: the torch module
+// (mov_dec, one thread, as decode_each ran it before) against the runtime's snippet decoder that
+// decode_each now uses.
+void BM_Decode(benchmark::State& state) {
+  const bool runtime_decoder = state.range(0) != 0;
+  nets::set_num_threads(1);
+  torch::NoGradGuard no_grad;
+  auto& generator = shared_generator();
+  at::Generator gen = at::make_generator<at::CPUGeneratorImpl>(kSeed);
+  const std::int64_t codes = kFrames / generator->config.unit_length;
+  const auto z = torch::randn({1, codes, generator->config.dim_movement_latent}, gen);
+  for (auto _ : state) {
+    const torch::Tensor m = runtime_decoder ? generator->decode_each(z, {codes})[0] : generator->mov_dec(z);
+    benchmark::DoNotOptimize(m.data_ptr());
+  }
+  state.SetLabel(runtime_decoder ? "runtime snippet decoder" : "torch mov_dec");
+}
+BENCHMARK(BM_Decode)->ArgName("runtime")->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
+
 void BM_LoadSampler(benchmark::State& state) {
   const fs::path dir = random_bundle().dir;
   for (auto _ : state) {

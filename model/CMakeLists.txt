@@ -29,7 +29,9 @@ add_subdirectory(runtime)
 # contraction of a*b+c into FMA: the AVX2, AVX-512 and portable code must round the same way.
 add_library(t2m_gemv STATIC batched_gemv.cpp snippet_decoder.cpp bigru.cpp)
 target_include_directories(t2m_gemv PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(t2m_gemv PUBLIC skeleton PRIVATE safetensors)
+# The snippet decoder's products are GEMMs (49-196 steps a sample): OpenBLAS's, single-threaded.
+find_package(BLAS REQUIRED)
+target_link_libraries(t2m_gemv PUBLIC skeleton ${BLAS_LIBRARIES} PRIVATE safetensors)
 target_compile_options(t2m_gemv PRIVATE -ffp-contract=off)
 
 find_package(Torch REQUIRED)

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include <cblas.h>
+
 #include "skeleton/error.h"
 
 namespace t2m::snippet {
@@ -11,7 +13,16 @@ namespace {
 constexpr int kTaps = 4;            // kernel size of both transposed convolutions
 constexpr std::int64_t kStride = 2;
 constexpr std::int64_t kPadding = 1;
-constexpr std::int64_t kChunk = 8;  // steps per product: each weight row read once for 8 of them
+// y (steps, rows) = x (steps, cols) W^T (+ b), W (rows, cols) row-major: one single-threaded
+// OpenBLAS GEMM (the caller holds BLAS to one thread; the runtime's threads share out the samples).
+// Every row of y is summed the same way whatever `steps` is, so a sample's numbers are its own.
+void products(const gemv::PackedWeights& w, const float* x, std::int64_t steps, float* y, const float* bias) {
+  const auto m = static_cast<int>(steps), n = static_cast<int>(w.rows), k = static_cast<int>(w.cols);
+  cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasTrans, m, n, k, 1.0f, x, k, w.f32.data(), k, 0.0f, y, n);
+  if (bias == nullptr) return;
+  for (std::int64_t t = 0; t < steps; ++t)
+    for (std::int64_t r = 0; r < w.rows; ++r) y[t * w.rows + r] += bias[r];
+}
 
 void check_layer(const ConvTransposeParams& p, const std::string& source, const std::string& name) {
   if (p.in < 1 || p.out < 1) fail(source, name, "needs at least one input and one output channel");
@@ -36,12 +47,12 @@ Decoder::Layer Decoder::pack_layer(const ConvTransposeParams& p, const std::stri
   Layer l;
   l.in = p.in;
   l.out = p.out;
-  // torch's (in, out, tap) to rows (out, tap) of `in` columns.
+  // torch's (in, out, tap) to rows (tap, out) of `in` columns: a tap's outputs side by side.
   std::vector<float> rows(static_cast<std::size_t>(p.out * kTaps * p.in));
   for (std::int64_t c = 0; c < p.in; ++c)
     for (std::int64_t o = 0; o < p.out; ++o)
       for (int k = 0; k < kTaps; ++k)
-        rows[static_cast<std::size_t>((o * kTaps + k) * p.in + c)] = p.weight[(c * p.out + o) * kTaps + k];
+        rows[static_cast<std::size_t>((k * p.out + o) * p.in + c)] = p.weight[(c * p.out + o) * kTaps + k];
   l.taps = gemv::pack(rows.data(), nullptr, p.out * kTaps, p.in, gemv::WeightType::kF32, source);
   l.bias.assign(p.bias, p.bias + p.out);
   return l;
@@ -61,18 +72,7 @@ Decoder::Decoder(const DecoderParams& params, const std::string& source) {
 void Decoder::deconv(const Layer& l, const float* x, std::int64_t steps, float* y, std::vector<float>& taps) const {
   const std::int64_t rows = l.out * kTaps;
   taps.resize(static_cast<std::size_t>(steps * rows));
-  for (std::int64_t t0 = 0; t0 < steps; t0 += kChunk) {
-    gemv::Job job;
-    job.weights = l.taps.view();
-    job.row_begin = 0;
-    job.row_end = rows;
-    job.batch = std::min(kChunk, steps - t0);
-    job.x = x + t0 * l.in;
-    job.x_stride = l.in;
-    job.y = taps.data() + t0 * rows;
-    job.y_stride = rows;
-    job.run();
-  }
+  products(l.taps, x, steps, taps.data(), nullptr);
   // Output frame j = stride * t - padding + k gathers (t, k) pairs in the order of t.
   const std::int64_t frames = steps * kStride;
   for (std::int64_t j = 0; j < frames; ++j) {
@@ -83,8 +83,8 @@ void Decoder::deconv(const Layer& l, const float* x, std::int64_t steps, float* 
       if (num < 0 || num % kStride != 0) continue;
       const std::int64_t t = num / kStride;
       if (t >= steps) continue;
-      const float* tk = taps.data() + t * rows + k;
-      for (std::int64_t o = 0; o < l.out; ++o) yj[o] += tk[o * kTaps];
+      const float* tk = taps.data() + t * rows + k * l.out;
+      for (std::int64_t o = 0; o < l.out; ++o) yj[o] += tk[o];
     }
     for (std::int64_t o = 0; o < l.out; ++o) yj[o] = yj[o] >= 0.0f ? yj[o] : yj[o] * slope_;
   }
@@ -97,19 +97,7 @@ void Decoder::run(const float* codes, std::int64_t steps, float* out, const std:
       pose(static_cast<std::size_t>(steps * kFramesPerCode * pose_));
   deconv(l1_, codes, steps, hidden.data(), taps);
   deconv(l2_, hidden.data(), steps * kStride, pose.data(), taps);
-  const std::int64_t frames = steps * kFramesPerCode;
-  for (std::int64_t f0 = 0; f0 < frames; f0 += kChunk) {
-    gemv::Job job;
-    job.weights = linear_.view();
-    job.row_begin = 0;
-    job.row_end = pose_;
-    job.batch = std::min(kChunk, frames - f0);
-    job.x = pose.data() + f0 * pose_;
-    job.x_stride = pose_;
-    job.y = out + f0 * pose_;
-    job.y_stride = pose_;
-    job.run();
-  }
+  products(linear_, pose.data(), steps * kFramesPerCode, out, linear_.bias.data());
 }
 
 }  // namespace t2m::snippet

@@ -1,14 +1,16 @@
 // The snippet decoder of text2motion (the official MovementConvDecoder: ConvTranspose1d(latent ->
 // hidden, kernel 4, stride 2, padding 1), LeakyReLU(0.2), ConvTranspose1d(hidden -> pose, 4, 2, 1),
-// LeakyReLU(0.2), Linear(pose -> pose), square), torch-free, on the runtime's batched products
-// (model/batched_gemv.h): it turns T snippet codes into 4 T frames of pose features.
+// LeakyReLU(0.2), Linear(pose -> pose), square), torch-free: it turns T snippet codes into 4 T
+// frames of pose features.
 //
-// A transposed convolution with stride 2 and padding 1 is, per input step t, one matrix-vector
-// product with the weights laid out as (out channels x 4 taps) rows of `in` columns, whose 4 T
-// results are added into the output frames 2t - 1 + tap. The steps go through the product 8 at a
-// time (each weight row read once for 8 steps); every output frame then sums its two contributions
-// in the order of t, adds the bias and applies the slope. So a sample's numbers depend on its own
-// codes only (not on a batch or the threads), the same on every kernel path.
+// A transposed convolution with stride 2 and padding 1 is one matrix product of the T inputs with
+// the weights laid out as (4 taps x out channels) rows of `in` columns, whose T x 4 results are
+// added into the output frames 2t - 1 + tap. The products are OpenBLAS's single-threaded SGEMM
+// (49-196 rows a sample: where a GEMM's blocking pays, unlike the step loop's batches of 1-8,
+// model/batched_gemv.h); every output frame then sums its two contributions in the order of t, adds
+// the bias and applies the slope. So a sample's numbers depend on its own codes only (not on a batch
+// or the threads), and no T2M_ISA path changes them. Call it with BLAS held to one thread (the
+// generator's decode_each does), so that no BLAS pool is woken.
 //
 // Weights are copied (packed) when the decoder is built: a snapshot, to be built again after the
 // weights change. The torch module (model/nets.h MovementConvDecoder) is the reference it is tested
@@ -19,7 +21,7 @@
 #include <string>
 #include <vector>
 
-#include "model/batched_gemv.h"
+#include "model/batched_gemv.h"  // PackedWeights
 
 namespace t2m::snippet {
 
@@ -58,7 +60,7 @@ class Decoder {
 
  private:
   struct Layer {
-    gemv::PackedWeights taps;  // (out * 4, in): row o * 4 + k is the tap k of output channel o
+    gemv::PackedWeights taps;  // (4 * out, in): row k * out + o is the tap k of output channel o
     std::vector<float> bias;
     std::int64_t in = 0, out = 0;
   };

@@ -29,8 +29,8 @@ const char* precision_name(StepPrecision precision) {
 
 namespace {
 
-// While the runtime's threads share out the work (the prologue, the steps), each BLAS call torch
-// makes must stay on its thread (OpenBLAS's own pool, absent from other BLAS builds: nothing to set).
+// While the runtime's threads share out the work (the prologue, the steps, the samples' decoding),
+// each BLAS call must stay on its thread (OpenBLAS's own pool, absent from other BLAS builds: nothing to set).
 class SingleThreadedBlas {
  public:
   SingleThreadedBlas() {
@@ -543,6 +543,7 @@ std::vector<torch::Tensor> T2MGeneratorImpl::decode_each(const torch::Tensor& co
     if (k < 1 || k > codes.size(1)) fail("", "decode_each", "a length outside 1.." + std::to_string(codes.size(1)));
   if (!decoder_) snapshot_decoder();
   const snippet::Decoder& dec = *decoder_;
+  const SingleThreadedBlas one_thread_blas;  // its GEMMs run on the pool's threads, each on its own
   if (codes.size(2) != dec.latent())
     fail("", "decode_each", "codes of " + std::to_string(codes.size(2)) + " values, the decoder takes " +
                                 std::to_string(dec.latent()));

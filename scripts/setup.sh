@@ -5,7 +5,7 @@ set -euo pipefail
 
 PACKAGES=(
   build-essential cmake ninja-build pkg-config git ccache
-  libtorch-dev libopenblas0-pthread
+  libtorch-dev libopenblas0-pthread libblas-dev  # libblas-dev: cblas.h for the runtime's GEMMs (OpenBLAS runs them)
   libglm-dev libglfw3-dev libimgui-dev libosmesa6-dev python3-glad
   libgtest-dev libgmock-dev libbenchmark-dev
   nlohmann-json3-dev libstb-dev libcli11-dev zlib1g-dev libgif-dev
