@@ -1,0 +1,77 @@
+#include "model/text_gru_encoder.h"
+
+#include <algorithm>
+#include <vector>
+
+#include "skeleton/error.h"
+
+namespace t2m::textenc {
+namespace {
+
+constexpr std::int64_t kChunk = 8;  // words per product
+
+void check_linear(const LinearParams& l, const std::string& source, const std::string& name) {
+  if (l.in < 1 || l.out < 1) fail(source, name, "needs at least one input and one output");
+  if (l.weight == nullptr) fail(source, name + ".weight", "no data");
+  if (l.bias == nullptr) fail(source, name + ".bias", "no data");
+}
+
+// y (rows of w.rows) = W x + b for `length` rows of x.
+void products(const gemv::PackedWeights& w, const float* x, std::int64_t length, float* y) {
+  for (std::int64_t t0 = 0; t0 < length; t0 += kChunk) {
+    gemv::Job job;
+    job.weights = w.view();
+    job.row_begin = 0;
+    job.row_end = w.rows;
+    job.batch = std::min(kChunk, length - t0);
+    job.x = x + t0 * w.cols;
+    job.x_stride = w.cols;
+    job.y = y + t0 * w.rows;
+    job.y_stride = w.rows;
+    job.run();
+  }
+}
+
+}  // namespace
+
+void Params::validate(const std::string& source) const {
+  check_linear(pos_emb, source, "pos_emb");
+  check_linear(input_emb, source, "input_emb");
+  if (input_emb.in != pos_emb.out)
+    fail(source, "input_emb", "takes " + std::to_string(input_emb.in) + " values, pos_emb gives " +
+                                  std::to_string(pos_emb.out));
+  gru.validate(source + " gru");
+  if (gru.input != input_emb.out)
+    fail(source, "gru", "takes " + std::to_string(gru.input) + " values, input_emb gives " +
+                            std::to_string(input_emb.out));
+}
+
+namespace {
+const Params& validated(const Params& p, const std::string& source) {
+  p.validate(source);
+  return p;
+}
+}  // namespace
+
+Encoder::Encoder(const Params& params, const std::string& source)
+    : pos_emb_(gemv::pack(validated(params, source).pos_emb.weight, params.pos_emb.bias, params.pos_emb.out,
+                          params.pos_emb.in, gemv::WeightType::kF32, source + " pos_emb")),
+      input_emb_(gemv::pack(params.input_emb.weight, params.input_emb.bias, params.input_emb.out, params.input_emb.in,
+                            gemv::WeightType::kF32, source + " input_emb")),
+      gru_(params.gru, source + " gru"),
+      word_(params.pos_emb.out),
+      pos_(params.pos_emb.in) {}
+
+void Encoder::run(const float* words, const float* pos, std::int64_t length, float* sequence, float* last,
+                  const std::string& source) const {
+  if (length < 1) fail(source, "length", "needs at least one word");
+  if (words == nullptr || pos == nullptr) fail(source, "words", "no data");
+  std::vector<float> x(static_cast<std::size_t>(length * word_)),
+      h(static_cast<std::size_t>(length * input_emb_.rows));
+  products(pos_emb_, pos, length, x.data());
+  for (std::size_t i = 0; i < x.size(); ++i) x[i] += words[i];  // word + pos_emb(pos), as torch adds them
+  products(input_emb_, x.data(), length, h.data());
+  gru_.run(h.data(), length, sequence, last, source);
+}
+
+}  // namespace t2m::textenc
