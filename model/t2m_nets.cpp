@@ -500,7 +500,7 @@ torch::Tensor rows_for(const torch::Tensor& t, std::int64_t batch) {
 void T2MGeneratorImpl::set_step_precision(StepPrecision precision) {
   torch::NoGradGuard no_grad;
   precision_ = precision;
-  snapshot_decoder();
+  snapshot_runtime();
   reduced_ = precision == StepPrecision::kFp32 ? nullptr
                                                : std::make_shared<const StepWeights>(step_weights(*this, precision));
 }
@@ -515,7 +515,7 @@ bool T2MGeneratorImpl::step_weights_fit_half() {
   return fits;
 }
 
-void T2MGeneratorImpl::snapshot_decoder() {
+void T2MGeneratorImpl::snapshot_runtime() {
   torch::NoGradGuard no_grad;
   auto* d1 = mov_dec->main[0]->as<nn::ConvTranspose1d>();
   auto* d2 = mov_dec->main[2]->as<nn::ConvTranspose1d>();
@@ -533,6 +533,51 @@ void T2MGeneratorImpl::snapshot_decoder() {
       wl.size(0) != w2.size(1) || wl.size(1) != w2.size(1))
     fail("", "mov_dec", "not the official decoder's shape (kernel 4, a square linear layer on the pose)");
   decoder_ = std::make_shared<const snippet::Decoder>(p, "mov_dec");
+
+  const auto& te = *text_enc;
+  const torch::Tensor pw = f32(te.pos_emb->weight), pb = f32(te.pos_emb->bias), iw = f32(te.input_emb->weight),
+                      ib = f32(te.input_emb->bias), h0 = f32(te.hidden);
+  auto gp = te.gru->named_parameters();
+  std::vector<torch::Tensor> keep;  // contiguous float32 copies, alive while the encoder packs
+  auto ptr = [&](const std::string& name) {
+    keep.push_back(f32(gp[name]));
+    return keep.back().data_ptr<float>();
+  };
+  textenc::Params t;
+  t.pos_emb = {pw.data_ptr<float>(), pb.data_ptr<float>(), pw.size(0), pw.size(1)};
+  t.input_emb = {iw.data_ptr<float>(), ib.data_ptr<float>(), iw.size(0), iw.size(1)};
+  t.gru.input = te.gru->options.input_size();
+  t.gru.hidden = te.gru->options.hidden_size();
+  t.gru.forward = {ptr("weight_ih_l0"), ptr("weight_hh_l0"), ptr("bias_ih_l0"), ptr("bias_hh_l0"),
+                   h0.data_ptr<float>()};
+  t.gru.backward = {ptr("weight_ih_l0_reverse"), ptr("weight_hh_l0_reverse"), ptr("bias_ih_l0_reverse"),
+                    ptr("bias_hh_l0_reverse"), h0.data_ptr<float>() + t.gru.hidden};
+  text_encoder_ = std::make_shared<const textenc::Encoder>(t, "text_enc");
+}
+
+std::pair<torch::Tensor, torch::Tensor> T2MGeneratorImpl::encode_text(const torch::Tensor& word_embs,
+                                                                      const torch::Tensor& pos_ohot,
+                                                                      std::int64_t length) {
+  if (!text_encoder_) snapshot_runtime();
+  const textenc::Encoder& e = *text_encoder_;
+  if (word_embs.dim() != 3 || word_embs.size(0) != 1 || word_embs.size(2) != e.word_size() || pos_ohot.dim() != 3 ||
+      pos_ohot.size(2) != e.pos_size() || length < 1 || length > word_embs.size(1) || length > pos_ohot.size(1))
+    fail("", "text_enc", "one caption of (1, T, " + std::to_string(e.word_size()) + ") words and (1, T, " +
+                             std::to_string(e.pos_size()) + ") parts of speech with 1..T words");
+  const torch::Tensor w = word_embs[0].narrow(0, 0, length).to(torch::kFloat32).contiguous();
+  const torch::Tensor p = pos_ohot[0].narrow(0, 0, length).to(torch::kFloat32).contiguous();
+  const std::int64_t h = e.hidden();
+  std::vector<float> seq(static_cast<std::size_t>(length * 2 * h));
+  torch::Tensor sentence = torch::empty({1, 2 * h});
+  e.run(w.data_ptr<float>(), p.data_ptr<float>(), length, seq.data(), sentence.data_ptr<float>(), "text_enc");
+  // The official quirk (TextEncoderBiGRU::forward): word t carries the backward state of word length-1-t.
+  torch::Tensor word_hids = torch::empty({1, length, 2 * h});
+  float* out = word_hids.data_ptr<float>();
+  for (std::int64_t t = 0; t < length; ++t) {
+    std::copy_n(seq.data() + t * 2 * h, h, out + t * 2 * h);
+    std::copy_n(seq.data() + (length - 1 - t) * 2 * h + h, h, out + t * 2 * h + h);
+  }
+  return {word_hids, sentence};
 }
 
 std::vector<torch::Tensor> T2MGeneratorImpl::decode_each(const torch::Tensor& codes,
@@ -541,7 +586,7 @@ std::vector<torch::Tensor> T2MGeneratorImpl::decode_each(const torch::Tensor& co
     fail("", "decode_each", "codes must be (B, T, latent) with one length per sample");
   for (std::int64_t k : lengths)
     if (k < 1 || k > codes.size(1)) fail("", "decode_each", "a length outside 1.." + std::to_string(codes.size(1)));
-  if (!decoder_) snapshot_decoder();
+  if (!decoder_) snapshot_runtime();
   const snippet::Decoder& dec = *decoder_;
   const SingleThreadedBlas one_thread_blas;  // its GEMMs run on the pool's threads, each on its own
   if (codes.size(2) != dec.latent())
@@ -594,7 +639,21 @@ Generation T2MGeneratorImpl::generate(const torch::Tensor& word_embs, const torc
   p.batch = batch;
   p.codes.assign(codes_left.data_ptr<std::int64_t>(), codes_left.data_ptr<std::int64_t>() + batch);
   p.mov_in0 = rows_for(initial_code(1), batch);
-  auto [word_hids, sentence] = text_enc(word_embs.to(torch::kFloat32), pos_ohot.to(torch::kFloat32), cap_lens);
+  // The runtime's encoder, caption by caption, padded as torch's packed batch pads them: to the
+  // longest caption, with zero states past each one's length.
+  if (!cap_lens.defined() || cap_lens.numel() != word_embs.size(0))
+    fail("", "generate", "cap_lens must hold one length per text row");
+  const torch::Tensor lens = cap_lens.to(torch::kCPU, torch::kInt64).contiguous();
+  const std::int64_t rows = word_embs.size(0), width = lens.max().item<std::int64_t>();
+  if (width < 1 || width > word_embs.size(1)) fail("", "generate", "caption lengths must be 1.." + std::to_string(word_embs.size(1)));
+  torch::Tensor word_hids = torch::zeros({rows, width, 2 * text_enc->hidden_size});
+  torch::Tensor sentence = torch::empty({rows, 2 * text_enc->hidden_size});
+  for (std::int64_t r = 0; r < rows; ++r) {
+    const std::int64_t len = lens.data_ptr<std::int64_t>()[r];
+    auto [wh, se] = encode_text(word_embs.narrow(0, r, 1), pos_ohot.narrow(0, r, 1), len);
+    word_hids[r].narrow(0, 0, len).copy_(wh[0]);
+    sentence[r].copy_(se[0]);
+  }
   const auto [key_set, values] = att_layer->project_keys(word_hids);
   for (std::int64_t r = 0; r < key_set.size(0); ++r) {
     p.keys.push_back(key_set[r].contiguous());
@@ -635,8 +694,8 @@ Generation T2MGeneratorImpl::generate(const Conditions& c, const NoiseFn& noise,
   const torch::Tensor lens = c.cap_lens.to(torch::kCPU, torch::kInt64).contiguous();
   std::vector<std::vector<torch::Tensor>> init_pri, init_dec;
   for (std::int64_t t = 0; t < texts; ++t) {
-    auto [word_hids, sentence] = text_enc(c.word_embs.narrow(0, t, 1).to(torch::kFloat32),
-                                          c.pos_ohot.narrow(0, t, 1).to(torch::kFloat32), lens.narrow(0, t, 1));
+    auto [word_hids, sentence] =
+        encode_text(c.word_embs.narrow(0, t, 1), c.pos_ohot.narrow(0, t, 1), lens.data_ptr<std::int64_t>()[t]);
     const auto [key_set, values] = att_layer->project_keys(word_hids);
     p.keys.push_back(key_set[0].contiguous());
     p.values.push_back(values[0].contiguous());

@@ -11,6 +11,7 @@
 
 #include "model/nets.h"
 #include "model/snippet_decoder.h"
+#include "model/text_gru_encoder.h"
 
 namespace t2m::nets {
 
@@ -156,8 +157,15 @@ class T2MGeneratorImpl : public torch::nn::Module {
 
   StepPrecision precision_ = StepPrecision::kFp32;
   std::shared_ptr<const StepWeights> reduced_;
-  std::shared_ptr<const snippet::Decoder> decoder_;  // decode_each's snapshot of mov_dec
-  void snapshot_decoder();
+  // The runtime's torch-free snapshots of mov_dec (decode_each) and text_enc (generate with
+  // Conditions), taken by set_step_precision or the first call that needs them.
+  std::shared_ptr<const snippet::Decoder> decoder_;
+  std::shared_ptr<const textenc::Encoder> text_encoder_;
+  void snapshot_runtime();
+  // text_enc of one caption (1, T, ·) of `length` words, on text_encoder_: (1, length, 2 hidden)
+  // word states (the official backward flip) and (1, 2 hidden) sentence state.
+  std::pair<torch::Tensor, torch::Tensor> encode_text(const torch::Tensor& word_embs, const torch::Tensor& pos_ohot,
+                                                      std::int64_t length);
 };
 TORCH_MODULE(T2MGenerator);
 
