@@ -25,10 +25,10 @@ target_link_libraries(safetensors PUBLIC skeleton PRIVATE nlohmann_json::nlohman
 add_subdirectory(runtime)
 
 # Batched matrix-vector products for the generator's step loop (batched_gemv.h) and the snippet
-# decoder, bidirectional GRU and text encoder front built on them (snippet_decoder.h, bigru.h,
-# text_gru_encoder.h), torch-free. No
+# decoder, bidirectional GRU, text encoder front and length estimator built on them
+# (snippet_decoder.h, bigru.h, text_gru_encoder.h, length_estimator.h), torch-free. No
 # contraction of a*b+c into FMA: the AVX2, AVX-512 and portable code must round the same way.
-add_library(t2m_gemv STATIC batched_gemv.cpp snippet_decoder.cpp bigru.cpp text_gru_encoder.cpp)
+add_library(t2m_gemv STATIC batched_gemv.cpp snippet_decoder.cpp bigru.cpp text_gru_encoder.cpp length_estimator.cpp)
 target_include_directories(t2m_gemv PUBLIC ${PROJECT_SOURCE_DIR})
 # The snippet decoder's products are GEMMs (49-196 steps a sample): OpenBLAS's, single-threaded.
 find_package(BLAS REQUIRED)

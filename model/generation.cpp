@@ -187,18 +187,12 @@ struct Pipeline::Impl {
   mutable std::once_flag tokenizer_once;
   mutable std::unique_ptr<text::CaptionTokenizer> tokenizer;
   std::unique_ptr<nets::T2MNets> nets;
+  std::unique_ptr<lengthest::Estimator> estimator;  // the runtime's, when the bundle has one
   torch::Tensor mean, std;  // (dim,)
 
   // OpenBLAS on one thread: see nets::set_num_threads.
   void use_threads() const { nets::set_num_threads(threads, 1); }
 
-  // The text's 22 rows as (1, 22, ·) tensors (views of its vectors: valid while `in` lives).
-  std::pair<torch::Tensor, torch::Tensor> text_rows(const TextInput& in) const {
-    auto* w = const_cast<float*>(in.word_emb.data());
-    auto* p = const_cast<float*>(in.pos_ohot.data());
-    return {torch::from_blob(w, {1, kRows, bundle.info.network.dim_word}, torch::kFloat32),
-            torch::from_blob(p, {1, kRows, kPos}, torch::kFloat32)};
-  }
 
   void check_text(const TextInput& in, const std::string& where) const {
     const auto dim = static_cast<std::size_t>(bundle.info.network.dim_word);
@@ -209,11 +203,15 @@ struct Pipeline::Impl {
   }
 
   std::vector<double> probabilities(const TextInput& in) {
-    const auto [w, p] = text_rows(in);
-    const torch::Tensor cap = torch::full({1}, static_cast<std::int64_t>(in.cap_len), torch::kInt64);
-    const torch::Tensor probs =
-        torch::softmax(nets->estimator(w, p, cap), -1).squeeze(0).to(torch::kFloat64).contiguous();
-    return {probs.data_ptr<double>(), probs.data_ptr<double>() + probs.numel()};
+    // The runtime's estimator (equal to nets->estimator within 1e-5); the softmax in double.
+    const std::vector<float> logits =
+        estimator->logits(in.word_emb.data(), in.pos_ohot.data(), static_cast<std::int64_t>(in.cap_len), in.text);
+    const double peak = *std::max_element(logits.begin(), logits.end());
+    std::vector<double> p(logits.size());
+    double sum = 0.0;
+    for (std::size_t i = 0; i < p.size(); ++i) sum += p[i] = std::exp(logits[i] - peak);
+    for (double& v : p) v /= sum;
+    return p;
   }
 
   std::vector<ItemResult> generate(const std::vector<TextInput>& texts, const std::vector<Item>& items,
@@ -257,6 +255,11 @@ Pipeline::Pipeline(bundle::Bundle b, const PipelineOptions& options) : impl_(std
   if (m.options.precision == Precision::kAuto)
     m.options.precision = m.nets->generator->step_weights_fit_half() ? Precision::kFp16 : Precision::kFp32;
   m.nets->generator->set_step_precision(step_precision(m.options.precision));
+  if (parts & nets::kEstimator) {
+    std::vector<torch::Tensor> keep;
+    m.estimator = std::make_unique<lengthest::Estimator>(nets::estimator_params(*m.nets->estimator, keep),
+                                                         (m.bundle.dir / bundle::kWeightsFile).string() + " estimator");
+  }
   m.mean = torch::from_blob(m.bundle.mean.data(), {static_cast<std::int64_t>(m.bundle.mean.size())}, torch::kFloat32)
                .clone();
   m.std = torch::from_blob(m.bundle.std.data(), {static_cast<std::int64_t>(m.bundle.std.size())}, torch::kFloat32)

@@ -403,4 +403,58 @@ void load_state(const std::vector<StateEntry>& entries, const TensorMap& tensors
   for (const StateEntry& e : entries) e.target.copy_(tensors.at(e.name));
 }
 
+namespace {
+float* kept(std::vector<torch::Tensor>& keep, const torch::Tensor& t) {
+  keep.push_back(t.detach().to(torch::kFloat32).contiguous());
+  return keep.back().data_ptr<float>();
+}
+textenc::LinearParams linear_params(torch::nn::Linear& l, std::vector<torch::Tensor>& keep) {
+  return {kept(keep, l->weight), kept(keep, l->bias), l->options.out_features(), l->options.in_features()};
+}
+}  // namespace
+
+textenc::Params text_front_params(torch::nn::Linear& pos_emb, torch::nn::Linear& input_emb, torch::nn::GRU& gru,
+                                  const torch::Tensor& hidden, std::vector<torch::Tensor>& keep) {
+  textenc::Params t;
+  t.pos_emb = linear_params(pos_emb, keep);
+  t.input_emb = linear_params(input_emb, keep);
+  t.gru.input = gru->options.input_size();
+  t.gru.hidden = gru->options.hidden_size();
+  auto gp = gru->named_parameters();
+  auto dir = [&](const std::string& suffix, std::int64_t which) {
+    const torch::Tensor h0 = hidden.detach().to(torch::kFloat32).contiguous();
+    if (h0.numel() != 2 * t.gru.hidden) fail("", "hidden", "not two initial states of the GRU's width");
+    return bigru::DirectionParams{kept(keep, gp["weight_ih_l0" + suffix]), kept(keep, gp["weight_hh_l0" + suffix]),
+                                  kept(keep, gp["bias_ih_l0" + suffix]), kept(keep, gp["bias_hh_l0" + suffix]),
+                                  kept(keep, h0.view({2, -1})[which])};
+  };
+  t.gru.forward = dir("", 0);
+  t.gru.backward = dir("_reverse", 1);
+  return t;
+}
+
+lengthest::Params estimator_params(MotionLenEstimatorBiGRUImpl& e, std::vector<torch::Tensor>& keep) {
+  lengthest::Params p;
+  p.front = text_front_params(e.pos_emb, e.input_emb, e.gru, e.hidden, keep);
+  p.slope = static_cast<float>(kLeakySlope);
+  // output: (Linear, LayerNorm, LeakyReLU) x 3, then a Linear.
+  const auto children = e.output->children();
+  if (children.size() != 10) fail("", "estimator.output", "not the official MLP of 10 layers");
+  for (std::size_t i = 0; i + 1 < children.size(); i += 3) {
+    auto* lin = children[i]->as<torch::nn::Linear>();
+    auto* ln = children[i + 1]->as<torch::nn::LayerNorm>();
+    if (lin == nullptr || ln == nullptr) fail("", "estimator.output", "not the official Linear/LayerNorm blocks");
+    lengthest::BlockParams b;
+    b.linear = {kept(keep, lin->weight), kept(keep, lin->bias), lin->options.out_features(), lin->options.in_features()};
+    b.norm_weight = kept(keep, ln->weight);
+    b.norm_bias = kept(keep, ln->bias);
+    p.norm_eps = static_cast<float>(ln->options.eps());
+    p.blocks.push_back(b);
+  }
+  auto* out = children.back()->as<torch::nn::Linear>();
+  if (out == nullptr) fail("", "estimator.output", "does not end in a Linear layer");
+  p.output = {kept(keep, out->weight), kept(keep, out->bias), out->options.out_features(), out->options.in_features()};
+  return p;
+}
+
 }  // namespace t2m::nets

@@ -13,7 +13,9 @@
 #include <tuple>
 #include <vector>
 
+#include "model/length_estimator.h"
 #include "model/net_config.h"
+#include "model/text_gru_encoder.h"
 
 namespace t2m::nets {
 
@@ -212,5 +214,13 @@ std::vector<StateEntry> state_entries(torch::nn::Module& module, const std::stri
 // shapes and dtypes agree; otherwise throws one t2m::Error, naming `source`, that lists ALL missing,
 // unexpected and mismatched names.
 void load_state(const std::vector<StateEntry>& entries, const TensorMap& tensors, const std::string& source);
+
+// The runtime's (torch-free) parameters of a text front (pos_emb, input_emb, a BiGRU and its
+// initial state) and of the length estimator, pointing into float32 contiguous copies of the
+// module's tensors that `keep` holds: keep it alive until the runtime's object is built (it packs
+// its own copies).
+textenc::Params text_front_params(torch::nn::Linear& pos_emb, torch::nn::Linear& input_emb, torch::nn::GRU& gru,
+                                  const torch::Tensor& hidden, std::vector<torch::Tensor>& keep);
+lengthest::Params estimator_params(MotionLenEstimatorBiGRUImpl& estimator, std::vector<torch::Tensor>& keep);
 
 }  // namespace t2m::nets

@@ -534,24 +534,8 @@ void T2MGeneratorImpl::snapshot_runtime() {
     fail("", "mov_dec", "not the official decoder's shape (kernel 4, a square linear layer on the pose)");
   decoder_ = std::make_shared<const snippet::Decoder>(p, "mov_dec");
 
-  const auto& te = *text_enc;
-  const torch::Tensor pw = f32(te.pos_emb->weight), pb = f32(te.pos_emb->bias), iw = f32(te.input_emb->weight),
-                      ib = f32(te.input_emb->bias), h0 = f32(te.hidden);
-  auto gp = te.gru->named_parameters();
-  std::vector<torch::Tensor> keep;  // contiguous float32 copies, alive while the encoder packs
-  auto ptr = [&](const std::string& name) {
-    keep.push_back(f32(gp[name]));
-    return keep.back().data_ptr<float>();
-  };
-  textenc::Params t;
-  t.pos_emb = {pw.data_ptr<float>(), pb.data_ptr<float>(), pw.size(0), pw.size(1)};
-  t.input_emb = {iw.data_ptr<float>(), ib.data_ptr<float>(), iw.size(0), iw.size(1)};
-  t.gru.input = te.gru->options.input_size();
-  t.gru.hidden = te.gru->options.hidden_size();
-  t.gru.forward = {ptr("weight_ih_l0"), ptr("weight_hh_l0"), ptr("bias_ih_l0"), ptr("bias_hh_l0"),
-                   h0.data_ptr<float>()};
-  t.gru.backward = {ptr("weight_ih_l0_reverse"), ptr("weight_hh_l0_reverse"), ptr("bias_ih_l0_reverse"),
-                    ptr("bias_hh_l0_reverse"), h0.data_ptr<float>() + t.gru.hidden};
+  std::vector<torch::Tensor> keep;
+  const textenc::Params t = text_front_params(text_enc->pos_emb, text_enc->input_emb, text_enc->gru, text_enc->hidden, keep);
   text_encoder_ = std::make_shared<const textenc::Encoder>(t, "text_enc");
 }
 
