@@ -77,9 +77,10 @@ struct ViewerOptions {
   std::vector<DatasetCaption> dataset_captions;
   // At most this many frames a second while the worker generates (0: the display's rate). Drawing
   // competes with the networks for the cores: on the project's 2 cores a software-rendered window
-  // playing at 60 fps takes 1.3 of them. Playback goes on, a little coarser, for the fraction of a
-  // second a generation takes.
-  double fps_while_generating = 20.0;
+  // playing at 60 fps takes 1.3 of them, and each frame drawn during a 60 ms generation of the
+  // bundled model cost it ~25 ms (bench/viewer_generate_while_playing.sh: 20 fps 1.5x, 15 fps 1.7x,
+  // 12 fps 1.1-1.2x). Playback goes on, coarser, for the fraction of a second a generation takes.
+  double fps_while_generating = 12.0;
 };
 
 // The captions of a motion file in a HumanML3D-layout folder (<root>/new_joints/<id>.npy or
@@ -268,7 +269,7 @@ class Viewer {
   std::vector<HistoryEntry> history_;
   // The typed text's estimate.
   double estimate_delay_ = 0.25;
-  double fps_while_generating_ = 20.0;
+  double fps_while_generating_ = 12.0;
   std::string typed_;                      // the text as of the last frame
   SteadyClock::time_point typed_at_{};     // when it last changed
   bool estimate_due_ = false;              // changed since the last estimate was asked for

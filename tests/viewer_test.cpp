@@ -142,7 +142,7 @@ TEST(ViewerLogic, FramesAreSpacedOutWhileGenerating) {
   for (const Case& c : cases)
     EXPECT_DOUBLE_EQ(app::frame_interval_for(c.display, c.generating, c.fps), c.want)
         << c.display << " " << c.generating << " " << c.fps;
-  EXPECT_EQ(app::ViewerOptions{}.fps_while_generating, 20.0);  // the measured default (bench/viewer_generate_while_playing.sh)
+  EXPECT_EQ(app::ViewerOptions{}.fps_while_generating, 12.0);  // the measured default (bench/viewer_generate_while_playing.sh)
 }
 
 TEST(ViewerLogic, BarClickFixesItsLength) {
