@@ -891,6 +891,9 @@ std::vector<StateEntry> T2MNets::entries(unsigned parts) {
 
 void T2MNets::load(const TensorMap& tensors, const std::string& source, unsigned parts) {
   load_state(entries(parts), tensors, source);
+  // The generator's snapshots (reduced step weights, the runtime's decoder and text encoder) are
+  // of the weights before: take them again.
+  if ((parts & kGenerator) && generator) generator->set_step_precision(generator->step_precision());
 }
 
 TensorMap T2MNets::state(unsigned parts) {
