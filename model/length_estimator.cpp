@@ -7,12 +7,6 @@
 namespace t2m::lengthest {
 namespace {
 
-void check_linear(const textenc::LinearParams& l, const std::string& source, const std::string& name) {
-  if (l.in < 1 || l.out < 1) fail(source, name, "needs at least one input and one output");
-  if (l.weight == nullptr) fail(source, name + ".weight", "no data");
-  if (l.bias == nullptr) fail(source, name + ".bias", "no data");
-}
-
 // y = W x + b for one x.
 void product(const gemv::PackedWeights& w, const float* x, float* y) {
   gemv::Job job;
@@ -40,7 +34,7 @@ void Params::validate(const std::string& source) const {
   std::int64_t width = 2 * front.gru.hidden;
   for (std::size_t i = 0; i < blocks.size(); ++i) {
     const std::string name = "blocks[" + std::to_string(i) + "]";
-    check_linear(blocks[i].linear, source, name);
+    blocks[i].linear.validate(source, name);
     if (blocks[i].linear.in != width)
       fail(source, name, "takes " + std::to_string(blocks[i].linear.in) + " values, the layer before gives " +
                              std::to_string(width));
@@ -48,7 +42,7 @@ void Params::validate(const std::string& source) const {
       fail(source, name + ".norm", "no data");
     width = blocks[i].linear.out;
   }
-  check_linear(output, source, "output");
+  output.validate(source, "output");
   if (output.in != width)
     fail(source, "output", "takes " + std::to_string(output.in) + " values, the last block gives " + std::to_string(width));
   if (!std::isfinite(slope)) fail(source, "slope", "not a finite number");

@@ -10,12 +10,6 @@ namespace {
 
 constexpr std::int64_t kChunk = 8;  // words per product
 
-void check_linear(const LinearParams& l, const std::string& source, const std::string& name) {
-  if (l.in < 1 || l.out < 1) fail(source, name, "needs at least one input and one output");
-  if (l.weight == nullptr) fail(source, name + ".weight", "no data");
-  if (l.bias == nullptr) fail(source, name + ".bias", "no data");
-}
-
 // y (rows of w.rows) = W x + b for `length` rows of x.
 void products(const gemv::PackedWeights& w, const float* x, std::int64_t length, float* y) {
   for (std::int64_t t0 = 0; t0 < length; t0 += kChunk) {
@@ -34,9 +28,15 @@ void products(const gemv::PackedWeights& w, const float* x, std::int64_t length,
 
 }  // namespace
 
+void LinearParams::validate(const std::string& source, const std::string& name) const {
+  if (in < 1 || out < 1) fail(source, name, "needs at least one input and one output");
+  if (weight == nullptr) fail(source, name + ".weight", "no data");
+  if (bias == nullptr) fail(source, name + ".bias", "no data");
+}
+
 void Params::validate(const std::string& source) const {
-  check_linear(pos_emb, source, "pos_emb");
-  check_linear(input_emb, source, "input_emb");
+  pos_emb.validate(source, "pos_emb");
+  input_emb.validate(source, "input_emb");
   if (input_emb.in != pos_emb.out)
     fail(source, "input_emb", "takes " + std::to_string(input_emb.in) + " values, pos_emb gives " +
                                   std::to_string(pos_emb.out));

@@ -22,6 +22,9 @@ struct LinearParams {
   const float* weight = nullptr;
   const float* bias = nullptr;
   std::int64_t out = 0, in = 0;
+  // Throws t2m::Error naming `source` and `name` (".weight", ".bias" for null data) for sizes below
+  // 1 or null data.
+  void validate(const std::string& source, const std::string& name) const;
 };
 
 struct Params {

@@ -12,6 +12,7 @@
 
 #include "expect_error.h"
 #include "model/nets.h"
+#include "torch_reference.h"
 
 namespace t2m {
 namespace {
@@ -94,17 +95,6 @@ TEST(BiGru, InvalidParamsNameTheField) {
 
 // ---- against torch ------------------------------------------------------------------------------------
 
-double rel_diff(const float* got, const torch::Tensor& want) {
-  const torch::Tensor w = want.contiguous();
-  const float* p = w.data_ptr<float>();
-  double scale = 0.0, diff = 0.0;
-  for (std::int64_t i = 0; i < w.numel(); ++i) {
-    scale = std::max(scale, std::abs(static_cast<double>(p[i])));
-    diff = std::max(diff, std::abs(static_cast<double>(got[i]) - p[i]));
-  }
-  return diff / std::max(scale, 1e-12);
-}
-
 TEST(BiGru, EqualsTorchsPackedGruAtTheEdgesOfTheLength) {
   struct Size {
     std::int64_t input, hidden;
@@ -133,8 +123,8 @@ TEST(BiGru, EqualsTorchsPackedGruAtTheEdgesOfTheLength) {
       const torch::Tensor xb = x[b].narrow(0, 0, len).contiguous();
       std::vector<float> seq(static_cast<std::size_t>(len * 2 * s.hidden)), last(static_cast<std::size_t>(2 * s.hidden));
       g.run(xb.data_ptr<float>(), len, seq.data(), last.data(), "test");
-      EXPECT_LT(rel_diff(seq.data(), want.sequence[b].narrow(0, 0, len)), 1e-5);
-      EXPECT_LT(rel_diff(last.data(), want.last[b]), 1e-5);
+      EXPECT_LT(test::max_rel_diff(seq.data(), want.sequence[b].narrow(0, 0, len)), 1e-5);
+      EXPECT_LT(test::max_rel_diff(last.data(), want.last[b]), 1e-5);
       // Without the sequence, the same last states.
       std::vector<float> last_only(last.size());
       g.run(xb.data_ptr<float>(), len, nullptr, last_only.data(), "test");

@@ -12,6 +12,7 @@
 
 #include "expect_error.h"
 #include "model/nets.h"
+#include "torch_reference.h"
 
 namespace t2m {
 namespace {
@@ -90,13 +91,7 @@ TEST(LengthEstimator, EqualsTheTorchModule) {
     const torch::Tensor wb = words[b].narrow(0, 0, len).contiguous(), pb = pos[b].narrow(0, 0, len).contiguous();
     const std::vector<float> got = e.logits(wb.data_ptr<float>(), pb.data_ptr<float>(), len, "test");
     ASSERT_EQ(static_cast<std::int64_t>(got.size()), want.size(1));
-    double scale = 0.0, diff = 0.0;
-    for (std::size_t i = 0; i < got.size(); ++i) {
-      const double w = want[b][static_cast<std::int64_t>(i)].item<float>();
-      scale = std::max(scale, std::abs(w));
-      diff = std::max(diff, std::abs(got[i] - w));
-    }
-    EXPECT_LT(diff / scale, 1e-5);
+    EXPECT_LT(test::max_rel_diff(got.data(), want[b]), 1e-5);
   }
 }
 

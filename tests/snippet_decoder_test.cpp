@@ -14,6 +14,7 @@
 #include "expect_error.h"
 #include "model/nets.h"
 #include "model/t2m_nets.h"
+#include "torch_reference.h"
 
 namespace t2m {
 namespace {
@@ -89,17 +90,6 @@ TEST(SnippetDecoder, InvalidParamsNameTheField) {
 
 // ---- against the torch module ----------------------------------------------------------------------------
 
-double max_rel_diff(const std::vector<float>& got, const torch::Tensor& want) {
-  const torch::Tensor w = want.contiguous();
-  const float* p = w.data_ptr<float>();
-  double scale = 0.0, diff = 0.0;
-  for (std::size_t i = 0; i < got.size(); ++i) {
-    scale = std::max(scale, std::abs(static_cast<double>(p[i])));
-    diff = std::max(diff, std::abs(static_cast<double>(got[i]) - p[i]));
-  }
-  return diff / std::max(scale, 1e-12);
-}
-
 TEST(SnippetDecoder, EqualsTheTorchModuleAtTheEdgesOfTheLength) {
   struct Size {
     std::int64_t latent, hidden, pose;
@@ -125,7 +115,7 @@ TEST(SnippetDecoder, EqualsTheTorchModuleAtTheEdgesOfTheLength) {
       ASSERT_EQ(want.size(0), 4 * t);
       std::vector<float> got(static_cast<std::size_t>(4 * t * s.pose));
       d.run(codes.data_ptr<float>(), t, got.data(), "test");
-      EXPECT_LT(max_rel_diff(got, want), 1e-5);
+      EXPECT_LT(test::max_rel_diff(got.data(), want), 1e-5);
     }
   }
 }

@@ -12,6 +12,7 @@
 
 #include "expect_error.h"
 #include "model/nets.h"
+#include "torch_reference.h"
 
 namespace t2m {
 namespace {
@@ -89,17 +90,6 @@ TEST(TextGruEncoder, InvalidParamsNameTheField) {
 
 // ---- against the torch module ----------------------------------------------------------------------------
 
-double rel_diff(const std::vector<float>& got, const torch::Tensor& want) {
-  const torch::Tensor w = want.contiguous();
-  const float* p = w.data_ptr<float>();
-  double scale = 0.0, diff = 0.0;
-  for (std::int64_t i = 0; i < w.numel(); ++i) {
-    scale = std::max(scale, std::abs(static_cast<double>(p[i])));
-    diff = std::max(diff, std::abs(static_cast<double>(got[static_cast<std::size_t>(i)]) - p[i]));
-  }
-  return diff / std::max(scale, 1e-12);
-}
-
 TEST(TextGruEncoder, EqualsTheGeneratorsTextEncoder) {
   // The official sizes (300-d words, 15 part-of-speech classes, dim_text_hidden 512).
   Net n = make_net(300, 15, 512, 5);
@@ -122,7 +112,7 @@ TEST(TextGruEncoder, EqualsTheGeneratorsTextEncoder) {
     const torch::Tensor wb = words[b].narrow(0, 0, len).contiguous(), pb = pos[b].narrow(0, 0, len).contiguous();
     std::vector<float> seq(static_cast<std::size_t>(len * 2 * h)), last(static_cast<std::size_t>(2 * h));
     e.run(wb.data_ptr<float>(), pb.data_ptr<float>(), len, seq.data(), last.data(), "test");
-    EXPECT_LT(rel_diff(last, sentence[b]), 1e-5);
+    EXPECT_LT(test::max_rel_diff(last.data(), sentence[b]), 1e-5);
     // The module's word states: forward half as is, backward half flipped within the length.
     std::vector<float> flipped(seq.size());
     for (std::int64_t t = 0; t < len; ++t)
@@ -130,7 +120,7 @@ TEST(TextGruEncoder, EqualsTheGeneratorsTextEncoder) {
         flipped[static_cast<std::size_t>(t * 2 * h + j)] = seq[static_cast<std::size_t>(t * 2 * h + j)];
         flipped[static_cast<std::size_t>(t * 2 * h + h + j)] = seq[static_cast<std::size_t>((len - 1 - t) * 2 * h + h + j)];
       }
-    EXPECT_LT(rel_diff(flipped, word_hids[b].narrow(0, 0, len)), 1e-5);
+    EXPECT_LT(test::max_rel_diff(flipped.data(), word_hids[b].narrow(0, 0, len)), 1e-5);
   }
 }
 
