@@ -104,7 +104,7 @@ void add_eval_command(CLI::App& root) {
       ->capture_default_str();
   cmd->add_option("--json", o->json, "Also write the table as JSON to this file");
   cmd->add_flag("--real-length", o->real_length, "Generate with the test motions' lengths instead of sampled ones");
-  cmd->add_option("--threads", o->settings.threads, "Threads for the networks (results depend on it)")
+  cmd->add_option("--threads", o->settings.threads, "Threads for the networks (motions and embeddings do not depend on it; FID may in its 7th digit)")
       ->capture_default_str();
   cmd->add_option("--seed", o->settings.seed, "Seed of every random draw")->capture_default_str();
   cmd->add_flag("--markdown", o->markdown, "Print the table as GitHub Markdown (for a README)");

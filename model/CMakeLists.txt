@@ -25,10 +25,12 @@ target_link_libraries(safetensors PUBLIC skeleton PRIVATE nlohmann_json::nlohman
 add_subdirectory(runtime)
 
 # Batched matrix-vector products for the generator's step loop (batched_gemv.h) and the snippet
-# decoder, bidirectional GRU, text encoder front and length estimator built on them
-# (snippet_decoder.h, bigru.h, text_gru_encoder.h, length_estimator.h), torch-free. No
+# decoder and encoder, bidirectional GRU, text encoder front, MLP heads, length estimator and the
+# evaluator's encoders built on them (snippet_decoder.h, snippet_encoder.h, bigru.h,
+# text_gru_encoder.h, mlp_head.h, length_estimator.h, matching_encoders.h), torch-free. No
 # contraction of a*b+c into FMA: the AVX2, AVX-512 and portable code must round the same way.
-add_library(t2m_gemv STATIC batched_gemv.cpp snippet_decoder.cpp bigru.cpp text_gru_encoder.cpp length_estimator.cpp)
+add_library(t2m_gemv STATIC batched_gemv.cpp snippet_decoder.cpp snippet_encoder.cpp bigru.cpp text_gru_encoder.cpp
+            mlp_head.cpp length_estimator.cpp matching_encoders.cpp)
 target_include_directories(t2m_gemv PUBLIC ${PROJECT_SOURCE_DIR})
 # The snippet decoder's products are GEMMs (49-196 steps a sample): OpenBLAS's, single-threaded.
 find_package(BLAS REQUIRED)

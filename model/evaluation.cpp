@@ -10,6 +10,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "model/matching_encoders.h"
+#include "model/runtime/thread_pool.h"
 #include "model/safetensors_torch.h"
 #include "model/t2m_nets.h"
 #include "model/text/word_vectorizer.h"
@@ -78,6 +80,60 @@ std::vector<std::int64_t> by_length_descending(const std::vector<std::int64_t>& 
   std::stable_sort(perm.begin(), perm.end(), [&](std::int64_t a, std::int64_t b) { return m_lens[a] > m_lens[b]; });
   return perm;
 }
+
+// The evaluator's encoders on the runtime (model/matching_encoders.h), read from the bundle's
+// evaluator modules once: one caption or motion a chunk over the runtime's pool. Each row's
+// numbers are its own, so neither the batch it came in nor the thread count changes them.
+class MatchingRuntime {
+ public:
+  MatchingRuntime() = default;
+  MatchingRuntime(const bundle::Bundle& b, const nets::NetConfig& config) {
+    torch::NoGradGuard no_grad;
+    nets::EvaluatorNets e(config);
+    nets::load_state(nets::state_entries(*e), component_tensors(b, bundle::Component::Evaluator),
+                     (b.dir / bundle::kWeightsFile).string());
+    e->eval();
+    std::vector<torch::Tensor> keep;  // the modules' float32 copies, until the encoders have packed theirs
+    const std::string source = b.dir.string() + " evaluator";
+    text_ = std::make_unique<matching::TextEncoder>(nets::matching_text_params(*e->text_encoder, keep),
+                                                    source + " text_encoder");
+    motion_ = std::make_unique<matching::MotionEncoder>(
+        nets::matching_motion_params(*e->movement_encoder, *e->motion_encoder, keep), source + " motion_encoder");
+  }
+
+  // Rows of `rows` captions of text_length words (word_dim and kPosCategories floats a word).
+  torch::Tensor texts(const float* word_emb, const float* pos_ohot, std::int64_t text_length, std::int64_t word_dim,
+                      const std::vector<std::int64_t>& cap_lens) const {
+    if (word_dim != text_->word_size())
+      fail("", "matching", "words of " + std::to_string(word_dim) + " values, the evaluator reads " +
+                               std::to_string(text_->word_size()));
+    const auto rows = i64(cap_lens.size());
+    torch::Tensor out = torch::empty({rows, text_->outputs()});
+    float* o = out.data_ptr<float>();
+    runtime::pool().run(rows, [&](std::int64_t r, int) {
+      text_->run(word_emb + r * text_length * word_dim, pos_ohot + r * text_length * i64(text::kPosCategories),
+                 cap_lens[static_cast<std::size_t>(r)], o + r * text_->outputs(), "text " + std::to_string(r));
+    });
+    return out;
+  }
+
+  // Rows of motions, each `padded` frames of `dim` normalised features (zero beyond its length).
+  torch::Tensor motions(const float* motion, std::int64_t padded, std::int64_t dim,
+                        const std::vector<std::int64_t>& m_lens) const {
+    const auto rows = i64(m_lens.size());
+    torch::Tensor out = torch::empty({rows, motion_->outputs()});
+    float* o = out.data_ptr<float>();
+    runtime::pool().run(rows, [&](std::int64_t r, int) {
+      motion_->run(motion + r * padded * dim, m_lens[static_cast<std::size_t>(r)], dim, padded,
+                   o + r * motion_->outputs(), "motion " + std::to_string(r));
+    });
+    return out;
+  }
+
+ private:
+  std::unique_ptr<matching::TextEncoder> text_;
+  std::unique_ptr<matching::MotionEncoder> motion_;
+};
 
 struct EmbeddingBuffer {
   std::vector<double> data;
@@ -193,8 +249,8 @@ std::vector<Motion> GeneratorSource::make(const std::vector<MotionRequest>& requ
 // ---- matching on given pairs ------------------------------------------------------------------
 
 struct MatchingScorer::Impl {
-  nets::EvaluatorNets nets{nullptr};
-  int dim = 0, unit = 4, threads = 1, dim_word = 0;
+  MatchingRuntime encoders;
+  int dim = 0, threads = 1, dim_word = 0;
 };
 
 MatchingScorer::MatchingScorer(const bundle::Bundle& b, int threads) : impl_(std::make_unique<Impl>()) {
@@ -202,16 +258,13 @@ MatchingScorer::MatchingScorer(const bundle::Bundle& b, int threads) : impl_(std
   require_component(b, bundle::Component::Evaluator, "the matching score needs the text-motion matching evaluator");
   if (threads < 1) fail("", "--threads", "must be at least 1");
   Impl& m = *impl_;
+  if (b.info.unit_length != train::kUnitLength)
+    fail((b.dir / bundle::kJsonFile).string(), "unit_length", "the evaluator needs 4 frames per code");
   m.dim = b.info.feature_dim;
-  m.unit = b.info.unit_length;
   m.threads = threads;
   m.dim_word = static_cast<int>(b.info.network.dim_word);
-  nets::set_num_threads(threads);
-  torch::NoGradGuard no_grad;
-  m.nets = nets::EvaluatorNets(b.info.network);
-  nets::load_state(nets::state_entries(*m.nets), component_tensors(b, bundle::Component::Evaluator),
-                   (b.dir / bundle::kWeightsFile).string());
-  m.nets->eval();
+  nets::set_num_threads(threads, 1);
+  m.encoders = MatchingRuntime(b, b.info.network);
 }
 
 MatchingScorer::~MatchingScorer() = default;
@@ -223,32 +276,34 @@ metrics::MatchingResult MatchingScorer::score(const std::vector<const generation
     fail("", "matching", std::to_string(texts.size()) + " texts for " + std::to_string(motions.size()) + " motions");
   if (batch_size < metrics::kTopK || texts.size() < static_cast<std::size_t>(batch_size))
     fail("", "matching", std::to_string(texts.size()) + " pairs are fewer than one batch of " + std::to_string(batch_size));
-  nets::set_num_threads(m.threads);
+  nets::set_num_threads(m.threads, 1);  // the encoders' products hold BLAS to one thread
   torch::NoGradGuard no_grad;
   const auto n = i64(texts.size());
   const std::int64_t rows = i64(text::kTextSequence);
-  torch::Tensor w = torch::zeros({n, rows, m.dim_word}), p = torch::zeros({n, rows, i64(text::kPosCategories)});
-  torch::Tensor cap = torch::empty({n}, torch::kInt64);
-  torch::Tensor motion = torch::zeros({n, train::kMaxMotionLength, m.dim});
-  std::vector<std::int64_t> m_lens;
+  std::vector<float> w(static_cast<std::size_t>(n * rows * m.dim_word), 0.0f),
+      p(static_cast<std::size_t>(n * rows * i64(text::kPosCategories)), 0.0f),
+      motion(static_cast<std::size_t>(n * train::kMaxMotionLength * m.dim), 0.0f);
+  std::vector<std::int64_t> cap, m_lens;
   for (std::int64_t i = 0; i < n; ++i) {
     const generation::TextInput& t = *texts[static_cast<std::size_t>(i)];
     const std::vector<float>& mo = *motions[static_cast<std::size_t>(i)];
-    if (t.word_emb.size() != static_cast<std::size_t>(rows * m.dim_word))
+    if (t.word_emb.size() != static_cast<std::size_t>(rows * m.dim_word) ||
+        t.pos_ohot.size() != static_cast<std::size_t>(rows * i64(text::kPosCategories)) || t.cap_len < 1 ||
+        t.cap_len > rows)
       fail("", "matching", "text " + std::to_string(i) + " is not encoded for this bundle");
     const auto frames = static_cast<std::int64_t>(mo.size()) / m.dim;
-    if (frames < m.unit || frames > train::kMaxMotionLength || static_cast<std::size_t>(frames * m.dim) != mo.size())
+    if (frames < train::kUnitLength || frames > train::kMaxMotionLength ||
+        static_cast<std::size_t>(frames * m.dim) != mo.size())
       fail("", "matching", "motion " + std::to_string(i) + " is not 4..196 frames of " + std::to_string(m.dim));
-    std::copy(t.word_emb.begin(), t.word_emb.end(), w[i].data_ptr<float>());
-    std::copy(t.pos_ohot.begin(), t.pos_ohot.end(), p[i].data_ptr<float>());
-    cap[i] = t.cap_len;
-    std::copy(mo.begin(), mo.end(), motion[i].data_ptr<float>());
+    std::copy(t.word_emb.begin(), t.word_emb.end(), w.begin() + static_cast<std::ptrdiff_t>(i * rows * m.dim_word));
+    std::copy(t.pos_ohot.begin(), t.pos_ohot.end(),
+              p.begin() + static_cast<std::ptrdiff_t>(i * rows * i64(text::kPosCategories)));
+    cap.push_back(t.cap_len);
+    std::copy(mo.begin(), mo.end(), motion.begin() + static_cast<std::ptrdiff_t>(i * train::kMaxMotionLength * m.dim));
     m_lens.push_back(frames);
   }
-  const torch::Tensor text_emb = m.nets->text_encoder(w, p, cap);
-  const torch::Tensor movements = m.nets->movement_encoder(motion.narrow(2, 0, m.dim - 4));
-  const torch::Tensor motion_emb =
-      m.nets->motion_encoder(movements, torch::div(torch::tensor(m_lens, torch::kInt64), m.unit, "floor"));
+  const torch::Tensor text_emb = m.encoders.texts(w.data(), p.data(), rows, m.dim_word, cap);
+  const torch::Tensor motion_emb = m.encoders.motions(motion.data(), train::kMaxMotionLength, m.dim, m_lens);
   std::vector<std::int64_t> all(static_cast<std::size_t>(n));
   std::iota(all.begin(), all.end(), 0);
   EmbeddingBuffer te, me;
@@ -268,7 +323,7 @@ struct Evaluator::Impl {
   train::DataSplit split;
   text::WordVectors vectors;
   std::unique_ptr<text::WordVectorizer> vectorizer;
-  nets::EvaluatorNets nets{nullptr};
+  MatchingRuntime encoders;
   int dim = 0;
   int unit = 4;
   int items = 0;
@@ -308,23 +363,12 @@ struct Evaluator::Impl {
   }
 
   // Evaluator embeddings in the batch's row order. motion: B x 196 x dim, normalised, zero-padded.
-  torch::Tensor motion_embeddings(const float* motion, const std::vector<std::int64_t>& m_lens) {
-    const auto n = i64(m_lens.size());
-    const torch::Tensor m =
-        torch::from_blob(const_cast<float*>(motion), {n, train::kMaxMotionLength, dim}, torch::kFloat32);
-    const torch::Tensor movements = nets->movement_encoder(m.narrow(2, 0, dim - 4));
-    const torch::Tensor codes_len = torch::div(torch::tensor(m_lens, torch::kInt64), unit, "floor");
-    return nets->motion_encoder(movements, codes_len);
+  torch::Tensor motion_embeddings(const float* motion, const std::vector<std::int64_t>& m_lens) const {
+    return encoders.motions(motion, train::kMaxMotionLength, dim, m_lens);
   }
 
-  torch::Tensor text_embeddings(const train::Batch& b) {
-    const auto n = i64(static_cast<std::size_t>(b.size));
-    const torch::Tensor w = torch::from_blob(const_cast<float*>(b.word_emb.data()), {n, b.text_length, b.word_dim},
-                                             torch::kFloat32);
-    const torch::Tensor p = torch::from_blob(const_cast<float*>(b.pos_ohot.data()),
-                                             {n, b.text_length, i64(text::kPosCategories)}, torch::kFloat32);
-    const torch::Tensor c = torch::tensor(b.cap_lens, torch::kInt64);
-    return nets->text_encoder(w, p, c);
+  torch::Tensor text_embeddings(const train::Batch& b) const {
+    return encoders.texts(b.word_emb.data(), b.pos_ohot.data(), b.text_length, b.word_dim, b.cap_lens);
   }
 
   // Motions of a source padded into one B x 196 x dim buffer.
@@ -398,12 +442,8 @@ Evaluator::Evaluator(const bundle::Bundle& b, const fs::path& data_dir, const Ev
     m.vectors.add(b.vocabulary.words[i], b.vocabulary.vectors.data() + i * m.vectors.dim, m.vectors.dim);
   m.vectorizer = std::make_unique<text::WordVectorizer>(m.vectors);
 
-  nets::set_num_threads(settings.threads);
-  torch::NoGradGuard no_grad;
-  m.nets = nets::EvaluatorNets(config);
-  nets::load_state(nets::state_entries(*m.nets), component_tensors(b, bundle::Component::Evaluator),
-                   (b.dir / bundle::kWeightsFile).string());
-  m.nets->eval();
+  nets::set_num_threads(settings.threads, 1);
+  m.encoders = MatchingRuntime(b, config);
 }
 
 Evaluator::~Evaluator() = default;

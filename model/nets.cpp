@@ -408,8 +408,34 @@ float* kept(std::vector<torch::Tensor>& keep, const torch::Tensor& t) {
   keep.push_back(t.detach().to(torch::kFloat32).contiguous());
   return keep.back().data_ptr<float>();
 }
+textenc::LinearParams linear_params(torch::nn::LinearImpl& l, std::vector<torch::Tensor>& keep) {
+  return {kept(keep, l.weight), kept(keep, l.bias), l.options.out_features(), l.options.in_features()};
+}
 textenc::LinearParams linear_params(torch::nn::Linear& l, std::vector<torch::Tensor>& keep) {
-  return {kept(keep, l->weight), kept(keep, l->bias), l->options.out_features(), l->options.in_features()};
+  return linear_params(*l, keep);
+}
+}  // namespace
+
+namespace {
+bigru::Params bigru_params(torch::nn::GRU& gru, const torch::Tensor& hidden, std::vector<torch::Tensor>& keep) {
+  bigru::Params g;
+  g.input = gru->options.input_size();
+  g.hidden = gru->options.hidden_size();
+  const torch::Tensor h0 = hidden.detach().to(torch::kFloat32).contiguous();
+  if (h0.numel() != 2 * g.hidden) fail("", "hidden", "not two initial states of the GRU's width");
+  auto gp = gru->named_parameters();
+  auto dir = [&](const std::string& suffix, std::int64_t which) {
+    return bigru::DirectionParams{kept(keep, gp["weight_ih_l0" + suffix]), kept(keep, gp["weight_hh_l0" + suffix]),
+                                  kept(keep, gp["bias_ih_l0" + suffix]), kept(keep, gp["bias_hh_l0" + suffix]),
+                                  kept(keep, h0.view({2, -1})[which])};
+  };
+  g.forward = dir("", 0);
+  g.backward = dir("_reverse", 1);
+  return g;
+}
+
+snippet::ConvParams conv_params(torch::nn::Conv1dImpl& c, std::vector<torch::Tensor>& keep) {
+  return {kept(keep, c.weight), kept(keep, c.bias), c.options.in_channels(), c.options.out_channels()};
 }
 }  // namespace
 
@@ -418,42 +444,66 @@ textenc::Params text_front_params(torch::nn::Linear& pos_emb, torch::nn::Linear&
   textenc::Params t;
   t.pos_emb = linear_params(pos_emb, keep);
   t.input_emb = linear_params(input_emb, keep);
-  t.gru.input = gru->options.input_size();
-  t.gru.hidden = gru->options.hidden_size();
-  auto gp = gru->named_parameters();
-  auto dir = [&](const std::string& suffix, std::int64_t which) {
-    const torch::Tensor h0 = hidden.detach().to(torch::kFloat32).contiguous();
-    if (h0.numel() != 2 * t.gru.hidden) fail("", "hidden", "not two initial states of the GRU's width");
-    return bigru::DirectionParams{kept(keep, gp["weight_ih_l0" + suffix]), kept(keep, gp["weight_hh_l0" + suffix]),
-                                  kept(keep, gp["bias_ih_l0" + suffix]), kept(keep, gp["bias_hh_l0" + suffix]),
-                                  kept(keep, h0.view({2, -1})[which])};
-  };
-  t.gru.forward = dir("", 0);
-  t.gru.backward = dir("_reverse", 1);
+  t.gru = bigru_params(gru, hidden, keep);
   return t;
 }
 
-lengthest::Params estimator_params(MotionLenEstimatorBiGRUImpl& e, std::vector<torch::Tensor>& keep) {
-  lengthest::Params p;
-  p.front = text_front_params(e.pos_emb, e.input_emb, e.gru, e.hidden, keep);
+namespace {
+mlphead::Params mlp_params(torch::nn::Sequential& mlp, std::size_t blocks, const std::string& name,
+                           std::vector<torch::Tensor>& keep) {
+  mlphead::Params p;
   p.slope = static_cast<float>(kLeakySlope);
-  // output: (Linear, LayerNorm, LeakyReLU) x 3, then a Linear.
-  const auto children = e.output->children();
-  if (children.size() != 10) fail("", "estimator.output", "not the official MLP of 10 layers");
+  // (Linear, LayerNorm, LeakyReLU) x blocks, then a Linear.
+  const auto children = mlp->children();
+  if (children.size() != 3 * blocks + 1)
+    fail("", name, "not the official MLP of " + std::to_string(3 * blocks + 1) + " layers");
   for (std::size_t i = 0; i + 1 < children.size(); i += 3) {
     auto* lin = children[i]->as<torch::nn::Linear>();
     auto* ln = children[i + 1]->as<torch::nn::LayerNorm>();
-    if (lin == nullptr || ln == nullptr) fail("", "estimator.output", "not the official Linear/LayerNorm blocks");
-    lengthest::BlockParams b;
-    b.linear = {kept(keep, lin->weight), kept(keep, lin->bias), lin->options.out_features(), lin->options.in_features()};
+    if (lin == nullptr || ln == nullptr) fail("", name, "not the official Linear/LayerNorm blocks");
+    mlphead::BlockParams b;
+    b.linear = linear_params(*lin, keep);
     b.norm_weight = kept(keep, ln->weight);
     b.norm_bias = kept(keep, ln->bias);
     p.norm_eps = static_cast<float>(ln->options.eps());
     p.blocks.push_back(b);
   }
   auto* out = children.back()->as<torch::nn::Linear>();
-  if (out == nullptr) fail("", "estimator.output", "does not end in a Linear layer");
-  p.output = {kept(keep, out->weight), kept(keep, out->bias), out->options.out_features(), out->options.in_features()};
+  if (out == nullptr) fail("", name, "does not end in a Linear layer");
+  p.output = linear_params(*out, keep);
+  return p;
+}
+
+}  // namespace
+
+lengthest::Params estimator_params(MotionLenEstimatorBiGRUImpl& e, std::vector<torch::Tensor>& keep) {
+  lengthest::Params p;
+  p.front = text_front_params(e.pos_emb, e.input_emb, e.gru, e.hidden, keep);
+  p.mlp = mlp_params(e.output, 3, "estimator.output", keep);
+  return p;
+}
+
+matching::TextParams matching_text_params(TextEncoderBiGRUCoImpl& text, std::vector<torch::Tensor>& keep) {
+  matching::TextParams p;
+  p.front = text_front_params(text.pos_emb, text.input_emb, text.gru, text.hidden, keep);
+  p.head = mlp_params(text.output_net, 1, "text_encoder.output_net", keep);
+  return p;
+}
+
+matching::MotionParams matching_motion_params(MovementConvEncoderImpl& movement, MotionEncoderBiGRUCoImpl& motion,
+                                              std::vector<torch::Tensor>& keep) {
+  matching::MotionParams p;
+  // main: Conv1d, Dropout, LeakyReLU, Conv1d, Dropout, LeakyReLU (the dropouts: identity here).
+  auto* c1 = movement.main[0]->as<torch::nn::Conv1d>();
+  auto* c2 = movement.main[3]->as<torch::nn::Conv1d>();
+  if (c1 == nullptr || c2 == nullptr) fail("", "movement_encoder.main", "not the official two Conv1d layers");
+  p.movement.conv1 = conv_params(*c1, keep);
+  p.movement.conv2 = conv_params(*c2, keep);
+  p.movement.linear = linear_params(movement.out_net, keep);
+  p.movement.slope = static_cast<float>(kLeakySlope);
+  p.input_emb = linear_params(motion.input_emb, keep);
+  p.gru = bigru_params(motion.gru, motion.hidden, keep);
+  p.head = mlp_params(motion.output_net, 1, "motion_encoder.output_net", keep);
   return p;
 }
 

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "model/length_estimator.h"
+#include "model/matching_encoders.h"
 #include "model/net_config.h"
 #include "model/text_gru_encoder.h"
 
@@ -222,5 +223,9 @@ void load_state(const std::vector<StateEntry>& entries, const TensorMap& tensors
 textenc::Params text_front_params(torch::nn::Linear& pos_emb, torch::nn::Linear& input_emb, torch::nn::GRU& gru,
                                   const torch::Tensor& hidden, std::vector<torch::Tensor>& keep);
 lengthest::Params estimator_params(MotionLenEstimatorBiGRUImpl& estimator, std::vector<torch::Tensor>& keep);
+// The evaluator's encoders, likewise (model/matching_encoders.h).
+matching::TextParams matching_text_params(TextEncoderBiGRUCoImpl& text, std::vector<torch::Tensor>& keep);
+matching::MotionParams matching_motion_params(MovementConvEncoderImpl& movement, MotionEncoderBiGRUCoImpl& motion,
+                                              std::vector<torch::Tensor>& keep);
 
 }  // namespace t2m::nets

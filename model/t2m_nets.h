@@ -38,7 +38,7 @@ enum class StepPrecision { kFp32, kFp16, kInt8, kBf16 };
 const char* precision_name(StepPrecision precision);  // "fp32", "fp16", "int8", "bf16"
 
 // The one setter of every thread count: the runtime's pool (model/runtime/thread_pool.h: the step
-// loop, the attention, decode_each), libtorch's intra-op threads (training, the evaluator's encoders) and
+// loop, the attention, decode_each), libtorch's intra-op threads (training, the metrics' linear algebra) and
 // the BLAS library torch calls (OpenBLAS keeps its own pool, which torch::set_num_threads does not
 // reach in this build). threads <= 0: the hardware threads. blas_threads <= 0: the same count;
 // generation gives 1 (its products are small and the runtime's threads share the work out, while

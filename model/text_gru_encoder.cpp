@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <vector>
 
+#include "model/validated.h"
 #include "skeleton/error.h"
 
 namespace t2m::textenc {
@@ -46,12 +47,6 @@ void Params::validate(const std::string& source) const {
                             std::to_string(input_emb.out));
 }
 
-namespace {
-const Params& validated(const Params& p, const std::string& source) {
-  p.validate(source);
-  return p;
-}
-}  // namespace
 
 Encoder::Encoder(const Params& params, const std::string& source)
     : pos_emb_(gemv::pack(validated(params, source).pos_emb.weight, params.pos_emb.bias, params.pos_emb.out,

@@ -34,7 +34,7 @@ TEST(LengthEstimator, InvalidParamsNameTheField) {
   auto m = make_module(1);
   std::vector<torch::Tensor> keep;
   const lengthest::Params good = nets::estimator_params(*m, keep);
-  ASSERT_EQ(good.blocks.size(), 3u);
+  ASSERT_EQ(good.mlp.blocks.size(), 3u);
   struct Case {
     const char* what;
     void (*spoil)(lengthest::Params&);
@@ -42,15 +42,15 @@ TEST(LengthEstimator, InvalidParamsNameTheField) {
   };
   const Case cases[] = {
       {"front", [](lengthest::Params& p) { p.front.pos_emb.weight = nullptr; }, {"pos_emb.weight"}},
-      {"no block", [](lengthest::Params& p) { p.blocks.clear(); }, {"blocks", "at least one"}},
-      {"block weight", [](lengthest::Params& p) { p.blocks[1].linear.weight = nullptr; }, {"blocks[1].weight"}},
-      {"block norm", [](lengthest::Params& p) { p.blocks[2].norm_bias = nullptr; }, {"blocks[2].norm"}},
-      {"block chain", [](lengthest::Params& p) { p.blocks[1].linear.in = 300; }, {"blocks[1]", "gives 512"}},
-      {"first block", [](lengthest::Params& p) { p.blocks[0].linear.in = 512; }, {"blocks[0]", "gives 1024"}},
-      {"output chain", [](lengthest::Params& p) { p.output.in = 7; }, {"output", "gives 128"}},
-      {"output bias", [](lengthest::Params& p) { p.output.bias = nullptr; }, {"output.bias"}},
-      {"slope", [](lengthest::Params& p) { p.slope = INFINITY; }, {"slope"}},
-      {"eps", [](lengthest::Params& p) { p.norm_eps = 0.0f; }, {"norm_eps"}},
+      {"no block", [](lengthest::Params& p) { p.mlp.blocks.clear(); }, {"blocks", "at least one"}},
+      {"block weight", [](lengthest::Params& p) { p.mlp.blocks[1].linear.weight = nullptr; }, {"blocks[1].weight"}},
+      {"block norm", [](lengthest::Params& p) { p.mlp.blocks[2].norm_bias = nullptr; }, {"blocks[2].norm"}},
+      {"block chain", [](lengthest::Params& p) { p.mlp.blocks[1].linear.in = 300; }, {"blocks[1]", "gives 512"}},
+      {"first block", [](lengthest::Params& p) { p.mlp.blocks[0].linear.in = 512; }, {"blocks[0]", "gives 1024"}},
+      {"output chain", [](lengthest::Params& p) { p.mlp.output.in = 7; }, {"output", "gives 128"}},
+      {"output bias", [](lengthest::Params& p) { p.mlp.output.bias = nullptr; }, {"output.bias"}},
+      {"slope", [](lengthest::Params& p) { p.mlp.slope = INFINITY; }, {"slope"}},
+      {"eps", [](lengthest::Params& p) { p.mlp.norm_eps = 0.0f; }, {"norm_eps"}},
   };
   for (const Case& c : cases) {
     SCOPED_TRACE(c.what);

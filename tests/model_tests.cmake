@@ -20,6 +20,8 @@ t2m_add_test(snippet_decoder_test SOURCES snippet_decoder_test.cpp LIBS model ${
 t2m_add_test(bigru_test SOURCES bigru_test.cpp LIBS model ${TORCH_LIBRARIES})
 t2m_add_test(text_gru_encoder_test SOURCES text_gru_encoder_test.cpp LIBS model ${TORCH_LIBRARIES})
 t2m_add_test(length_estimator_test SOURCES length_estimator_test.cpp LIBS model ${TORCH_LIBRARIES})
+t2m_add_test(snippet_encoder_test SOURCES snippet_encoder_test.cpp LIBS model ${TORCH_LIBRARIES})
+t2m_add_test(matching_encoders_test SOURCES matching_encoders_test.cpp LIBS model ${TORCH_LIBRARIES})
 # Training: the torch-free data handling, and the stages (libtorch).
 if(TARGET t2m_train_data)
   t2m_add_test(train_data_test SOURCES train_data_test.cpp LIBS t2m_train_data)

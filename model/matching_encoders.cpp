@@ -1,0 +1,85 @@
+#include "model/matching_encoders.h"
+
+#include <algorithm>
+#include <vector>
+
+#include "model/validated.h"
+#include "skeleton/error.h"
+
+namespace t2m::matching {
+namespace {
+
+constexpr std::int64_t kChunk = 8;  // codes per product
+
+// y (rows of w.rows) = W x + b for `rows` rows of x.
+void products(const gemv::PackedWeights& w, const float* x, std::int64_t rows, float* y) {
+  for (std::int64_t t0 = 0; t0 < rows; t0 += kChunk) {
+    gemv::Job job;
+    job.weights = w.view();
+    job.row_begin = 0;
+    job.row_end = w.rows;
+    job.batch = std::min(kChunk, rows - t0);
+    job.x = x + t0 * w.cols;
+    job.x_stride = w.cols;
+    job.y = y + t0 * w.rows;
+    job.y_stride = w.rows;
+    job.run();
+  }
+}
+
+}  // namespace
+
+void TextParams::validate(const std::string& source) const {
+  front.validate(source);
+  head.validate(source, 2 * front.gru.hidden);
+}
+
+// The front validates itself, then the head is given the front's width: the same faults, in the
+// same order, as validate().
+TextEncoder::TextEncoder(const TextParams& params, const std::string& source)
+    : front_(params.front, source), head_(params.head, 2 * params.front.gru.hidden, source) {}
+
+void TextEncoder::run(const float* words, const float* pos, std::int64_t length, float* out,
+                      const std::string& source) const {
+  if (out == nullptr) fail(source, "out", "no data");
+  std::vector<float> sentence(static_cast<std::size_t>(2 * front_.hidden()));
+  front_.run(words, pos, length, nullptr, sentence.data(), source);
+  head_.run(sentence.data(), out);
+}
+
+void MotionParams::validate(const std::string& source) const {
+  movement.validate(source + " movement");
+  input_emb.validate(source, "input_emb");
+  if (input_emb.in != movement.conv2.out)
+    fail(source, "input_emb", "takes " + std::to_string(input_emb.in) + " values, the movement encoder gives " +
+                                  std::to_string(movement.conv2.out));
+  gru.validate(source + " gru");
+  if (gru.input != input_emb.out)
+    fail(source, "gru", "takes " + std::to_string(gru.input) + " values, input_emb gives " +
+                            std::to_string(input_emb.out));
+  head.validate(source, 2 * gru.hidden);
+}
+
+MotionEncoder::MotionEncoder(const MotionParams& params, const std::string& source)
+    : movement_(validated(params, source).movement, source + " movement"),
+      input_emb_(gemv::pack(params.input_emb.weight, params.input_emb.bias, params.input_emb.out, params.input_emb.in,
+                            gemv::WeightType::kF32, source + " input_emb")),
+      gru_(params.gru, source + " gru"),
+      head_(params.head, 2 * params.gru.hidden, source) {}
+
+void MotionEncoder::run(const float* features, std::int64_t frames, std::int64_t stride, std::int64_t padded,
+                        float* out, const std::string& source) const {
+  if (out == nullptr) fail(source, "out", "no data");
+  const std::int64_t codes = frames / kFramesPerCode;
+  if (codes < 1)
+    fail(source, "frames", std::to_string(frames) + " frames: the evaluator needs at least " +
+                               std::to_string(kFramesPerCode));
+  std::vector<float> movements(static_cast<std::size_t>(codes * movement_.latent())),
+      embedded(static_cast<std::size_t>(codes * input_emb_.rows)), last(static_cast<std::size_t>(2 * gru_.hidden()));
+  movement_.run(features, frames, stride, padded, codes, movements.data(), source);
+  products(input_emb_, movements.data(), codes, embedded.data());
+  gru_.run(embedded.data(), codes, nullptr, last.data(), source);
+  head_.run(last.data(), out);
+}
+
+}  // namespace t2m::matching
