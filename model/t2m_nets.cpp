@@ -515,6 +515,11 @@ bool T2MGeneratorImpl::step_weights_fit_half() {
   return fits;
 }
 
+struct T2MGeneratorImpl::PrologueWeights {
+  gemv::PackedWeights keys, values, init_pri, init_dec;
+  std::int64_t hidden_pri = 0, hidden_dec = 0;
+};
+
 void T2MGeneratorImpl::snapshot_runtime() {
   torch::NoGradGuard no_grad;
   auto* d1 = mov_dec->main[0]->as<nn::ConvTranspose1d>();
@@ -537,6 +542,63 @@ void T2MGeneratorImpl::snapshot_runtime() {
   std::vector<torch::Tensor> keep;
   const textenc::Params t = text_front_params(text_enc->pos_emb, text_enc->input_emb, text_enc->gru, text_enc->hidden, keep);
   text_encoder_ = std::make_shared<const textenc::Encoder>(t, "text_enc");
+
+  auto packed = [&](nn::Linear& l, const std::string& name) {
+    const torch::Tensor w = f32(l->weight);
+    const torch::Tensor b = l->bias.defined() ? f32(l->bias) : torch::Tensor();  // W_k has none (official)
+    return gemv::pack(w.data_ptr<float>(), b.defined() ? b.data_ptr<float>() : nullptr, w.size(0), w.size(1),
+                      gemv::WeightType::kF32, name);
+  };
+  auto weights = std::make_shared<PrologueWeights>();
+  weights->keys = packed(att_layer->W_k, "att_layer.W_k");
+  weights->values = packed(att_layer->W_v, "att_layer.W_v");
+  weights->init_pri = packed(seq_pri->z2init, "seq_pri.z2init");
+  weights->init_dec = packed(seq_dec->z2init, "seq_dec.z2init");
+  weights->hidden_pri = seq_pri->hidden_size;
+  weights->hidden_dec = seq_dec->hidden_size;
+  prologue_ = std::move(weights);
+}
+
+namespace {
+// y (rows of w.rows) = W x + b for `rows` rows of x, 8 rows a product: a row's numbers are its own.
+torch::Tensor linear_rows(const gemv::PackedWeights& w, const torch::Tensor& x, const char* name) {
+  const torch::Tensor in = x.to(torch::kFloat32).contiguous();
+  if (in.size(-1) != w.cols) fail("", name, "takes rows of " + std::to_string(w.cols) + " values");
+  const std::int64_t rows = in.numel() / w.cols;
+  std::vector<std::int64_t> shape(in.sizes().begin(), in.sizes().end());
+  shape.back() = w.rows;
+  torch::Tensor out = torch::empty(shape);
+  constexpr std::int64_t kChunk = 8;
+  for (std::int64_t r0 = 0; r0 < rows; r0 += kChunk) {
+    gemv::Job job;
+    job.weights = w.view();
+    job.row_begin = 0;
+    job.row_end = w.rows;
+    job.batch = std::min(kChunk, rows - r0);
+    job.x = in.data_ptr<float>() + r0 * w.cols;
+    job.x_stride = w.cols;
+    job.y = out.data_ptr<float>() + r0 * w.rows;
+    job.y_stride = w.rows;
+    job.run();
+  }
+  return out;
+}
+}  // namespace
+
+std::pair<torch::Tensor, torch::Tensor> T2MGeneratorImpl::project_keys(const torch::Tensor& word_hids) const {
+  if (!prologue_) fail("", "generate", "the runtime's snapshot is not taken (encode_text takes it)");
+  return {linear_rows(prologue_->keys, word_hids, "att_layer.W_k"),
+          linear_rows(prologue_->values, word_hids, "att_layer.W_v")};
+}
+
+std::vector<torch::Tensor> T2MGeneratorImpl::init_hidden(const torch::Tensor& sentence, bool pri) const {
+  if (!prologue_) fail("", "generate", "the runtime's snapshot is not taken (encode_text takes it)");
+  const torch::Tensor h = linear_rows(pri ? prologue_->init_pri : prologue_->init_dec, sentence,
+                                      pri ? "seq_pri.z2init" : "seq_dec.z2init");
+  std::vector<torch::Tensor> layers;
+  for (const torch::Tensor& l : torch::split(h, pri ? prologue_->hidden_pri : prologue_->hidden_dec, -1))
+    layers.push_back(l.contiguous());
+  return layers;
 }
 
 std::pair<torch::Tensor, torch::Tensor> T2MGeneratorImpl::encode_text(const torch::Tensor& word_embs,
@@ -638,14 +700,14 @@ Generation T2MGeneratorImpl::generate(const torch::Tensor& word_embs, const torc
     word_hids[r].narrow(0, 0, len).copy_(wh[0]);
     sentence[r].copy_(se[0]);
   }
-  const auto [key_set, values] = att_layer->project_keys(word_hids);
+  const auto [key_set, values] = project_keys(word_hids);
   for (std::int64_t r = 0; r < key_set.size(0); ++r) {
     p.keys.push_back(key_set[r].contiguous());
     p.values.push_back(values[r].contiguous());
   }
   for (std::int64_t s = 0; s < batch; ++s) p.text_of.push_back(key_set.size(0) == 1 ? 0 : s);
-  p.h_pri = seq_pri->get_init_hidden(sentence);
-  p.h_dec = seq_dec->get_init_hidden(sentence);
+  p.h_pri = init_hidden(sentence, true);
+  p.h_dec = init_hidden(sentence, false);
   for (auto& h : p.h_pri) h = rows_for(h, batch);
   for (auto& h : p.h_dec) h = rows_for(h, batch);
   Generation out = run_steps(p, noise, steps);
@@ -680,12 +742,12 @@ Generation T2MGeneratorImpl::generate(const Conditions& c, const NoiseFn& noise,
   for (std::int64_t t = 0; t < texts; ++t) {
     auto [word_hids, sentence] =
         encode_text(c.word_embs.narrow(0, t, 1), c.pos_ohot.narrow(0, t, 1), lens.data_ptr<std::int64_t>()[t]);
-    const auto [key_set, values] = att_layer->project_keys(word_hids);
+    const auto [key_set, values] = project_keys(word_hids);
     p.keys.push_back(key_set[0].contiguous());
     p.values.push_back(values[0].contiguous());
     if (!c.start || c.start_code_only) {
-      init_pri.push_back(seq_pri->get_init_hidden(sentence));
-      init_dec.push_back(seq_dec->get_init_hidden(sentence));
+      init_pri.push_back(init_hidden(sentence, true));
+      init_dec.push_back(init_hidden(sentence, false));
     }
   }
   auto gather = [&](const std::vector<std::vector<torch::Tensor>>& per_text, std::size_t layer) {

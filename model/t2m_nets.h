@@ -157,11 +157,19 @@ class T2MGeneratorImpl : public torch::nn::Module {
 
   StepPrecision precision_ = StepPrecision::kFp32;
   std::shared_ptr<const StepWeights> reduced_;
-  // The runtime's torch-free snapshots of mov_dec (decode_each) and text_enc (generate with
-  // Conditions), taken by set_step_precision or the first call that needs them.
+  // The runtime's torch-free snapshots of mov_dec (decode_each), text_enc and the prologue's
+  // projections (generate), taken by set_step_precision or the first call that needs them.
   std::shared_ptr<const snippet::Decoder> decoder_;
   std::shared_ptr<const textenc::Encoder> text_encoder_;
+  // The prologue's linear layers (att_layer's W_k, W_v; seq_pri's and seq_dec's z2init), packed for
+  // the runtime's products: a caption's keys, values and initial states from its own rows only.
+  struct PrologueWeights;
+  std::shared_ptr<const PrologueWeights> prologue_;
   void snapshot_runtime();
+  // W_k, W_v of word states (rows, words, 2 hidden) -> (rows, words, value_dim) each.
+  std::pair<torch::Tensor, torch::Tensor> project_keys(const torch::Tensor& word_hids) const;
+  // seq_pri's (pri) or seq_dec's z2init of sentence states (rows, 2 hidden), split per layer.
+  std::vector<torch::Tensor> init_hidden(const torch::Tensor& sentence, bool pri) const;
   // text_enc of one caption (1, T, ·) of `length` words, on text_encoder_: (1, length, 2 hidden)
   // word states (the official backward flip) and (1, 2 hidden) sentence state.
   std::pair<torch::Tensor, torch::Tensor> encode_text(const torch::Tensor& word_embs, const torch::Tensor& pos_ohot,
