@@ -3,13 +3,13 @@
 #include <algorithm>
 #include <cmath>
 
+#include "model/linear_rows.h"
 #include "skeleton/error.h"
 
 namespace t2m::bigru {
 namespace {
 
 constexpr std::int64_t kGates = 3;  // r, z, n
-constexpr std::int64_t kChunk = 8;  // input steps per product
 
 void check_direction(const DirectionParams& p, const std::string& source, const std::string& name) {
   if (p.w_ih == nullptr) fail(source, name + ".w_ih", "no data");
@@ -53,18 +53,7 @@ void BiGru::run_direction(const Direction& d, const float* x, std::int64_t steps
                           std::int64_t offset, float* final_state) const {
   const std::int64_t h3 = kGates * hidden_;
   std::vector<float> gi(static_cast<std::size_t>(steps * h3)), gh(static_cast<std::size_t>(h3));
-  for (std::int64_t t0 = 0; t0 < steps; t0 += kChunk) {
-    gemv::Job job;
-    job.weights = d.ih.view();
-    job.row_begin = 0;
-    job.row_end = h3;
-    job.batch = std::min(kChunk, steps - t0);
-    job.x = x + t0 * input_;
-    job.x_stride = input_;
-    job.y = gi.data() + t0 * h3;
-    job.y_stride = h3;
-    job.run();
-  }
+  gemv::linear_rows(d.ih, x, steps, gi.data());  // the input products of all steps first
   std::vector<float> h = d.h0;
   gemv::Job rec;
   rec.weights = d.hh.view();

@@ -3,32 +3,11 @@
 #include <algorithm>
 #include <vector>
 
+#include "model/linear_rows.h"
 #include "model/validated.h"
 #include "skeleton/error.h"
 
 namespace t2m::matching {
-namespace {
-
-constexpr std::int64_t kChunk = 8;  // codes per product
-
-// y (rows of w.rows) = W x + b for `rows` rows of x.
-void products(const gemv::PackedWeights& w, const float* x, std::int64_t rows, float* y) {
-  for (std::int64_t t0 = 0; t0 < rows; t0 += kChunk) {
-    gemv::Job job;
-    job.weights = w.view();
-    job.row_begin = 0;
-    job.row_end = w.rows;
-    job.batch = std::min(kChunk, rows - t0);
-    job.x = x + t0 * w.cols;
-    job.x_stride = w.cols;
-    job.y = y + t0 * w.rows;
-    job.y_stride = w.rows;
-    job.run();
-  }
-}
-
-}  // namespace
-
 void TextParams::validate(const std::string& source) const {
   front.validate(source);
   head.validate(source, 2 * front.gru.hidden);
@@ -77,7 +56,7 @@ void MotionEncoder::run(const float* features, std::int64_t frames, std::int64_t
   std::vector<float> movements(static_cast<std::size_t>(codes * movement_.latent())),
       embedded(static_cast<std::size_t>(codes * input_emb_.rows)), last(static_cast<std::size_t>(2 * gru_.hidden()));
   movement_.run(features, frames, stride, padded, codes, movements.data(), source);
-  products(input_emb_, movements.data(), codes, embedded.data());
+  gemv::linear_rows(input_emb_, movements.data(), codes, embedded.data());
   gru_.run(embedded.data(), codes, nullptr, last.data(), source);
   head_.run(last.data(), out);
 }

@@ -2,27 +2,10 @@
 
 #include <cmath>
 
+#include "model/linear_rows.h"
 #include "skeleton/error.h"
 
 namespace t2m::mlphead {
-namespace {
-
-// y = W x + b for one x.
-void product(const gemv::PackedWeights& w, const float* x, float* y) {
-  gemv::Job job;
-  job.weights = w.view();
-  job.row_begin = 0;
-  job.row_end = w.rows;
-  job.batch = 1;
-  job.x = x;
-  job.x_stride = w.cols;
-  job.y = y;
-  job.y_stride = w.rows;
-  job.run();
-}
-
-}  // namespace
-
 void Params::validate(const std::string& source, std::int64_t input) const {
   if (blocks.empty()) fail(source, "blocks", "the MLP needs at least one block");
   std::int64_t width = input;
@@ -62,7 +45,7 @@ void Head::run(const float* x_in, float* out) const {
   std::vector<float> x(x_in, x_in + input_), y;
   for (const Block& b : blocks_) {
     y.assign(static_cast<std::size_t>(b.linear.rows), 0.0f);
-    product(b.linear, x.data(), y.data());
+    gemv::linear_rows(b.linear, x.data(), 1, y.data());
     // LayerNorm over the block's outputs: the mean, the biased variance, in double.
     double mean = 0.0, var = 0.0;
     for (float v : y) mean += v;
@@ -76,7 +59,7 @@ void Head::run(const float* x_in, float* out) const {
     }
     x.swap(y);
   }
-  product(output_, x.data(), out);
+  gemv::linear_rows(output_, x.data(), 1, out);
 }
 
 }  // namespace t2m::mlphead

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "model/batched_gemv.h"
+#include "model/linear_rows.h"
 #include "model/runtime/system_info.h"
 #include "model/runtime/thread_pool.h"
 #include "skeleton/error.h"
@@ -561,39 +562,27 @@ void T2MGeneratorImpl::snapshot_runtime() {
 
 namespace {
 // y (rows of w.rows) = W x + b for `rows` rows of x, 8 rows a product: a row's numbers are its own.
-torch::Tensor linear_rows(const gemv::PackedWeights& w, const torch::Tensor& x, const char* name) {
+torch::Tensor project_rows(const gemv::PackedWeights& w, const torch::Tensor& x, const char* name) {
   const torch::Tensor in = x.to(torch::kFloat32).contiguous();
   if (in.size(-1) != w.cols) fail("", name, "takes rows of " + std::to_string(w.cols) + " values");
   const std::int64_t rows = in.numel() / w.cols;
   std::vector<std::int64_t> shape(in.sizes().begin(), in.sizes().end());
   shape.back() = w.rows;
   torch::Tensor out = torch::empty(shape);
-  constexpr std::int64_t kChunk = 8;
-  for (std::int64_t r0 = 0; r0 < rows; r0 += kChunk) {
-    gemv::Job job;
-    job.weights = w.view();
-    job.row_begin = 0;
-    job.row_end = w.rows;
-    job.batch = std::min(kChunk, rows - r0);
-    job.x = in.data_ptr<float>() + r0 * w.cols;
-    job.x_stride = w.cols;
-    job.y = out.data_ptr<float>() + r0 * w.rows;
-    job.y_stride = w.rows;
-    job.run();
-  }
+  gemv::linear_rows(w, in.data_ptr<float>(), rows, out.data_ptr<float>());
   return out;
 }
 }  // namespace
 
 std::pair<torch::Tensor, torch::Tensor> T2MGeneratorImpl::project_keys(const torch::Tensor& word_hids) const {
   if (!prologue_) fail("", "generate", "the runtime's snapshot is not taken (encode_text takes it)");
-  return {linear_rows(prologue_->keys, word_hids, "att_layer.W_k"),
-          linear_rows(prologue_->values, word_hids, "att_layer.W_v")};
+  return {project_rows(prologue_->keys, word_hids, "att_layer.W_k"),
+          project_rows(prologue_->values, word_hids, "att_layer.W_v")};
 }
 
 std::vector<torch::Tensor> T2MGeneratorImpl::init_hidden(const torch::Tensor& sentence, bool pri) const {
   if (!prologue_) fail("", "generate", "the runtime's snapshot is not taken (encode_text takes it)");
-  const torch::Tensor h = linear_rows(pri ? prologue_->init_pri : prologue_->init_dec, sentence,
+  const torch::Tensor h = project_rows(pri ? prologue_->init_pri : prologue_->init_dec, sentence,
                                       pri ? "seq_pri.z2init" : "seq_dec.z2init");
   std::vector<torch::Tensor> layers;
   for (const torch::Tensor& l : torch::split(h, pri ? prologue_->hidden_pri : prologue_->hidden_dec, -1))

@@ -3,32 +3,11 @@
 #include <algorithm>
 #include <vector>
 
+#include "model/linear_rows.h"
 #include "model/validated.h"
 #include "skeleton/error.h"
 
 namespace t2m::textenc {
-namespace {
-
-constexpr std::int64_t kChunk = 8;  // words per product
-
-// y (rows of w.rows) = W x + b for `length` rows of x.
-void products(const gemv::PackedWeights& w, const float* x, std::int64_t length, float* y) {
-  for (std::int64_t t0 = 0; t0 < length; t0 += kChunk) {
-    gemv::Job job;
-    job.weights = w.view();
-    job.row_begin = 0;
-    job.row_end = w.rows;
-    job.batch = std::min(kChunk, length - t0);
-    job.x = x + t0 * w.cols;
-    job.x_stride = w.cols;
-    job.y = y + t0 * w.rows;
-    job.y_stride = w.rows;
-    job.run();
-  }
-}
-
-}  // namespace
-
 void LinearParams::validate(const std::string& source, const std::string& name) const {
   if (in < 1 || out < 1) fail(source, name, "needs at least one input and one output");
   if (weight == nullptr) fail(source, name + ".weight", "no data");
@@ -63,9 +42,9 @@ void Encoder::run(const float* words, const float* pos, std::int64_t length, flo
   if (words == nullptr || pos == nullptr) fail(source, "words", "no data");
   std::vector<float> x(static_cast<std::size_t>(length * word_)),
       h(static_cast<std::size_t>(length * input_emb_.rows));
-  products(pos_emb_, pos, length, x.data());
+  gemv::linear_rows(pos_emb_, pos, length, x.data());
   for (std::size_t i = 0; i < x.size(); ++i) x[i] += words[i];  // word + pos_emb(pos), as torch adds them
-  products(input_emb_, x.data(), length, h.data());
+  gemv::linear_rows(input_emb_, x.data(), length, h.data());
   gru_.run(h.data(), length, sequence, last, source);
 }
 
