@@ -21,7 +21,8 @@
 //    evaluator's R-precision of the segments against their own texts in batches of 32, beside
 //    single-prompt generation of the same texts, lengths and seeds.
 // 4. Timelines of the sentences the bundled model covers: the label `t2m motion describe` gives
-//    each segment (skeleton/motion_descriptors.h), against the single prompt's.
+//    each segment (skeleton/motion_descriptors.h), against the single prompt's, for the carry-overs,
+//    the naive concatenation and the transitions `t2m sample --transition` offers (those --only kept).
 #include <algorithm>
 #include <array>
 #include <cstdio>
@@ -80,7 +81,6 @@ Args parse(int argc, char** argv) {
     else fail(k, "", "unknown option (see the comment at the top of bench/timeline_quality.cpp)");
   }
   if (a.data.empty()) fail("--data", "", "give the dataset folder (t2m dataset build, assets_spec/default_model.md)");
-  if (!a.only.empty() && a.describe_samples > 0) fail("--only", "", "give --describe-samples 0 with it (the label table needs every way)");
   if (a.timelines < 32) fail("--timelines", "", "at least 32 (R-precision needs a batch of 32 segments)");
   return a;
 }
@@ -415,35 +415,61 @@ int main(int argc, char** argv) try {
     d.joints = &j;
     return classify_action(d.run());
   };
-  std::printf("\n| sentence | expected | single prompt | %s | %s | %s |\n|---|---|---|---|---|---|\n",
-              ways[0].name.c_str(), ways[2].name.c_str(), ways[3].name.c_str());
-  std::map<int, std::array<int, 8>> hits;  // sentence -> single hit/n, then hit/n of ways 0, 2, 3
+  // The columns: the carry-overs and the naive baseline, and every transition `t2m sample
+  // --timeline --transition` offers (the ways --only kept of them).
+  const std::vector<std::string> columns = {"carry-over (states + code)", "code only, decoded whole",
+                                            "naive concatenation", "naive + cross-fade " + std::to_string(a.crossfade),
+                                            "naive + smoothstep cross-fade 16", "inertialize 8",
+                                            "inertialize 8, lead-in 8", "inertialize 8, smoothing 32"};
+  std::vector<const Way*> shown;
+  for (const std::string& c : columns)
+    for (const Way& w : ways)
+      if (w.name == c) shown.push_back(&w);
+  std::string header = "\n| sentence | expected | single prompt |", rule = "|---|---|---|";
+  for (const Way* w : shown) {
+    header += " " + w->name + " |";
+    rule += "---|";
+  }
+  std::printf("%s\n%s\n", header.c_str(), rule.c_str());
+  // sentence -> (hits, samples) of the single prompt, then of each shown way
+  std::map<int, std::vector<std::array<int, 2>>> hits;
+  for (int s = 0; s < n; ++s) hits[s].assign(shown.size() + 1, {0, 0});
   for (const generation::ItemResult& r : pipeline.generate(ctexts, csingle, {})) {
-    auto& h = hits[r.segments[0].text];
+    auto& h = hits[r.segments[0].text][0];
     h[0] += label_of(r.joints) == covered[static_cast<std::size_t>(r.segments[0].text)].second;
     ++h[1];
   }
-  for (int w = 0; w < 3; ++w) {
-    generation::GenerateOptions o = ways[static_cast<std::size_t>(w == 0 ? 0 : w == 1 ? 2 : 3)].options;  // carry, code, naive
+  for (std::size_t w = 0; w < shown.size(); ++w) {
+    generation::GenerateOptions o = shown[w]->options;
     o.normalised = false;
     for (const generation::ItemResult& r : pipeline.generate(ctexts, citems, o))
-      for (const generation::SegmentResult& s : r.segments) {
-        auto& h = hits[s.text];
-        h[2 + 2 * w] += label_of(slice(r.joints, s.start_frame, s.frames)) == covered[static_cast<std::size_t>(s.text)].second;
-        ++h[3 + 2 * w];
+      for (const generation::SegmentResult& seg : r.segments) {
+        auto& h = hits[seg.text][w + 1];
+        h[0] += label_of(slice(r.joints, seg.start_frame, seg.frames)) == covered[static_cast<std::size_t>(seg.text)].second;
+        ++h[1];
       }
   }
-  std::array<int, 8> total{};
+  std::vector<std::array<int, 2>> total(shown.size() + 1, {0, 0});
   for (const auto& [s, h] : hits) {
-    std::printf("| %s | %s | %d/%d | %d/%d | %d/%d | %d/%d |\n", covered[static_cast<std::size_t>(s)].first.c_str(),
-                action_label_name(covered[static_cast<std::size_t>(s)].second), h[0], h[1], h[2], h[3], h[4], h[5], h[6],
-                h[7]);
-    for (int i = 0; i < 8; ++i) total[static_cast<std::size_t>(i)] += h[static_cast<std::size_t>(i)];
-    report["describe"][covered[static_cast<std::size_t>(s)].first] = h;
+    std::string row = "| " + covered[static_cast<std::size_t>(s)].first + " | " +
+                      action_label_name(covered[static_cast<std::size_t>(s)].second) + " |";
+    nlohmann::json j = nlohmann::json::object();
+    for (std::size_t c = 0; c < h.size(); ++c) {
+      row += " " + std::to_string(h[c][0]) + "/" + std::to_string(h[c][1]) + " |";
+      total[c][0] += h[c][0];
+      total[c][1] += h[c][1];
+      j[c == 0 ? std::string("single prompt") : shown[c - 1]->name] = {h[c][0], h[c][1]};
+    }
+    std::printf("%s\n", row.c_str());
+    report["describe"][covered[static_cast<std::size_t>(s)].first] = j;
   }
-  std::printf("| all | | %d/%d (%.1f %%) | %d/%d (%.1f %%) | %d/%d (%.1f %%) | %d/%d (%.1f %%) |\n", total[0], total[1],
-              100.0 * total[0] / total[1], total[2], total[3], 100.0 * total[2] / total[3], total[4], total[5],
-              100.0 * total[4] / total[5], total[6], total[7], 100.0 * total[6] / total[7]);
+  std::string all = "| all | |";
+  for (const auto& t : total) {
+    char cell[64];
+    std::snprintf(cell, sizeof cell, " %d/%d (%.1f %%) |", t[0], t[1], 100.0 * t[0] / std::max(1, t[1]));
+    all += cell;
+  }
+  std::printf("%s\n", all.c_str());
   std::fflush(stdout);
   if (!a.json_out.empty()) write_file_atomic(a.json_out, report.dump(1) + "\n");
   return 0;
