@@ -29,6 +29,26 @@ bool TimelineRows::insert(std::size_t at) {
   return true;
 }
 
+bool TimelineRows::assign(const std::vector<timeline::SegmentSpec>& segments) {
+  if (segments.empty() || segments.size() > static_cast<std::size_t>(generation::kMaxSegments)) return false;
+  std::vector<TimelineRow> rows;
+  for (const timeline::SegmentSpec& s : segments) {
+    TimelineRow r;
+    r.id = next_id_++;
+    r.text = s.text;
+    if (s.length && s.length->seconds) {
+      r.length = RowLength::Seconds;
+      r.seconds = s.length->value;
+    } else if (s.length) {
+      r.length = RowLength::Frames;
+      r.frames = static_cast<int>(std::lround(s.length->value));
+    }
+    rows.push_back(std::move(r));
+  }
+  rows_ = std::move(rows);
+  return true;
+}
+
 bool TimelineRows::remove(std::size_t i) {
   if (i >= rows_.size() || !can_remove()) return false;
   rows_.erase(rows_.begin() + static_cast<std::ptrdiff_t>(i));

@@ -49,6 +49,10 @@ class TimelineRows {
   bool move(std::size_t i, int delta);  // -1: up, +1: down
   bool can_add() const;
   bool can_remove() const { return rows_.size() > 1; }
+  // The rows of a request's segments (a history entry reopened): each segment's text and its
+  // length, seconds, frames or automatic, as timeline_request made them; new ids. False and
+  // nothing changed for no segment or more than generation::kMaxSegments.
+  bool assign(const std::vector<timeline::SegmentSpec>& segments);
 
  private:
   std::vector<TimelineRow> rows_;

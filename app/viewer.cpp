@@ -349,13 +349,18 @@ void Viewer::take_results(glm::ivec2 window) {
       std::fprintf(stderr, "viewer: %s\n", out->error.c_str());
       continue;
     }
-    if (!out->timeline) {  // a timeline gets no history entry: its rows stay in the tab to regenerate from
-      HistoryEntry h{out->request.text, out->request.seed, out->request.num_samples, out->request.length_frames};
-      history_.erase(std::remove_if(history_.begin(), history_.end(),
-                                    [&](const HistoryEntry& e) {
-                                      return e.text == h.text && e.seed == h.seed && e.num_samples == h.num_samples &&
-                                             e.length_frames == h.length_frames;
-                                    }),
+    {
+      HistoryEntry h;
+      h.text = out->request.text;
+      h.seed = out->request.seed;
+      h.num_samples = out->request.num_samples;
+      if (out->timeline) {
+        h.timeline = out->request.timeline;
+        h.transition = out->request.transition;
+      } else {
+        h.length_frames = out->request.length_frames;
+      }
+      history_.erase(std::remove_if(history_.begin(), history_.end(), [&](const HistoryEntry& e) { return e.same_as(h); }),
                      history_.end());
       history_.insert(history_.begin(), h);
       if (history_.size() > kMaxHistory) history_.pop_back();
@@ -992,6 +997,37 @@ void Viewer::export_widget() {
   if (!export_message_.empty()) ImGui::TextWrapped("%s", export_message_.c_str());
 }
 
+bool Viewer::HistoryEntry::same_as(const HistoryEntry& o) const {
+  if (text != o.text || seed != o.seed || num_samples != o.num_samples || length_frames != o.length_frames ||
+      transition != o.transition || timeline.size() != o.timeline.size())
+    return false;
+  for (std::size_t i = 0; i < timeline.size(); ++i) {
+    const timeline::SegmentSpec &a = timeline[i], &b = o.timeline[i];
+    if (a.text != b.text || a.length.has_value() != b.length.has_value() ||
+        (a.length && (a.length->value != b.length->value || a.length->seconds != b.length->seconds)))
+      return false;
+  }
+  return true;
+}
+
+bool Viewer::reopen(std::size_t i) {
+  if (i >= history_.size()) return false;
+  const HistoryEntry e = history_[i];  // generating reorders history_
+  set_seed(e.seed);
+  num_samples_ = e.num_samples;
+  if (!e.timeline.empty()) {
+    if (!rows_.assign(e.timeline)) return false;
+    follows_.clear();  // the rows' histograms are asked for again
+    transition_ = e.transition;
+    set_timeline_mode(true);
+    return generate_timeline();
+  }
+  set_timeline_mode(false);
+  set_text(e.text);
+  fixed_length_ = e.length_frames;
+  return generate();
+}
+
 void Viewer::history_widget() {
   if (history_.empty()) {
     ImGui::TextDisabled("(nothing generated yet)");
@@ -1000,20 +1036,18 @@ void Viewer::history_widget() {
   for (std::size_t i = 0; i < history_.size(); ++i) {
     const HistoryEntry& h = history_[i];
     char line[640];
-    if (h.length_frames)
+    if (!h.timeline.empty())
+      std::snprintf(line, sizeof line, "[timeline] %s  [seed %llu, n %d, %s]##h%zu", h.text.c_str(),
+                    static_cast<unsigned long long>(h.seed), h.num_samples, h.transition.c_str(), i);
+    else if (h.length_frames)
       std::snprintf(line, sizeof line, "%s  [seed %llu, n %d, %d frames]##h%zu", h.text.c_str(),
                     static_cast<unsigned long long>(h.seed), h.num_samples, *h.length_frames, i);
     else
       std::snprintf(line, sizeof line, "%s  [seed %llu, n %d, auto]##h%zu", h.text.c_str(),
                     static_cast<unsigned long long>(h.seed), h.num_samples, i);
     if (ImGui::Selectable(line)) {
-      // Reopening regenerates it: same text, seed, count and length give the same samples.
-      const HistoryEntry e = h;  // generate() may reorder history_
-      set_text(e.text);
-      set_seed(e.seed);
-      num_samples_ = e.num_samples;
-      fixed_length_ = e.length_frames;
-      generate();
+      // Reopening regenerates it: the same request gives the same samples.
+      reopen(i);
       break;
     }
   }

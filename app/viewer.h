@@ -167,13 +167,20 @@ class Viewer {
   int selected() const { return selected_; }
   std::uint64_t seed() const { return seed_; }
   std::size_t history_size() const { return history_.size(); }
+  // Generates history entry `i` again (newest first): a prompt's text, seed, count and length, or a
+  // timeline's rows (back in the Timeline tab), transition, seed and count; the same samples as
+  // before. False past the end or when nothing can be sent.
+  bool reopen(std::size_t i);
 
  private:
   struct HistoryEntry {
-    std::string text;
+    std::string text;  // a timeline's: its segments' texts joined by ", then "
     std::uint64_t seed = 0;
     int num_samples = 1;
     std::optional<int> length_frames;
+    std::vector<timeline::SegmentSpec> timeline;  // non-empty: a timeline's segments
+    std::string transition;                       // of a timeline
+    bool same_as(const HistoryEntry& o) const;
   };
   enum class ExportWhat { Selected, All };
   enum class Mode { Prompt, Timeline };

@@ -70,6 +70,11 @@ TEST(TimelineRowsInvalid, OperationsThatCannotApplyChangeNothing) {
   EXPECT_EQ(rows.size(), static_cast<std::size_t>(generation::kMaxSegments));
   EXPECT_FALSE(rows.insert(0));
   EXPECT_EQ(rows.size(), static_cast<std::size_t>(generation::kMaxSegments));
+  // assign: no segment, or more than the maximum, changes nothing.
+  const std::vector<std::string> before = texts(rows);
+  EXPECT_FALSE(rows.assign({}));
+  EXPECT_FALSE(rows.assign(std::vector<timeline::SegmentSpec>(generation::kMaxSegments + 1, {"a", std::nullopt, ""})));
+  EXPECT_EQ(texts(rows), before);
 }
 
 TEST(TimelineRowsInvalid, EveryProblemTheCliReportsIsOnItsRow) {
@@ -208,6 +213,17 @@ TEST(TimelineRows, RequestHasTheSegmentsATimelineFileWouldGive) {
   const std::string text = app::timeline_file_text(r.segments);
   EXPECT_EQ(text, "a man walks#NA\na man waves#2#3.2s\na man kicks#64\n");
   write_file_atomic(file, text);
+  // A history entry reopened: the request's segments back as rows give the same request, new ids.
+  TimelineRows again;
+  ASSERT_TRUE(again.assign(r.segments));
+  ASSERT_EQ(again.size(), 3u);
+  EXPECT_EQ(again.row(1).length, RowLength::Seconds);
+  EXPECT_EQ(again.row(1).seconds, 3.2);
+  EXPECT_EQ(again.row(2).length, RowLength::Frames);
+  EXPECT_EQ(again.row(2).frames, 64);
+  EXPECT_EQ(again.row(0).length, RowLength::Automatic);
+  EXPECT_EQ(app::timeline_file_text(app::timeline_request(again, 3, 77).segments), app::timeline_file_text(r.segments));
+  EXPECT_NE(again.row(0).id, again.row(1).id);
   const std::vector<timeline::SegmentSpec> back = timeline::read_timeline(file);
   ASSERT_EQ(back.size(), 3u);
   for (std::size_t i = 0; i < 3; ++i) {

@@ -511,7 +511,7 @@ TEST_F(ViewerFrame, TimelineTabGeneratesPlaysSegmentsAndExports) {
   ASSERT_TRUE(frames_until(viewer, *context_, kSize, q, input, [&] { return viewer.current().has_value(); }));
   ASSERT_TRUE(viewer.current()->timeline);
   EXPECT_EQ(viewer.num_motions(), 2);
-  EXPECT_EQ(viewer.history_size(), 0u);
+  EXPECT_EQ(viewer.history_size(), 1u);  // a timeline entry: its rows, transition, seed and count
   EXPECT_EQ(viewer.playing_segment(0), 0);
   ui_frame(viewer, *context_, kSize, 1.3);  // frame 26: the kick (segment 2 starts at frame 24)
   EXPECT_EQ(viewer.playing_segment(0), 1);
@@ -536,4 +536,23 @@ TEST_F(ViewerFrame, TimelineTabGeneratesPlaysSegmentsAndExports) {
   EXPECT_EQ(meta["boundaries"], nlohmann::json::array({24}));
   EXPECT_EQ(meta["seed"], 9);
   EXPECT_EQ(meta["timeline"], fs::absolute(out / "timeline.txt").string());
+  // Reopened from the history after the rows, the seed and the tab changed: the rows come back and
+  // the same samples are made, and the entry is not added twice.
+  const auto first = viewer.current()->timeline->samples[1].joints.positions;
+  rows.row(0).text = "a person waves with the right hand";
+  ASSERT_TRUE(rows.remove(1));
+  viewer.set_seed(3);
+  viewer.set_timeline_mode(false);
+  ASSERT_FALSE(viewer.reopen(1));  // past the end
+  ASSERT_TRUE(viewer.reopen(0)) << viewer.message();
+  EXPECT_TRUE(viewer.timeline_mode());
+  ASSERT_EQ(viewer.timeline_rows().size(), 2u);
+  EXPECT_EQ(viewer.timeline_rows().row(0).text, "a man walks forward");
+  EXPECT_EQ(viewer.timeline_rows().row(1).seconds, 1.2);
+  ASSERT_TRUE(worker.wait_idle(300.0));
+  ASSERT_TRUE(frames_until(viewer, *context_, kSize, q, input, [&] {
+    return viewer.current() && viewer.current()->timeline && viewer.seed() == 9u;
+  }));
+  EXPECT_EQ(viewer.current()->timeline->samples[1].joints.positions, first);
+  EXPECT_EQ(viewer.history_size(), 1u);
 }
