@@ -120,6 +120,10 @@ class MatchingRuntime {
   // Rows of motions, each `padded` frames of `dim` normalised features (zero beyond its length).
   torch::Tensor motions(const float* motion, std::int64_t padded, std::int64_t dim,
                         const std::vector<std::int64_t>& m_lens) const {
+    // The movement encoder reads each frame's features without the 4 foot contacts (official).
+    if (dim - 4 != motion_->input())
+      fail("", "matching", "motions of " + std::to_string(dim) + " features, the evaluator reads " +
+                               std::to_string(motion_->input()) + " + 4 foot contacts");
     const auto rows = i64(m_lens.size());
     torch::Tensor out = torch::empty({rows, motion_->outputs()});
     float* o = out.data_ptr<float>();
