@@ -2,6 +2,8 @@
 
 #include <algorithm>
 
+#include <cblas.h>
+
 namespace t2m::gemv {
 
 void linear_rows(const PackedWeights& w, const float* x, std::int64_t rows, float* y) {
@@ -18,6 +20,11 @@ void linear_rows(const PackedWeights& w, const float* x, std::int64_t rows, floa
     job.y_stride = w.rows;
     job.run();
   }
+}
+
+void gemm_rows(const PackedWeights& w, const float* x, std::int64_t rows, float* y) {
+  const auto m = static_cast<int>(rows), n = static_cast<int>(w.rows), k = static_cast<int>(w.cols);
+  cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasTrans, m, n, k, 1.0f, x, k, w.f32.data(), k, 0.0f, y, n);
 }
 
 }  // namespace t2m::gemv

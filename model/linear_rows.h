@@ -13,4 +13,10 @@ namespace t2m::gemv {
 // x: `rows` rows of w.cols floats -> y: `rows` rows of w.rows floats. On the calling thread.
 void linear_rows(const PackedWeights& w, const float* x, std::int64_t rows, float* y);
 
+// y = x W^T (no bias) for `rows` rows of x, float32 weights: one OpenBLAS SGEMM, for the longer runs
+// of the snippet encoder and decoder (49-196 rows a sample), where a GEMM's blocking pays. Call it
+// with BLAS held to one thread (the runtime's threads share out the samples). Every row is summed
+// the same way whatever `rows` is, and no T2M_ISA path changes it.
+void gemm_rows(const PackedWeights& w, const float* x, std::int64_t rows, float* y);
+
 }  // namespace t2m::gemv

@@ -1,6 +1,5 @@
 #include "model/matching_encoders.h"
 
-#include <algorithm>
 #include <vector>
 
 #include "model/linear_rows.h"

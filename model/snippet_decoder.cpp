@@ -3,8 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include <cblas.h>
-
+#include "model/linear_rows.h"
 #include "skeleton/error.h"
 
 namespace t2m::snippet {
@@ -17,8 +16,7 @@ constexpr std::int64_t kPadding = 1;
 // OpenBLAS GEMM (the caller holds BLAS to one thread; the runtime's threads share out the samples).
 // Every row of y is summed the same way whatever `steps` is, so a sample's numbers are its own.
 void products(const gemv::PackedWeights& w, const float* x, std::int64_t steps, float* y, const float* bias) {
-  const auto m = static_cast<int>(steps), n = static_cast<int>(w.rows), k = static_cast<int>(w.cols);
-  cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasTrans, m, n, k, 1.0f, x, k, w.f32.data(), k, 0.0f, y, n);
+  gemv::gemm_rows(w, x, steps, y);
   if (bias == nullptr) return;
   for (std::int64_t t = 0; t < steps; ++t)
     for (std::int64_t r = 0; r < w.rows; ++r) y[t * w.rows + r] += bias[r];

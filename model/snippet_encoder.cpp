@@ -3,8 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include <cblas.h>
-
+#include "model/linear_rows.h"
 #include "skeleton/error.h"
 
 namespace t2m::snippet {
@@ -13,13 +12,6 @@ namespace {
 constexpr int kTaps = 4;  // kernel size of both convolutions
 constexpr std::int64_t kStride = 2;
 constexpr std::int64_t kPadding = 1;
-
-// y (rows, w.rows) = x (rows, w.cols) W^T: one single-threaded OpenBLAS GEMM (the caller holds BLAS
-// to one thread). Every row of y is summed the same way whatever `rows` is.
-void products(const gemv::PackedWeights& w, const float* x, std::int64_t rows, float* y) {
-  const auto m = static_cast<int>(rows), n = static_cast<int>(w.rows), k = static_cast<int>(w.cols);
-  cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasTrans, m, n, k, 1.0f, x, k, w.f32.data(), k, 0.0f, y, n);
-}
 
 void check_conv(const ConvParams& p, const std::string& source, const std::string& name) {
   if (p.in < 1 || p.out < 1) fail(source, name, "needs at least one input and one output channel");
@@ -105,12 +97,12 @@ void Encoder::run(const float* frames_in, std::int64_t frames, std::int64_t stri
   std::vector<float> cols, hidden(static_cast<std::size_t>(hidden_rows * l1_.out)),
       latent(static_cast<std::size_t>(codes * l2_.out));
   gather(frames_in, frames, stride, l1_.in, hidden_rows, cols);
-  products(l1_.taps, cols.data(), hidden_rows, hidden.data());
+  gemv::gemm_rows(l1_.taps, cols.data(), hidden_rows, hidden.data());
   activate(l1_, hidden_rows, hidden.data());
   gather(hidden.data(), hidden_rows, l1_.out, l2_.in, codes, cols);
-  products(l2_.taps, cols.data(), codes, latent.data());
+  gemv::gemm_rows(l2_.taps, cols.data(), codes, latent.data());
   activate(l2_, codes, latent.data());
-  products(linear_, latent.data(), codes, out);
+  gemv::gemm_rows(linear_, latent.data(), codes, out);
   for (std::int64_t i = 0; i < codes; ++i)
     for (std::int64_t o = 0; o < latent_; ++o) out[i * latent_ + o] += linear_.bias[static_cast<std::size_t>(o)];
 }

@@ -666,7 +666,7 @@ Generation T2MGeneratorImpl::generate(const torch::Tensor& word_embs, const torc
     fail("", "generate", "the text tensors must have one row per sample, or one row for all");
   const torch::Tensor codes_left =
       torch::div(m_lens.to(torch::kCPU, torch::kInt64), config.unit_length, "floor").contiguous();
-  const SingleThreadedBlas one_thread_blas;  // the prologue's products too: one order whatever the threads
+  const SingleThreadedBlas one_thread_blas;  // whatever torch op is left here wakes no BLAS pool beside the steps
 
   // The texts encoded together, as the official batched call does: every row attends over the
   // batch's padded width (no padding mask). c0 and the initial states for one text row are shared.
@@ -718,7 +718,7 @@ Generation T2MGeneratorImpl::generate(const Conditions& c, const NoiseFn& noise,
     if (c.text_of[s] < 0 || c.text_of[s] >= texts)
       fail("", "generate", "sample " + std::to_string(s) + " names no text of the call");
   }
-  const SingleThreadedBlas one_thread_blas;  // the prologue's products too: one order whatever the threads
+  const SingleThreadedBlas one_thread_blas;  // whatever torch op is left here wakes no BLAS pool beside the steps
   Prologue p;
   p.batch = batch;
   p.codes = c.codes;
