@@ -93,6 +93,7 @@ Schema schema(TrainConfig& c, const std::string& source) {
   gen["max_rise"] = real_key(c.max_rise, source);
   gen["bucket_epochs"] = int_key(c.bucket_epochs, source);
   gen["bucket_balance"] = real_key(c.bucket_balance, source);
+  gen["bucket_max_repeat"] = int_key(c.bucket_max_repeat, source);
   s.sections["generator"] = gen;
   Keys ev = stage_keys(c.evaluator, source);
   ev["margin"] = real_key(c.margin, source);
@@ -157,6 +158,8 @@ void TrainConfig::validate(const std::string& source) const {
   non_negative(patience, "generator.patience");
   non_negative(bucket_epochs, "generator.bucket_epochs");
   if (!(bucket_balance >= 0.0 && bucket_balance <= 2.0)) fail(source, "generator.bucket_balance", "must lie in [0, 2]");
+  if (!(bucket_max_repeat >= 1 && bucket_max_repeat <= 32))
+    fail(source, "generator.bucket_max_repeat", "must lie in [1, 32]");
   if (!(margin > 0.0)) fail(source, "evaluator.margin", "must be positive");
 }
 

@@ -9,7 +9,7 @@
 //    "length": {"epochs", "batch_size", "lr", "grad_clip", "max_batches", "val_batches"},
 //    "generator": {"batch_size", "lr", "grad_clip", "max_batches", "val_batches", "mov_dec_lr_scale",
 //                  "lambda_kld", "tf_ratio", "schedule_start", "schedule_end", "max_sub_epochs",
-//                  "patience", "max_rise", "bucket_epochs", "bucket_balance"},
+//                  "patience", "max_rise", "bucket_epochs", "bucket_balance", "bucket_max_repeat"},
 //    "evaluator": {"epochs", "batch_size", "lr", "grad_clip", "max_batches", "val_batches", "margin"}}
 // "dataset" is applied first (it sets the kit/t2m presets), then everything else.
 #pragma once
@@ -63,10 +63,11 @@ struct TrainConfig {
   // short clips are a kind of motion of their own (runs), the generator forgets that kind.
   int bucket_epochs = 0;
   // Not in the official recipe (0 = uniform): in the bucketed epochs, the clips of an action with n
-  // clips take part round(min(4, (n_max / n)^bucket_balance)) times (train_data.h
+  // clips take part round(min(bucket_max_repeat, (n_max / n)^bucket_balance)) times (train_data.h
   // content_balance_repeats, from the dataset's index.csv), so rare actions (Bandai-Namco's walk-back,
   // 0.8 % of the clips) are drawn more often. 0.5: the square root. Needs index.csv when > 0.
   double bucket_balance = 0.0;
+  int bucket_max_repeat = 4;  // the cap: an action's few clips repeated too often are learnt by heart
 
   StageConfig evaluator{300, 8, 1e-4, 0.5, 0, 0};  // README: --batch_size 8
   double margin = 10.0;

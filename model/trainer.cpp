@@ -699,7 +699,8 @@ class GeneratorRunner : public Runner {
     trained.push_back(make_trained("att_layer", *gen->att_layer, lr));
     trained.push_back(make_trained("mov_dec", *gen->mov_dec, lr * c.config.mov_dec_lr_scale));
     if (c.config.bucket_balance > 0.0 && c.config.bucket_epochs > 0) {
-      bucket_repeats_ = content_balance_repeats(c.train, c.options.data, c.config.bucket_balance);
+      bucket_repeats_ = content_balance_repeats(c.train, c.options.data, c.config.bucket_balance,
+                                                 c.config.bucket_max_repeat);
       bucket_pool_ = 0;
       for (int r : bucket_repeats_) bucket_pool_ += static_cast<std::size_t>(r);
     } else {

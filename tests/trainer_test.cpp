@@ -99,6 +99,8 @@ TEST(TrainConfig, RefusesUnknownKeysAndWrongTypes) {
       {"{\"generator\": {\"bucket_epochs\": -1}}", "generator.bucket_epochs"},
       {"{\"generator\": {\"bucket_balance\": -0.5}}", "generator.bucket_balance"},
       {"{\"generator\": {\"bucket_balance\": 3}}", "generator.bucket_balance"},
+      {"{\"generator\": {\"bucket_max_repeat\": 0}}", "generator.bucket_max_repeat"},
+      {"{\"generator\": {\"bucket_max_repeat\": 33}}", "generator.bucket_max_repeat"},
       {"{nope", "not valid JSON"},
   };
   for (const auto& c : cases) {

@@ -73,6 +73,7 @@ def main():
     bucket_epochs = g.get("bucket_epochs", 0)
     batch = g.get("batch_size", 32)
     balance = g.get("bucket_balance", 0.0)
+    max_repeat = g.get("bucket_max_repeat", 4)
 
     index = {}
     with open(os.path.join(a.dataset, "index.csv")) as f:
@@ -112,10 +113,10 @@ def main():
     last_length = length - 1
     bucket_exposure = collections.defaultdict(float)
     # bucket_balance (train_data.h content_balance_repeats): an action of n items repeated
-    # round(min(4, (n_max / n)^balance)) times in each bucketed epoch.
+    # round(min(bucket_max_repeat, (n_max / n)^balance)) times in each bucketed epoch.
     per_action = collections.Counter(c[1] for c in items)
     most = max(per_action.values())
-    repeats = {c[0]: (int(min(4.0, (most / per_action[c[1]]) ** balance) + 0.5) if balance > 0 else 1) for c in items}
+    repeats = {c[0]: (int(min(float(max_repeat), (most / per_action[c[1]]) ** balance) + 0.5) if balance > 0 else 1) for c in items}
     if bucket_epochs:
         pool = sum(repeats.values())
         nb = min(max_batches, pool // batch)
