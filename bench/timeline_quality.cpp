@@ -145,6 +145,25 @@ int main(int argc, char** argv) try {
   rest_job.skeleton = &skeleton;
   const JointMotion rest_motion = rest_job.run();
   const std::vector<glm::vec3> rest = pose_in_body_frame(rest_motion, 0, skeleton);
+  // How often real motion itself "jumps" by the boundary test: frame steps t-1 -> t, mid-clip, at
+  // which some joint moves more than its 99th percentile (or the pose more than its), so a rate of
+  // jumps at the boundaries can be read against it.
+  std::size_t real_steps = 0, real_jumps = 0;
+  for (const JointMotion& m : real) {
+    BoundaryContinuityJob c;
+    c.joints = &m;
+    c.limits = &limits;
+    c.rest_pose = &rest;
+    c.skeleton = &skeleton;
+    for (int t = 1; t < m.num_frames; ++t) c.boundaries.push_back(t);
+    if (c.boundaries.empty()) continue;
+    for (const BoundaryCheck& k : c.run()) {
+      ++real_steps;
+      real_jumps += k.jump;
+    }
+  }
+  std::printf("real motions: %zu of %zu frame steps (%.2f %%) are over the jump limit themselves\n", real_jumps,
+              real_steps, 100.0 * static_cast<double>(real_jumps) / static_cast<double>(std::max<std::size_t>(1, real_steps)));
   TransitionJerkJob real_windows;
   real_windows.real_jerk = j_real;
   for (const JointMotion& m : real)
@@ -234,6 +253,14 @@ int main(int argc, char** argv) try {
       o.lead_in_frames = lead;
       o.smooth_frames = f;
     }
+  for (double sigma : {0.5, 0.6, 0.75, 1.0}) {  // each segment smoothed on its own (a Gaussian)
+    char tag[32];
+    std::snprintf(tag, sizeof tag, "%.2g", sigma);
+    add_way(std::string("naive, smoothing all ") + tag, Boundary::kRestart).smooth_sigma = sigma;
+    generation::GenerateOptions& o = add_way(std::string("inertialize 8, smoothing all ") + tag, Boundary::kRestart);
+    o.inertialize_frames = 8;
+    o.smooth_sigma = sigma;
+  }
   if (!a.only.empty()) {  // --only: the ways whose names contain one of the comma-separated parts
     std::vector<Way> kept;
     for (Way& w : ways) {
@@ -294,7 +321,8 @@ int main(int argc, char** argv) try {
   report["j_real"] = j_real;
   report["p99_step_m"] = limits.joint;
   report["p99_pose_m"] = limits.pose;
-  report["real"] = {{"pj", real_jerk.peak_jerk}, {"auj", real_jerk.area_under_jerk}, {"curve", real_jerk.curve}};
+  report["real"] = {{"pj", real_jerk.peak_jerk}, {"auj", real_jerk.area_under_jerk}, {"curve", real_jerk.curve},
+                    {"frame_steps", real_steps}, {"frame_steps_over_limit", real_jumps}};
   report["single_prompt"] = {{"top1", single_match.r_precision[0]}, {"top3", single_match.r_precision[2]},
                              {"mm_dist", single_match.matching_score}, {"segments", single_match.samples}};
   std::printf("\n| way | PJ | AUJ | boundaries with a jump | snaps to rest | worst step / p99 (median, max) | "
@@ -305,6 +333,25 @@ int main(int argc, char** argv) try {
               floor_made.size(), j_gen, floor_jerk.peak_jerk, floor_jerk.area_under_jerk);
   report["floor"] = {{"pj", floor_jerk.peak_jerk}, {"auj", floor_jerk.area_under_jerk}, {"curve", floor_jerk.curve},
                      {"mean_jerk", j_gen}, {"motions", floor_made.size()}};
+  for (double sigma : {0.5, 0.6, 0.75, 1.0}) {  // the floor of the smoothed ways: the same windows, smoothed alike
+    generation::GenerateOptions o = single_options;
+    o.smooth_sigma = sigma;
+    const std::vector<generation::ItemResult> made = pipeline.generate(texts, floor_items, o);
+    TransitionJerkJob job;
+    job.real_jerk = j_real;
+    MeanJerkJob mean;
+    for (std::size_t i = 0; i < made.size(); ++i) {
+      job.windows.push_back({&made[i].joints, floor_at[i]});
+      mean.motions.push_back(&made[i].joints);
+    }
+    const TransitionJerk tj = job.run();
+    const double mj = mean.run();
+    std::printf("| the floor smoothed alike (smoothing all %.2g; mean jerk %.4f) | %.4f | %.4f | – | – | – | – | – | – |\n",
+                sigma, mj, tj.peak_jerk, tj.area_under_jerk);
+    char key[32];
+    std::snprintf(key, sizeof key, "floor_smoothed_%.2g", sigma);
+    report[key] = {{"pj", tj.peak_jerk}, {"auj", tj.area_under_jerk}, {"mean_jerk", mj}};
+  }
   for (Way& w : ways) {
     Summary s;
     TransitionJerkJob jerk;
@@ -420,7 +467,8 @@ int main(int argc, char** argv) try {
   const std::vector<std::string> columns = {"carry-over (states + code)", "code only, decoded whole",
                                             "naive concatenation", "naive + cross-fade " + std::to_string(a.crossfade),
                                             "naive + smoothstep cross-fade 16", "inertialize 8",
-                                            "inertialize 8, lead-in 8", "inertialize 8, smoothing 32"};
+                                            "inertialize 8, lead-in 8", "inertialize 8, smoothing 32",
+                                            "inertialize 8, smoothing all 0.6", "inertialize 8, smoothing all 0.75"};
   std::vector<const Way*> shown;
   for (const std::string& c : columns)
     for (const Way& w : ways)

@@ -170,6 +170,29 @@ void smooth_start(float* m, int at, int own, int dim, int frames) {
   }
 }
 
+// smooth_sigma: frame t of the segment at .. at + own - 1 becomes the normalised Gaussian average of
+// that segment's frames t - r .. t + r (those it has), as they were before.
+void smooth_segment(float* m, int at, int own, int dim, double sigma) {
+  const int radius = std::min(4, static_cast<int>(std::ceil(3.0 * sigma)));
+  std::vector<double> kernel(static_cast<std::size_t>(2 * radius + 1));
+  for (int i = -radius; i <= radius; ++i)
+    kernel[static_cast<std::size_t>(i + radius)] = std::exp(-0.5 * i * i / (sigma * sigma));
+  const std::vector<float> src(m + static_cast<std::size_t>(at) * dim, m + static_cast<std::size_t>(at + own) * dim);
+  std::vector<double> sum(static_cast<std::size_t>(dim));
+  for (int t = 0; t < own; ++t) {
+    std::fill(sum.begin(), sum.end(), 0.0);
+    double norm = 0.0;
+    for (int u = std::max(0, t - radius); u <= std::min(t + radius, own - 1); ++u) {
+      const double k = kernel[static_cast<std::size_t>(u - t + radius)];
+      const float* row = src.data() + static_cast<std::size_t>(u) * dim;
+      for (int c = 0; c < dim; ++c) sum[static_cast<std::size_t>(c)] += k * row[c];
+      norm += k;
+    }
+    float* dst = m + static_cast<std::size_t>(at + t) * dim;
+    for (int c = 0; c < dim; ++c) dst[c] = static_cast<float>(sum[static_cast<std::size_t>(c)] / norm);
+  }
+}
+
 constexpr auto kRows = static_cast<std::int64_t>(text::kTextSequence);
 constexpr auto kPos = static_cast<std::int64_t>(text::kPosCategories);
 
@@ -354,6 +377,8 @@ std::vector<ItemResult> Pipeline::Impl::generate(const std::vector<TextInput>& t
                          std::to_string(kMaxFrames / 2));
   if (o.smooth_frames < 0 || o.smooth_frames > kMaxFrames / 2)
     fail("", "smoothing", std::to_string(o.smooth_frames) + " frames: give 0 up to " + std::to_string(kMaxFrames / 2));
+  if (!(o.smooth_sigma >= 0.0 && o.smooth_sigma <= 4.0))
+    fail("", "smoothing sigma", std::to_string(o.smooth_sigma) + " frames: give 0 (none) up to 4");
   if (o.crossfade_frames > 0 && o.inertialize_frames > 0)
     fail("", "inertialization", "give a cross-fade or inertialization, not both");
   if (o.boundary != Boundary::kRestart &&
@@ -598,6 +623,8 @@ std::vector<ItemResult> Pipeline::Impl::generate(const std::vector<TextInput>& t
           const float* lead = src + static_cast<std::size_t>(first - fade + f) * dim;
           for (int c = 0; c < dim; ++c) dst[c] = (1.0f - w) * dst[c] + w * lead[c];
         }
+        // Each segment smoothed alone first, so the inertialization continues its smoothed end.
+        if (o.smooth_sigma > 0.0) smooth_segment(normalised.data(), at, own, dim, o.smooth_sigma);
         if (o.boundary == Boundary::kRestart && o.inertialize_frames > 0 && at > 0)
           inertialize(normalised.data(), at, own, dim, o.inertialize_frames);
         if (o.boundary == Boundary::kRestart && o.smooth_frames > 0 && at > 0)

@@ -147,6 +147,12 @@ struct GenerateOptions {
   // channel, reading the previous segment's frames as they are (they never change). It smooths
   // the generator's own output there, not only the boundary.
   int smooth_frames = 0;
+  // > 0: every segment (the first too) smoothed in time on its own, before inertialization and
+  // smooth_frames: each frame becomes the normalised Gaussian average (this sigma, in frames; radius
+  // ceil(3 sigma), at most 4) of its segment's generated frames around it, per feature channel, so a
+  // segment still depends on the segments before it only. The model's own output is about twice as
+  // jerky as real motion (docs/timeline.md).
+  double smooth_sigma = 0.0;
   // kCarryOver / kCarryCode: decode each item's codes in one pass. Smoother at a boundary, but a
   // segment's last 3 frames then depend on the next segment's first code. Default: segment j's
   // frames from the codes of segments 0..j only.

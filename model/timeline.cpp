@@ -22,8 +22,11 @@ const std::vector<Transition>& transitions() {
   using generation::Fade;
   static const std::vector<Transition> all = {
       {"inertialize-smooth",
-       "as inertialize, and the new segment's first 32 frames smoothed in time (a Gaussian of 1.5 frames): it "
-       "smooths the generator's own output there",
+       "each segment smoothed in time on its own (a Gaussian of 0.6 frames: the generator's own jitter, twice a real "
+       "motion's jerk, down to about a real one's), then inertialized as inertialize",
+       Boundary::kRestart, 0, Fade::kLinear, 0, 8, 0, 0, kSegmentSmoothSigma},
+      {"inertialize-smooth-start",
+       "as inertialize, and the new segment's first 32 frames smoothed in time (a Gaussian of 1.5 frames)",
        Boundary::kRestart, 0, Fade::kLinear, 0, 8, 0, 32},
       {"inertialize", "each segment generated alone; the next one's first 8 frames carry a decaying least-jerk offset "
                       "from the previous end (earlier frames never change)",
@@ -71,6 +74,7 @@ generation::GenerateOptions transition_options(const Transition& t) {
   o.lead_in_frames = t.lead_in_frames;
   o.inertialize_frames = t.inertialize_frames;
   o.smooth_frames = t.smooth_frames;
+  o.smooth_sigma = t.smooth_sigma;
   return o;
 }
 

@@ -3,8 +3,8 @@
 // the one generation pipeline (model/generation.h). How segments meet is a named transition
 // (transitions(), `--transition NAME`): by default (the measured winner) each segment is generated
 // from its own start, the features concatenated (the next starts where the previous ends and
-// faces), the new segment's first 8 frames offset to continue the previous end (inertialization)
-// and its first 32 smoothed in time. Sample k of a seed: segment j depends on segments 0..j only,
+// faces), each segment smoothed in time on its own and the new segment's first 8 frames offset to
+// continue the previous end (inertialization). Sample k of a seed: segment j depends on segments 0..j only,
 // bit for bit, for every transition but the cross-fades (whose blended last frames change when a
 // segment is appended: Transition::tail_frames).
 //
@@ -48,10 +48,14 @@ struct Transition {
   // same whatever segments follow it (every seed draw always is); 0: the whole segment.
   int tail_frames = 0;
   int smooth_frames = 0;  // a smoothing of the new segment's first frames (generation::GenerateOptions)
+  double smooth_sigma = 0.0;  // a smoothing of every frame, none past its segment's end (GenerateOptions)
 };
 
 const std::vector<Transition>& transitions();  // the default first
 inline constexpr const char* kDefaultTransition = "inertialize-smooth";
+// The default's smoothing (frames): the sigma whose smoothed single prompts jerk about as much as
+// real motions (bench/timeline_quality, docs/timeline.md).
+inline constexpr double kSegmentSmoothSigma = 0.6;
 // The named transition; t2m::Error naming `source` and listing the names otherwise.
 const Transition& transition_by_name(const std::string& name, const std::string& source = "--transition");
 generation::GenerateOptions transition_options(const Transition& t);

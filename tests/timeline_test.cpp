@@ -119,6 +119,12 @@ TEST_F(TimelineTest, BadTransitionOptions) {
   cases.back().o.smooth_frames = 99;
   cases.push_back({"smoothing on the carry-over", {}, {"needs the restart boundary"}});
   cases.back().o.smooth_frames = 16;
+  cases.push_back({"negative smoothing sigma", restart(), {"smoothing sigma", "0 (none) up to 4"}});
+  cases.back().o.smooth_sigma = -0.5;
+  cases.push_back({"smoothing sigma too wide", restart(), {"smoothing sigma", "up to 4"}});
+  cases.back().o.smooth_sigma = 4.5;
+  cases.push_back({"smoothing sigma not a number", restart(), {"smoothing sigma"}});
+  cases.back().o.smooth_sigma = std::nan("");
   cases.push_back({"cross-fade and inertialization", restart(), {"inertialization", "not both"}});
   cases.back().o.crossfade_frames = 8;
   cases.back().o.inertialize_frames = 8;
@@ -152,6 +158,7 @@ TEST_F(TimelineTest, TheTransitionsTable) {
     EXPECT_EQ(o.lead_in_frames, t.lead_in_frames);
     EXPECT_EQ(o.inertialize_frames, t.inertialize_frames);
     EXPECT_EQ(o.smooth_frames, t.smooth_frames);
+    EXPECT_EQ(o.smooth_sigma, t.smooth_sigma);
     // Only a cross-fade changes the frames before a boundary, exactly those it blends.
     EXPECT_EQ(t.tail_frames, t.crossfade_frames) << t.name;
   }
@@ -264,6 +271,35 @@ TEST_F(TimelineTest, SmoothingOnlyTouchesTheNewSegmentsFirstFrames) {
   EXPECT_LT(jerk(y), 0.7 * jerk(x));
 }
 
+// smooth_sigma smooths every frame of every segment, the first too: the third differences of the
+// normalised features fall in each segment, and segment j's frames are those of the timeline cut
+// after it (the Gaussian never reads past its own segment's end).
+TEST_F(TimelineTest, SmoothingAllFramesStaysWithinEachSegment) {
+  GenerateOptions plain, smooth;
+  plain.boundary = smooth.boundary = Boundary::kRestart;
+  plain.normalised = smooth.normalised = true;
+  plain.inertialize_frames = smooth.inertialize_frames = 8;
+  smooth.smooth_sigma = 1.0;
+  const Item three = item(12, 2, {0, 2, 1}, {40, 48, 64}), two = item(12, 2, {0, 2}, {40, 48});
+  const ItemResult a = pipeline_->generate(texts_, {three}, plain)[0];
+  const ItemResult b = pipeline_->generate(texts_, {three}, smooth)[0];
+  const ItemResult cut = pipeline_->generate(texts_, {two}, smooth)[0];
+  ASSERT_EQ(b.frames, 152);
+  const std::size_t dim = static_cast<std::size_t>(a.features.dim);
+  EXPECT_TRUE(std::equal(cut.normalised.begin(), cut.normalised.end(), b.normalised.begin()));
+  auto jerk = [&](const std::vector<float>& m, std::size_t from, std::size_t to) {
+    double sum = 0.0;
+    for (std::size_t t = from; t + 3 < to; ++t)
+      for (std::size_t c = 0; c < dim; ++c)
+        sum += std::abs(m[(t + 3) * dim + c] - 3.0 * m[(t + 2) * dim + c] + 3.0 * m[(t + 1) * dim + c] - m[t * dim + c]);
+    return sum;
+  };
+  for (const auto& [from, to] : {std::pair<std::size_t, std::size_t>{0, 40}, {40, 88}, {88, 152}, {0, 152}}) {
+    SCOPED_TRACE(std::to_string(from) + ".." + std::to_string(to));
+    EXPECT_LT(jerk(b.normalised, from, to), 0.6 * jerk(a.normalised, from, to));
+  }
+}
+
 // ---- continuity ----------------------------------------------------------------------------------------
 
 // Timelines of four sentences, 4 samples each, against the real clips' 99th percentiles
@@ -318,7 +354,7 @@ TEST_F(TimelineTest, InertializedBoundariesNeitherJumpNorSnapToRest) {
     }
     return n;
   };
-  for (const char* name : {"inertialize-smooth", "inertialize", "inertialize-lead"}) {
+  for (const char* name : {"inertialize-smooth", "inertialize-smooth-start", "inertialize", "inertialize-lead"}) {
     const Count n = count(name);
     EXPECT_EQ(n.boundaries, 24) << name;
     EXPECT_EQ(n.jumps, 0) << name << ": worst step " << n.worst << " of its limit";
