@@ -4,7 +4,7 @@
 # captions, the evaluator's with the plain ones), word vectors over every T2M word retrofitted to
 # WordNet with the training captions' words anchored, the snippet autoencoder and the evaluator on
 # the plain captions, `t2m train all --resume` (length estimator and generator) with
-# assets_spec/train_budget_6h.json, `t2m eval` recorded into the bundle, the sentence checks, and
+# assets_spec/train_budget_6h.json and then assets_spec/train_budget_6h_rare_phase.json, `t2m eval` recorded into the bundle, the sentence checks, and
 # the copy into assets/default with its provenance.
 #
 # usage: tools/train_default_model.sh BUILD_DIR WORK_DIR [STEP...]
@@ -14,7 +14,7 @@
 #              a step whose output exists is not redone (delete it to redo it). `train` may be
 #              stopped at any point and run again: it resumes exactly (checkpoints every 500 steps
 #              and at each epoch's end).
-# Needs: fasttext, jq, wordnet-base (scripts/setup.sh installs them). About 5 h on 2 cores idle, most of it the generator.
+# Needs: fasttext, jq, wordnet-base (scripts/setup.sh installs them). About 7.5 h on 2 cores idle, most of it the generator.
 set -euo pipefail
 
 if [[ $# -lt 2 ]]; then
@@ -81,13 +81,19 @@ for step in "${steps[@]}"; do
     # The autoencoder and the evaluator read the plain captions; `train all --resume` then skips
     # them (finished) and trains the length estimator and the generator on the widened ones.
     common=(--out train --config "$config" --vectors wv/kit_fasttext_300d.txt --seed $seed --threads $threads)
-    [[ -f $work/train/bundle/bundle.json ]] || (
+    # Two phases of the generator: the curriculum and 120 bucketed epochs (train_budget_6h.json),
+    # then 140 more that favour the rare actions (the diagonal walks, walk-back: bucket_balance 0.8,
+    # up to 8 repeats; train_budget_6h_rare_phase.json), resumed exactly from the first phase's end.
+    rare=(--out train --config "$here/assets_spec/train_budget_6h_rare_phase.json" --vectors wv/kit_fasttext_300d.txt
+          --seed $seed --threads $threads)
+    [[ -f $work/phase2.done ]] || (
       cd "$work"
       [[ -f autoencoder.done ]] ||
         { timed autoencoder "$t2m" train autoencoder --data dataset-eval "${common[@]}" && touch autoencoder.done; }
       [[ -f evaluator.done ]] ||
         { timed evaluator "$t2m" train evaluator --data dataset-eval "${common[@]}" && touch evaluator.done; }
-      timed train "$t2m" train all --resume --data dataset "${common[@]}")
+      [[ -f phase1.done ]] || { timed train "$t2m" train all --resume --data dataset "${common[@]}" && touch phase1.done; }
+      timed train-rare-phase "$t2m" train all --resume --data dataset "${rare[@]}" && touch phase2.done)
     ;;
   eval)
     [[ -f $work/eval.json ]] ||
@@ -112,6 +118,7 @@ for step in "${steps[@]}"; do
         "t2m train autoencoder --data dataset-eval --out train --config assets_spec/train_budget_6h.json --vectors wv/kit_fasttext_300d.txt --seed 2022 --threads 2",
         "t2m train evaluator --data dataset-eval --out train --config assets_spec/train_budget_6h.json --vectors wv/kit_fasttext_300d.txt --seed 2022 --threads 2",
         "t2m train all --resume --data dataset --out train --config assets_spec/train_budget_6h.json --vectors wv/kit_fasttext_300d.txt --seed 2022 --threads 2  # in sittings, each resumed exactly",
+        "t2m train all --resume --data dataset --out train --config assets_spec/train_budget_6h_rare_phase.json --vectors wv/kit_fasttext_300d.txt --seed 2022 --threads 2  # 140 more bucketed epochs favouring the rare actions",
         ("t2m eval --data dataset-eval --bundle train/bundle --replications " + $reps + " --threads 2 --seed 0 --record")] |
       .provenance.times = ($times | split("\n") | map(select(length > 0))) |
       .provenance.code_version = ("t2m-studio git " + $rev) |
