@@ -13,8 +13,12 @@
 //    segment alone, restarted from c0; the features concatenated, so it starts where the previous
 //    one ends and faces), the naive one with a --crossfade of the overlapping frames (linear) or
 //    16/24 smoothstep ones, and the inertialization of 4..24 frames with and without a lead-in and
-//    smoothing (generation::GenerateOptions; --only keeps the ways whose names contain a part).
-//    The floor: the same windows in single-prompt motions with no boundary (see the code).
+//    smoothing of the start, and each segment smoothed on its own at sigma 0.5..1 (smooth_sigma;
+//    the default transition's) with and without inertialization (generation::GenerateOptions;
+//    --only keeps the ways whose names contain a part; the parts are split at commas).
+//    The floor: the same windows in single-prompt motions with no boundary (see the code), and
+//    the floor smoothed alike at each sigma. Real motion's own rate of frame steps over the jump
+//    limit, for reading the boundaries' rate against.
 // 3. For each way: PJ and AUJ over all boundaries (skeleton/transitions.h), the boundaries with a
 //    jump (a joint moving more than its real p99; "inherited" when the previous segment's own last
 //    step already did) or a snap towards the rest pose, and the
@@ -146,7 +150,7 @@ int main(int argc, char** argv) try {
   const JointMotion rest_motion = rest_job.run();
   const std::vector<glm::vec3> rest = pose_in_body_frame(rest_motion, 0, skeleton);
   // How often real motion itself "jumps" by the boundary test: frame steps t-1 -> t, mid-clip, at
-  // which some joint moves more than its 99th percentile (or the pose more than its), so a rate of
+  // which some joint moves more than its 99th percentile, so a rate of
   // jumps at the boundaries can be read against it.
   std::size_t real_steps = 0, real_jumps = 0;
   for (const JointMotion& m : real) {
