@@ -242,14 +242,30 @@ TEST_F(TimelineTest, InertializationOnlyOffsetsTheNewSegmentsFirstFrames) {
   EXPECT_EQ(longest.frames, 236);
 }
 
+// Restarted segments, inertialized over 8 frames, with the normalised features kept.
+GenerateOptions inertialized_8() {
+  GenerateOptions o;
+  o.boundary = Boundary::kRestart;
+  o.normalised = true;
+  o.inertialize_frames = 8;
+  return o;
+}
+
+// The sum of |third differences| of normalised features (frames x dim) over frames from .. to - 1.
+double feature_jerk(const std::vector<float>& m, std::size_t dim, std::size_t from, std::size_t to) {
+  double sum = 0.0;
+  for (std::size_t t = from; t + 3 < to; ++t)
+    for (std::size_t c = 0; c < dim; ++c)
+      sum += std::abs(m[(t + 3) * dim + c] - 3.0 * m[(t + 2) * dim + c] + 3.0 * m[(t + 1) * dim + c] - m[t * dim + c]);
+  return sum;
+}
+
 // The smoothing changes only the new segment's first 32 frames, lowers their jerk (the sum of
 // |third differences| of the normalised features there), and leaves everything before the boundary
 // and from frame 32 after it as the inertialization made it.
 TEST_F(TimelineTest, SmoothingOnlyTouchesTheNewSegmentsFirstFrames) {
-  GenerateOptions inert, smooth;
-  inert.boundary = smooth.boundary = Boundary::kRestart;
-  inert.normalised = smooth.normalised = true;
-  inert.inertialize_frames = smooth.inertialize_frames = 8;
+  const GenerateOptions inert = inertialized_8();
+  GenerateOptions smooth = inertialized_8();
   smooth.smooth_frames = 32;
   const Item it = item(11, 1, {2, 1}, {40, 64});
   const ItemResult a = pipeline_->generate(texts_, {it}, inert)[0], b = pipeline_->generate(texts_, {it}, smooth)[0];
@@ -261,24 +277,15 @@ TEST_F(TimelineTest, SmoothingOnlyTouchesTheNewSegmentsFirstFrames) {
   EXPECT_TRUE(std::equal(x.begin() + static_cast<std::ptrdiff_t>(72 * dim), x.end(), y.begin() + static_cast<std::ptrdiff_t>(72 * dim)));
   EXPECT_FALSE(std::equal(x.begin() + static_cast<std::ptrdiff_t>(40 * dim), x.begin() + static_cast<std::ptrdiff_t>(72 * dim),
                           y.begin() + static_cast<std::ptrdiff_t>(40 * dim)));
-  auto jerk = [&](const std::vector<float>& m) {
-    double sum = 0.0;
-    for (std::size_t t = 40; t + 3 < 72; ++t)
-      for (std::size_t c = 0; c < dim; ++c)
-        sum += std::abs(m[(t + 3) * dim + c] - 3.0 * m[(t + 2) * dim + c] + 3.0 * m[(t + 1) * dim + c] - m[t * dim + c]);
-    return sum;
-  };
-  EXPECT_LT(jerk(y), 0.7 * jerk(x));
+  EXPECT_LT(feature_jerk(y, dim, 40, 72), 0.7 * feature_jerk(x, dim, 40, 72));
 }
 
 // smooth_sigma smooths every frame of every segment, the first too: the third differences of the
 // normalised features fall in each segment, and segment j's frames are those of the timeline cut
 // after it (the Gaussian never reads past its own segment's end).
 TEST_F(TimelineTest, SmoothingAllFramesStaysWithinEachSegment) {
-  GenerateOptions plain, smooth;
-  plain.boundary = smooth.boundary = Boundary::kRestart;
-  plain.normalised = smooth.normalised = true;
-  plain.inertialize_frames = smooth.inertialize_frames = 8;
+  const GenerateOptions plain = inertialized_8();
+  GenerateOptions smooth = inertialized_8();
   smooth.smooth_sigma = 1.0;
   const Item three = item(12, 2, {0, 2, 1}, {40, 48, 64}), two = item(12, 2, {0, 2}, {40, 48});
   const ItemResult a = pipeline_->generate(texts_, {three}, plain)[0];
@@ -287,16 +294,9 @@ TEST_F(TimelineTest, SmoothingAllFramesStaysWithinEachSegment) {
   ASSERT_EQ(b.frames, 152);
   const std::size_t dim = static_cast<std::size_t>(a.features.dim);
   EXPECT_TRUE(std::equal(cut.normalised.begin(), cut.normalised.end(), b.normalised.begin()));
-  auto jerk = [&](const std::vector<float>& m, std::size_t from, std::size_t to) {
-    double sum = 0.0;
-    for (std::size_t t = from; t + 3 < to; ++t)
-      for (std::size_t c = 0; c < dim; ++c)
-        sum += std::abs(m[(t + 3) * dim + c] - 3.0 * m[(t + 2) * dim + c] + 3.0 * m[(t + 1) * dim + c] - m[t * dim + c]);
-    return sum;
-  };
   for (const auto& [from, to] : {std::pair<std::size_t, std::size_t>{0, 40}, {40, 88}, {88, 152}, {0, 152}}) {
     SCOPED_TRACE(std::to_string(from) + ".." + std::to_string(to));
-    EXPECT_LT(jerk(b.normalised, from, to), 0.6 * jerk(a.normalised, from, to));
+    EXPECT_LT(feature_jerk(b.normalised, dim, from, to), 0.6 * feature_jerk(a.normalised, dim, from, to));
   }
 }
 
