@@ -170,6 +170,22 @@ void smooth_start(float* m, int at, int own, int dim, int frames) {
   }
 }
 
+// normalised * std + mean per channel, rounded after the product and after the sum as torch's
+// v * std + mean is (this file has no FMA contraction: no -march). A plain loop because a torch
+// op of a motion's size (196 x 263 values) opens a parallel region of libtorch's OpenMP team,
+// whose threads then spin on the cores the runtime's pool needs (perf: libgomp's spin was 12.6 %
+// of a 1-motion int8 run without OMP_WAIT_POLICY=PASSIVE, 8.3 % after this loop).
+std::vector<float> denormalised(const std::vector<float>& normalised, const std::vector<float>& mean,
+                                const std::vector<float>& std) {
+  const std::size_t dim = mean.size();
+  std::vector<float> out(normalised.size());
+  for (std::size_t i = 0; i < normalised.size(); ++i) {
+    const float scaled = normalised[i] * std[i % dim];
+    out[i] = scaled + mean[i % dim];
+  }
+  return out;
+}
+
 // smooth_sigma: frame t of the segment at .. at + own - 1 becomes the normalised Gaussian average of
 // that segment's frames t - r .. t + r (those it has), as they were before.
 void smooth_segment(float* m, int at, int own, int dim, double sigma) {
@@ -350,11 +366,7 @@ std::vector<float> Pipeline::denormalise(const std::vector<float>& normalised) c
   const auto dim = m.mean.size(0);
   if (normalised.size() % static_cast<std::size_t>(dim) != 0)
     fail("", "denormalise", "not a whole number of " + std::to_string(dim) + "-d frames");
-  torch::NoGradGuard no_grad;
-  const torch::Tensor v = torch::from_blob(const_cast<float*>(normalised.data()),
-                                           {static_cast<std::int64_t>(normalised.size()) / dim, dim}, torch::kFloat32);
-  const torch::Tensor f = (v * m.std + m.mean).contiguous();
-  return {f.data_ptr<float>(), f.data_ptr<float>() + f.numel()};
+  return denormalised(normalised, m.bundle.mean, m.bundle.std);
 }
 
 std::vector<ItemResult> Pipeline::generate(const std::vector<TextInput>& texts, const std::vector<Item>& items,
@@ -641,11 +653,7 @@ std::vector<ItemResult> Pipeline::Impl::generate(const std::vector<TextInput>& t
         at += own;
       }
       if (o.features || o.joints) {
-        const std::vector<float> f = [&] {
-          const torch::Tensor v = torch::from_blob(normalised.data(), {total, dim}, torch::kFloat32);
-          const torch::Tensor x = (v * std + mean).contiguous();
-          return std::vector<float>(x.data_ptr<float>(), x.data_ptr<float>() + x.numel());
-        }();
+        const std::vector<float> f = denormalised(normalised, bundle.mean, bundle.std);
         res.features = FeatureMotion(total, dim, static_cast<float>(info.fps));
         res.features.values = f;
         if (o.joints) {
