@@ -227,7 +227,6 @@ struct Pipeline::Impl {
   mutable std::unique_ptr<text::CaptionTokenizer> tokenizer;
   std::unique_ptr<nets::T2MNets> nets;
   std::unique_ptr<lengthest::Estimator> estimator;  // the runtime's, when the bundle has one
-  torch::Tensor mean, std;  // (dim,)
 
   // OpenBLAS on one thread: see nets::set_num_threads.
   void use_threads() const { nets::set_num_threads(threads, 1); }
@@ -299,10 +298,6 @@ Pipeline::Pipeline(bundle::Bundle b, const PipelineOptions& options) : impl_(std
     m.estimator = std::make_unique<lengthest::Estimator>(nets::estimator_params(*m.nets->estimator, keep),
                                                          (m.bundle.dir / bundle::kWeightsFile).string() + " estimator");
   }
-  m.mean = torch::from_blob(m.bundle.mean.data(), {static_cast<std::int64_t>(m.bundle.mean.size())}, torch::kFloat32)
-               .clone();
-  m.std = torch::from_blob(m.bundle.std.data(), {static_cast<std::int64_t>(m.bundle.std.size())}, torch::kFloat32)
-              .clone();
 }
 
 Pipeline::~Pipeline() = default;
@@ -363,8 +358,8 @@ LengthDistribution Pipeline::length_distribution(const TextInput& in) {
 
 std::vector<float> Pipeline::denormalise(const std::vector<float>& normalised) const {
   const Impl& m = *impl_;
-  const auto dim = m.mean.size(0);
-  if (normalised.size() % static_cast<std::size_t>(dim) != 0)
+  const std::size_t dim = m.bundle.mean.size();
+  if (normalised.size() % dim != 0)
     fail("", "denormalise", "not a whole number of " + std::to_string(dim) + "-d frames");
   return denormalised(normalised, m.bundle.mean, m.bundle.std);
 }
