@@ -335,8 +335,12 @@ std::atomic<int> g_threads{0};  // 0: not set (the hardware threads)
 }
 
 ThreadPool& pool() {
-  static ThreadPool p(threads());
-  return p;
+  // Never destroyed: objects of static storage made before the pool's first use (a benchmark's
+  // cached samplers, whose pipelines park it) end after a function-local static would, and would
+  // join threads of a destroyed pool at exit. Its workers are joined by park() when the last
+  // pipeline ends; any still waiting at exit end with the process.
+  static ThreadPool* const p = new ThreadPool(threads());
+  return *p;
 }
 
 
