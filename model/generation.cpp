@@ -228,8 +228,8 @@ struct Pipeline::Impl {
   std::unique_ptr<nets::T2MNets> nets;
   std::unique_ptr<lengthest::Estimator> estimator;  // the runtime's, when the bundle has one
 
-  // OpenBLAS on one thread: see nets::set_num_threads.
-  void use_threads() const { nets::set_num_threads(threads, 1); }
+  // OpenBLAS and libtorch on one thread (the runtime's pool does the work): see nets::set_num_threads.
+  void use_threads() const { nets::set_num_threads(threads, 1, 1); }
 
 
   void check_text(const TextInput& in, const std::string& where) const {

@@ -52,15 +52,16 @@ std::atomic<int> g_torch_threads{0};  // what set_num_threads last gave libtorch
 
 }  // namespace
 
-void set_num_threads(int threads, int blas_threads) {
+void set_num_threads(int threads, int blas_threads, int torch_threads) {
   if (threads <= 0) threads = runtime::hardware_threads();
   runtime::set_threads(threads);
+  if (torch_threads <= 0) torch_threads = threads;
   // torch::set_num_threads rebuilds libtorch's pthreadpool at every call, even for the same count,
   // and the new workers spin for milliseconds on the cores the next sampling needs: only on a change.
   // (get_num_threads is the calling thread's OpenMP setting, so the count given last is kept too.)
-  if (torch::get_num_threads() != threads || g_torch_threads.load() != threads) {
-    torch::set_num_threads(threads);
-    g_torch_threads.store(threads);
+  if (torch::get_num_threads() != torch_threads || g_torch_threads.load() != torch_threads) {
+    torch::set_num_threads(torch_threads);
+    g_torch_threads.store(torch_threads);
   }
   runtime::set_blas_threads(blas_threads > 0 ? blas_threads : threads);
 }

@@ -40,10 +40,11 @@ const char* precision_name(StepPrecision precision);  // "fp32", "fp16", "int8",
 // The one setter of every thread count: the runtime's pool (model/runtime/thread_pool.h: the step
 // loop, the attention, decode_each), libtorch's intra-op threads (training, the metrics' linear algebra) and
 // the BLAS library torch calls (OpenBLAS keeps its own pool, which torch::set_num_threads does not
-// reach in this build). threads <= 0: the hardware threads. blas_threads <= 0: the same count;
-// generation gives 1 (its products are small and the runtime's threads share the work out, while
-// OpenBLAS's own helper, once woken, spins for a while on a core the step loop needs).
-void set_num_threads(int threads, int blas_threads = 0);
+// reach in this build). threads <= 0: the hardware threads. blas_threads and torch_threads <= 0:
+// the same count. Generation gives both 1: its products are small and the runtime's threads share
+// the work out, while OpenBLAS's helper and libtorch's OpenMP team, once woken by any op above
+// ATen's grain size (a copy of 32k floats is enough), spin for a while on a core the step loop needs.
+void set_num_threads(int threads, int blas_threads = 0, int torch_threads = 0);
 int num_threads();  // the runtime's count
 
 // Held by whatever runs the networks for a while (generation::Pipeline). When the last one ends,
