@@ -516,7 +516,7 @@ T2M_AVX512 void run_avx512_typed(const Job& j) {
   std::int64_t x_stride = 0;
   const float* xs = float_inputs(j, x_stride);
   std::int64_t s = 0;
-  for (; s + 4 <= j.batch; s += 4) rows_of512<T, 2, 4>(j, xs, x_stride, s);
+  for (; s + 4 <= j.batch; s += 4) rows_of512<T, 1, 4>(j, xs, x_stride, s);
   switch (j.batch - s) {
     case 3: rows_of512<T, 2, 3>(j, xs, x_stride, s); break;
     case 2: rows_of512<T, 4, 2>(j, xs, x_stride, s); break;
@@ -635,10 +635,14 @@ bool supports(Isa isa) {
   return has[static_cast<int>(isa)];
 }
 
-// AVX2 where the CPU has it, even with AVX-512: on the project's AMD EPYC (Zen 4) the AVX-512 path
-// took 1.2 to 1.6 times the CPU time of the AVX2 one for 4 motions (fp32, fp16, int8, bf16; one
-// thread, interleaved runs), and about 0.85 times for one motion in fp32. T2M_ISA=avx512 runs it.
-Isa best_isa() { return supports(Isa::kAvx2) ? Isa::kAvx2 : Isa::kPortable; }
+// The widest path the CPU has. On the project's AMD EPYC (Zen 4, which splits 512-bit operations in
+// two) the AVX-512 path is as fast as AVX2 or faster in every precision for 1 and 4 motions, int8
+// most (vpdpwssd: one instruction for vpmaddwd + vpaddd); docs/runtime.md has the figures.
+// Every path computes the same bits, so the choice changes only the time.
+Isa best_isa() {
+  if (supports(Isa::kAvx512)) return Isa::kAvx512;
+  return supports(Isa::kAvx2) ? Isa::kAvx2 : Isa::kPortable;
+}
 
 Isa isa_from_setting(const char* value) {
   if (value == nullptr || *value == '\0' || std::strcmp(value, "auto") == 0) return best_isa();

@@ -61,7 +61,7 @@ PackedWeights pack(const float* weights, const float* bias, std::int64_t rows, s
 enum class Isa { kPortable, kAvx2, kAvx512 };
 const char* isa_name(Isa isa);        // "portable", "avx2", "avx512"
 bool supports(Isa isa);               // the CPU has what the path needs (checked once)
-Isa best_isa();                       // the path auto takes: kAvx2 if the CPU has it (even with AVX-512: slower there), else kPortable
+Isa best_isa();                       // the path auto takes: the widest the CPU has (kAvx512, kAvx2, kPortable)
 // The path Job::run() takes: T2M_ISA=portable|avx2|avx512 if set (a path the CPU lacks, or another
 // value: t2m::Error naming T2M_ISA), else best_isa(). Read once, at the first call.
 Isa chosen_isa();

@@ -261,6 +261,11 @@ TEST(BatchedGemvIsa, SettingNamesAPathTheCpuHas) {
   EXPECT_EQ(t2m::gemv::isa_from_setting(nullptr), t2m::gemv::best_isa());
   EXPECT_EQ(t2m::gemv::isa_from_setting(""), t2m::gemv::best_isa());
   EXPECT_EQ(t2m::gemv::isa_from_setting("auto"), t2m::gemv::best_isa());
+  // auto is the widest path the CPU has (all compute the same bits; AVX-512 measured fastest).
+  const Isa widest = t2m::gemv::supports(Isa::kAvx512) ? Isa::kAvx512
+                     : t2m::gemv::supports(Isa::kAvx2) ? Isa::kAvx2
+                                                       : Isa::kPortable;
+  EXPECT_EQ(t2m::gemv::best_isa(), widest);
   expect_error_with([] { t2m::gemv::isa_from_setting("sse2"); }, {"T2M_ISA", "sse2"});
   expect_error_with([] { t2m::gemv::isa_from_setting("AVX2"); }, {"not one of"});
   for (Isa isa : kIsas) {
