@@ -54,7 +54,7 @@ void add_info_command(CLI::App& root) {
     }
     std::printf("kernel path: %s\n", isa.c_str());
     std::printf("runtime threads: %d (step loop, attention, decoding)\n", runtime::threads());
-    std::printf("libtorch %s, %d intra-op threads (text encoders, training)\n", nets::libtorch_version().c_str(),
+    std::printf("libtorch %s, %d intra-op threads (training, the metrics; 1 while generating)\n", nets::libtorch_version().c_str(),
                 nets::torch_threads());
     const std::string blas = runtime::blas_config();
     if (blas.empty()) {

@@ -16,6 +16,7 @@
 #include "bundle_fixture.h"
 #include "expect_error.h"
 #include "model/evaluation.h"
+#include "model/library_info.h"
 #include "model/runtime/system_info.h"
 #include "model/sampler.h"
 #include "model/runtime/thread_pool.h"
@@ -192,6 +193,19 @@ TEST_F(GenerationTest, GenerationKeepsOpenBlasOnOneThread) {
   EXPECT_EQ(runtime::blas_threads(), 1);
   (void)two->length_distribution(texts_[0]);
   EXPECT_EQ(runtime::blas_threads(), 1);
+  EXPECT_EQ(runtime::threads(), 2);  // the runtime's own pool keeps the pipeline's count
+}
+
+TEST_F(GenerationTest, GenerationKeepsLibtorchOnOneThread) {
+  // libtorch's OpenMP team, once any op above ATen's grain size wakes it, spins on the core the
+  // runtime pool's worker needs (12.6 % of a 1-motion int8 run's samples in libgomp, the pool
+  // driven solo): a pipeline holds libtorch to one thread while it generates.
+  const eval::MatchingScorer scorer(bundle::load_bundle(dir_), 2);  // which gives libtorch 2, as training does
+  EXPECT_EQ(nets::torch_threads(), 2);
+  const auto two = make(2, Precision::kAuto);
+  const std::vector<ItemResult> r = two->generate(texts_, {item(5, 0, {seg(0, LengthSpec{24, false})})});
+  ASSERT_EQ(r.size(), 1u);
+  EXPECT_EQ(nets::torch_threads(), 1);
   EXPECT_EQ(runtime::threads(), 2);  // the runtime's own pool keeps the pipeline's count
 }
 
