@@ -323,7 +323,8 @@ BENCHMARK(BM_GenerateLoop)
 // decode_each now uses.
 void BM_Decode(benchmark::State& state) {
   const bool runtime_decoder = state.range(0) != 0;
-  nets::set_num_threads(1);
+  const int threads = state.range(1) > 0 ? static_cast<int>(state.range(1)) : all_threads();
+  nets::set_num_threads(threads, 1);  // as a pipeline: the runtime's pool n, OpenBLAS 1
   torch::NoGradGuard no_grad;
   auto& generator = shared_generator();
   at::Generator gen = at::make_generator<at::CPUGeneratorImpl>(kSeed);
@@ -335,7 +336,14 @@ void BM_Decode(benchmark::State& state) {
   }
   state.SetLabel(runtime_decoder ? "runtime snippet decoder" : "torch mov_dec");
 }
-BENCHMARK(BM_Decode)->ArgName("runtime")->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
+// Arguments: {runtime decoder, threads (0 = all)}: one 196-frame sample.
+BENCHMARK(BM_Decode)
+    ->ArgNames({"runtime", "threads"})
+    ->Args({0, 1})
+    ->Args({1, 1})
+    ->Args({1, 0})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 void BM_LoadSampler(benchmark::State& state) {
   const fs::path dir = random_bundle().dir;

@@ -12,15 +12,6 @@ namespace {
 constexpr int kTaps = 4;            // kernel size of both transposed convolutions
 constexpr std::int64_t kStride = 2;
 constexpr std::int64_t kPadding = 1;
-// y (steps, rows) = x (steps, cols) W^T (+ b), W (rows, cols) row-major: one single-threaded
-// OpenBLAS GEMM (the caller holds BLAS to one thread; the runtime's threads share out the samples).
-// Every row of y is summed the same way whatever `steps` is, so a sample's numbers are its own.
-void products(const gemv::PackedWeights& w, const float* x, std::int64_t steps, float* y, const float* bias) {
-  gemv::gemm_rows(w, x, steps, y);
-  if (bias == nullptr) return;
-  for (std::int64_t t = 0; t < steps; ++t)
-    for (std::int64_t r = 0; r < w.rows; ++r) y[t * w.rows + r] += bias[r];
-}
 
 void check_layer(const ConvTransposeParams& p, const std::string& source, const std::string& name) {
   if (p.in < 1 || p.out < 1) fail(source, name, "needs at least one input and one output channel");
@@ -67,10 +58,8 @@ Decoder::Decoder(const DecoderParams& params, const std::string& source) {
   slope_ = params.slope;
 }
 
-void Decoder::deconv(const Layer& l, const float* x, std::int64_t steps, float* y, std::vector<float>& taps) const {
+void Decoder::gather_taps(const Layer& l, const float* taps, std::int64_t steps, float* y) const {
   const std::int64_t rows = l.out * kTaps;
-  taps.resize(static_cast<std::size_t>(steps * rows));
-  products(l.taps, x, steps, taps.data(), nullptr);
   // Output frame j = stride * t - padding + k gathers (t, k) pairs in the order of t.
   const std::int64_t frames = steps * kStride;
   for (std::int64_t j = 0; j < frames; ++j) {
@@ -81,21 +70,60 @@ void Decoder::deconv(const Layer& l, const float* x, std::int64_t steps, float* 
       if (num < 0 || num % kStride != 0) continue;
       const std::int64_t t = num / kStride;
       if (t >= steps) continue;
-      const float* tk = taps.data() + t * rows + k * l.out;
+      const float* tk = taps + t * rows + k * l.out;
       for (std::int64_t o = 0; o < l.out; ++o) yj[o] += tk[o];
     }
     for (std::int64_t o = 0; o < l.out; ++o) yj[o] = yj[o] >= 0.0f ? yj[o] : yj[o] * slope_;
   }
 }
 
-void Decoder::run(const float* codes, std::int64_t steps, float* out, const std::string& source) const {
+void Decoder::prepare(Work& w, const float* codes, std::int64_t steps, float* out, const std::string& source) const {
   if (steps < 1) fail(source, "codes", "needs at least one code");
   if (codes == nullptr || out == nullptr) fail(source, "codes", "no data");
-  std::vector<float> taps, hidden(static_cast<std::size_t>(steps * kStride * hidden_)),
-      pose(static_cast<std::size_t>(steps * kFramesPerCode * pose_));
-  deconv(l1_, codes, steps, hidden.data(), taps);
-  deconv(l2_, hidden.data(), steps * kStride, pose.data(), taps);
-  products(linear_, pose.data(), steps * kFramesPerCode, out, linear_.bias.data());
+  w.codes = codes;
+  w.out = out;
+  w.steps = steps;
+  // One taps buffer serves both layers (the first's is gathered before the second's is made).
+  w.taps.resize(static_cast<std::size_t>(std::max(steps * l1_.taps.rows, steps * kStride * l2_.taps.rows)));
+  w.hidden.resize(static_cast<std::size_t>(steps * kStride * hidden_));
+  w.pose.resize(static_cast<std::size_t>(steps * kFramesPerCode * pose_));
+}
+
+std::int64_t Decoder::chunks(int stage) const {
+  const std::int64_t rows = stage == 0 ? l1_.taps.rows : stage == 1 ? l2_.taps.rows : linear_.rows;
+  return (rows + kRowBlock - 1) / kRowBlock;
+}
+
+void Decoder::run_chunk(int stage, std::int64_t chunk, Work& w) const {
+  const gemv::PackedWeights& weights = stage == 0 ? l1_.taps : stage == 1 ? l2_.taps : linear_;
+  const float* x = stage == 0 ? w.codes : stage == 1 ? w.hidden.data() : w.pose.data();
+  const std::int64_t rows = stage == 0 ? w.steps : stage == 1 ? w.steps * kStride : w.steps * kFramesPerCode;
+  float* y = stage == 2 ? w.out : w.taps.data();
+  const std::int64_t r0 = chunk * kRowBlock, r1 = std::min(weights.rows, r0 + kRowBlock);
+  gemv::gemm_rows(weights, r0, r1, x, rows, y, weights.rows);
+  if (stage != 2) return;
+  for (std::int64_t t = 0; t < rows; ++t)
+    for (std::int64_t r = r0; r < r1; ++r) y[t * weights.rows + r] += linear_.bias[static_cast<std::size_t>(r)];
+}
+
+void Decoder::gather(int stage, Work& w) const {
+  if (stage == 0)
+    gather_taps(l1_, w.taps.data(), w.steps, w.hidden.data());
+  else
+    gather_taps(l2_, w.taps.data(), w.steps * kStride, w.pose.data());
+}
+
+void Decoder::run(Work& w) const {
+  for (int stage = 0; stage < kStages; ++stage) {
+    for (std::int64_t c = 0; c < chunks(stage); ++c) run_chunk(stage, c, w);
+    if (stage + 1 < kStages) gather(stage, w);
+  }
+}
+
+void Decoder::run(const float* codes, std::int64_t steps, float* out, const std::string& source) const {
+  Work w;
+  prepare(w, codes, steps, out, source);
+  run(w);
 }
 
 }  // namespace t2m::snippet

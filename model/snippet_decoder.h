@@ -58,6 +58,27 @@ class Decoder {
   // calling thread. steps < 1 or null pointers: t2m::Error naming `source`.
   void run(const float* codes, std::int64_t steps, float* out, const std::string& source) const;
 
+  // The same decoding in stages whose chunks a pool can share out, so that one sample's decoding
+  // takes more than one thread: stage 0 the first layer's products, 1 the second's, 2 the linear
+  // layer's, each cut into blocks of kRowBlock weight rows (a fixed cut: a sample's numbers do not
+  // depend on which or how many threads run the chunks; they are run()'s, which runs the same
+  // stages in order). After stages 0 and 1, gather() adds each output frame's taps (one call a
+  // sample, after all chunks of the stage). A Work is one sample's buffers.
+  static constexpr int kStages = 3;
+  static constexpr std::int64_t kRowBlock = 128;
+  struct Work {
+    const float* codes = nullptr;
+    float* out = nullptr;
+    std::int64_t steps = 0;
+    std::vector<float> taps, hidden, pose;
+  };
+  // Checks the inputs as run() does and sizes the buffers.
+  void prepare(Work& w, const float* codes, std::int64_t steps, float* out, const std::string& source) const;
+  std::int64_t chunks(int stage) const;  // row blocks of the stage
+  void run_chunk(int stage, std::int64_t chunk, Work& w) const;
+  void gather(int stage, Work& w) const;  // stage 0 or 1
+  void run(Work& w) const;                // every stage of a prepared Work, in order (what run() does)
+
  private:
   struct Layer {
     gemv::PackedWeights taps;  // (4 * out, in): row k * out + o is the tap k of output channel o
@@ -65,8 +86,9 @@ class Decoder {
     std::int64_t in = 0, out = 0;
   };
   static Layer pack_layer(const ConvTransposeParams& p, const std::string& source);
-  // x: steps rows of in floats -> y: 2 * steps rows of out floats (bias and slope applied).
-  void deconv(const Layer& l, const float* x, std::int64_t steps, float* y, std::vector<float>& taps) const;
+  // taps: steps rows of 4 * out floats (the products) -> y: 2 * steps rows of out floats (bias and
+  // slope applied).
+  void gather_taps(const Layer& l, const float* taps, std::int64_t steps, float* y) const;
 
   Layer l1_, l2_;
   gemv::PackedWeights linear_;  // (pose, pose) with its bias

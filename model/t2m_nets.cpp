@@ -634,13 +634,31 @@ std::vector<torch::Tensor> T2MGeneratorImpl::decode_each(const torch::Tensor& co
   for (std::int64_t k = 0; k < n; ++k)
     out[static_cast<std::size_t>(k)] =
         torch::empty({lengths[static_cast<std::size_t>(k)] * snippet::Decoder::kFramesPerCode, dec.pose()});
-  // The samples are the chunks of one pool stage, each decoded on one thread: the same numbers
-  // whatever the batch and the threads.
-  runtime::pool().run(n, [&](std::int64_t k, int) {
+  // The decoder's stages are a fixed cut into blocks of weight rows (model/snippet_decoder.h), so
+  // a sample comes out the same whether its blocks run in order on one thread (Decoder::run) or
+  // as pool stages over every sample's blocks: the same numbers whatever the batch and the
+  // threads. With at least one sample a thread, each sample on one thread (one stage, no
+  // hand-offs); with fewer (1 motion on 2 threads), every block a chunk, so that one sample's
+  // decoding takes all the threads (one 196-frame sample: 3.2 ms on one thread, 2.2 on two).
+  std::vector<snippet::Decoder::Work> work(lengths.size());
+  for (std::int64_t k = 0; k < n; ++k) {
     const auto i = static_cast<std::size_t>(k);
-    dec.run(c.data_ptr<float>() + k * c.size(1) * c.size(2), lengths[i], out[i].data_ptr<float>(),
-            "decode_each sample " + std::to_string(k));
-  });
+    dec.prepare(work[i], c.data_ptr<float>() + k * c.size(1) * c.size(2), lengths[i], out[i].data_ptr<float>(),
+                "decode_each sample " + std::to_string(k));
+  }
+  runtime::ThreadPool& pool = runtime::pool();
+  if (n >= pool.threads()) {
+    pool.run(n, [&](std::int64_t k, int) { dec.run(work[static_cast<std::size_t>(k)]); });
+    return out;
+  }
+  for (int stage = 0; stage < snippet::Decoder::kStages; ++stage) {
+    const std::int64_t blocks = dec.chunks(stage);
+    pool.run(n * blocks, [&](std::int64_t chunk, int) {
+      dec.run_chunk(stage, chunk % blocks, work[static_cast<std::size_t>(chunk / blocks)]);
+    });
+    if (stage + 1 < snippet::Decoder::kStages)
+      pool.run(n, [&](std::int64_t k, int) { dec.gather(stage, work[static_cast<std::size_t>(k)]); });
+  }
   return out;
 }
 

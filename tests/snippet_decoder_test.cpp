@@ -120,5 +120,33 @@ TEST(SnippetDecoder, EqualsTheTorchModuleAtTheEdgesOfTheLength) {
   }
 }
 
+// The staged form (what decode_each shares out over the pool): its chunks in any order, between
+// the gathers, give run()'s numbers bit for bit, and each stage's blocks cover its weight rows.
+TEST(SnippetDecoder, StagesInAnyOrderEqualRunBitForBit) {
+  Net n = make_net(512, 512, 263, 11);
+  const snippet::Decoder d(n.params, "mov_dec");
+  EXPECT_EQ(d.chunks(0), (4 * 512 + snippet::Decoder::kRowBlock - 1) / snippet::Decoder::kRowBlock);
+  EXPECT_EQ(d.chunks(1), (4 * 263 + snippet::Decoder::kRowBlock - 1) / snippet::Decoder::kRowBlock);
+  EXPECT_EQ(d.chunks(2), (263 + snippet::Decoder::kRowBlock - 1) / snippet::Decoder::kRowBlock);
+  for (std::int64_t t : {1, 9, 49}) {
+    SCOPED_TRACE(std::to_string(t) + " codes");
+    torch::manual_seed(200 + t);
+    const torch::Tensor codes = torch::randn({t, 512});
+    std::vector<float> want(static_cast<std::size_t>(4 * t * 263)), got(want.size(), -1.0f);
+    d.run(codes.data_ptr<float>(), t, want.data(), "test");
+    snippet::Decoder::Work w;
+    d.prepare(w, codes.data_ptr<float>(), t, got.data(), "test");
+    for (int stage = 0; stage < snippet::Decoder::kStages; ++stage) {
+      for (std::int64_t c = d.chunks(stage) - 1; c >= 0; --c) d.run_chunk(stage, c, w);  // last block first
+      if (stage + 1 < snippet::Decoder::kStages) d.gather(stage, w);
+    }
+    EXPECT_EQ(got, want);
+  }
+  snippet::Decoder::Work w;
+  std::vector<float> out(4);
+  expect_error_with([&] { d.prepare(w, nullptr, 1, out.data(), "sample 3"); }, {"sample 3", "no data"});
+  expect_error_with([&] { d.prepare(w, out.data(), 0, out.data(), "sample 3"); }, {"sample 3", "at least one"});
+}
+
 }  // namespace
 }  // namespace t2m
