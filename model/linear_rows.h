@@ -20,8 +20,9 @@ void linear_rows(const PackedWeights& w, const float* x, std::int64_t rows, floa
 void gemm_rows(const PackedWeights& w, const float* x, std::int64_t rows, float* y);
 
 // The same product for the weight rows [row_begin, row_end) only: y's columns row_begin..row_end-1
-// of `rows` rows of y_stride floats. Each output is summed as gemm_rows sums it (one SGEMM, its
-// blocking over the columns of x unchanged), so blocks of rows can run on different threads.
+// of `rows` rows of y_stride floats. An output depends on x and its block's weights only, so a
+// fixed cut into blocks gives the same numbers on any thread; they may differ from the whole
+// product's in the last bit (OpenBLAS's kernels treat a block's edges differently).
 void gemm_rows(const PackedWeights& w, std::int64_t row_begin, std::int64_t row_end, const float* x, std::int64_t rows,
                float* y, std::int64_t y_stride);
 
