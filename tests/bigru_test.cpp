@@ -1,7 +1,7 @@
 // model/bigru: the torch-free bidirectional GRU, after its bad inputs, against torch's GRU run as
 // the networks run it (model/nets.h run_bigru: a padded batch packed by its lengths, the learned
 // initial state) within 1e-5, at the edges of the length. scripts/test.sh runs it once more on each
-// other kernel path (T2M_ISA=portable, avx512).
+// other kernel path (T2M_ISA=portable, and avx2 where auto is avx512).
 #include "model/bigru.h"
 
 #include <gtest/gtest.h>

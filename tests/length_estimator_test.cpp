@@ -1,7 +1,7 @@
 // model/length_estimator: text2length's estimator, torch-free, after its bad inputs, against the
 // torch MotionLenEstimatorBiGRU (its logits) within 1e-5 for captions of 1 to 22 words, its
 // parameters read from the module as the pipeline reads them (nets::estimator_params).
-// scripts/test.sh runs it once more on each other kernel path (T2M_ISA=portable, avx512).
+// scripts/test.sh runs it once more on each other kernel path (T2M_ISA=portable, and avx2 where auto is avx512).
 #include "model/length_estimator.h"
 
 #include <gtest/gtest.h>

@@ -3,7 +3,7 @@
 // as t2m eval calls them, on motions zero-padded to 196 frames) within 1e-5, at the official
 // sizes, captions of 1 to 22 words and motions of 4 to 196 frames; their parameters read from the
 // modules as the evaluation reads them (nets::matching_text_params, nets::matching_motion_params).
-// scripts/test.sh runs it once more on each other kernel path (T2M_ISA=portable, avx512).
+// scripts/test.sh runs it once more on each other kernel path (T2M_ISA=portable, and avx2 where auto is avx512).
 #include "model/matching_encoders.h"
 
 #include <gtest/gtest.h>

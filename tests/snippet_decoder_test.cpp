@@ -1,7 +1,7 @@
 // model/snippet_decoder: the torch-free snippet decoder, after its bad inputs, against the torch
 // module it replaces in inference (model/nets.h MovementConvDecoder, itself tested against the
 // official module's fixture in nets_test) within 1e-5, at the edges of the code count. scripts/test.sh
-// runs it once more on each other kernel path (T2M_ISA=portable, avx512).
+// runs it once more on each other kernel path (T2M_ISA=portable, and avx2 where auto is avx512).
 #include "model/snippet_decoder.h"
 
 #include <gtest/gtest.h>

@@ -2,7 +2,7 @@
 // module (model/nets.h MovementConvEncoder, itself tested against the official module's fixture in
 // nets_test) within 1e-5: motions padded to 196 frames as the evaluation pads them (1 to 49 codes,
 // the last codes reading the padding) and motions taken as they are. scripts/test.sh runs it once
-// more on each other kernel path (T2M_ISA=portable, avx512).
+// more on each other kernel path (T2M_ISA=portable, and avx2 where auto is avx512).
 #include "model/snippet_encoder.h"
 
 #include <gtest/gtest.h>

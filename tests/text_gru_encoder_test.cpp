@@ -1,7 +1,7 @@
 // model/text_gru_encoder: the torch-free front of the text encoders, after its bad inputs, against
 // the generator's torch TextEncoderBiGRU (its word states, with the official flip of the backward
 // half, and its sentence state) within 1e-5, for captions of 1 to 22 words in one padded batch.
-// scripts/test.sh runs it once more on each other kernel path (T2M_ISA=portable, avx512).
+// scripts/test.sh runs it once more on each other kernel path (T2M_ISA=portable, and avx2 where auto is avx512).
 #include "model/text_gru_encoder.h"
 
 #include <gtest/gtest.h>
