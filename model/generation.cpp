@@ -179,10 +179,11 @@ std::vector<float> denormalised(const std::vector<float>& normalised, const std:
                                 const std::vector<float>& std) {
   const std::size_t dim = mean.size();
   std::vector<float> out(normalised.size());
-  for (std::size_t i = 0; i < normalised.size(); ++i) {
-    const float scaled = normalised[i] * std[i % dim];
-    out[i] = scaled + mean[i % dim];
-  }
+  for (std::size_t row = 0; row < normalised.size(); row += dim)
+    for (std::size_t c = 0; c < dim; ++c) {
+      const float scaled = normalised[row + c] * std[c];
+      out[row + c] = scaled + mean[c];
+    }
   return out;
 }
 

@@ -4,8 +4,8 @@
 # captions, the evaluator's with the plain ones), word vectors over every T2M word retrofitted to
 # WordNet with the training captions' words anchored, the snippet autoencoder and the evaluator on
 # the plain captions, `t2m train all --resume` (length estimator and generator) with
-# assets_spec/train_budget_6h.json and then assets_spec/train_budget_6h_rare_phase.json, `t2m eval` recorded into the bundle, the sentence checks, and
-# the copy into assets/default with its provenance.
+# assets_spec/train_budget_6h.json and then assets_spec/train_budget_6h_rare_phase.json, `t2m eval`
+# recorded into the bundle, the sentence checks, and the copy into assets/default with its provenance.
 #
 # usage: tools/train_default_model.sh BUILD_DIR WORK_DIR [STEP...]
 #   BUILD_DIR  a Release build folder (app/t2m, model/text/t2m_tokenize, model/text/t2m_retrofit)
