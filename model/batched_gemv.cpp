@@ -580,10 +580,13 @@ T2M_AVX512 void int8_rows_of512(const Job& j, const QuantizedInput& in, std::int
   for (; r < j.row_end; ++r) int8_tile512<1, S>(j.weights, r, q, scale, y, j.y_stride);
 }
 
+// Four samples take four rows a tile: each input vector loaded once serves four vpdpwssd, so the
+// loads keep up where a core issues two of them a cycle (Zen 5: two rows a tile, the choice made
+// on Zen 4, which issues one, left int8 x 4 motions 11-14 % slower there).
 T2M_AVX512 void run_avx512_int8(const Job& j) {
   const QuantizedInput in = quantized_inputs(j, quantize_avx2);
   std::int64_t s = 0;
-  for (; s + 4 <= j.batch; s += 4) int8_rows_of512<2, 4>(j, in, s);
+  for (; s + 4 <= j.batch; s += 4) int8_rows_of512<4, 4>(j, in, s);
   switch (j.batch - s) {
     case 3: int8_rows_of512<2, 3>(j, in, s); break;
     case 2: int8_rows_of512<4, 2>(j, in, s); break;

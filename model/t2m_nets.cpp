@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <cstring>
 #include <exception>
 #include <limits>
 #include <vector>
@@ -394,14 +395,19 @@ RowNorm row_norm(const nn::LayerNormImpl& ln) {
 // squares in double (no cancellation to fear at float inputs), four lanes in one fixed order so
 // the compiler can vectorise them.
 void norm_leaky(const float* x, std::int64_t n, const RowNorm& ln, const float* pe, float* y) {
-  double sum[4] = {0.0, 0.0, 0.0, 0.0}, squares[4] = {0.0, 0.0, 0.0, 0.0};
+  // The four lanes as one vector of doubles (GCC/Clang vector extensions: each lane's arithmetic
+  // is the scalar one, so the same sums), which the compiler does not find in an array of four.
+  typedef double Lanes __attribute__((vector_size(4 * sizeof(double))));
+  typedef float Floats __attribute__((vector_size(4 * sizeof(float))));
+  Lanes sum = {0.0, 0.0, 0.0, 0.0}, squares = {0.0, 0.0, 0.0, 0.0};
   std::int64_t k = 0;
-  for (; k + 4 <= n; k += 4)
-    for (int l = 0; l < 4; ++l) {
-      const double v = x[k + l];
-      sum[l] += v;
-      squares[l] += v * v;
-    }
+  for (; k + 4 <= n; k += 4) {
+    Floats f;
+    std::memcpy(&f, x + k, sizeof f);
+    const Lanes v = __builtin_convertvector(f, Lanes);
+    sum += v;
+    squares += v * v;
+  }
   for (; k < n; ++k) {
     sum[0] += x[k];
     squares[0] += static_cast<double>(x[k]) * x[k];
@@ -412,9 +418,13 @@ void norm_leaky(const float* x, std::int64_t n, const RowNorm& ln, const float* 
   const double rstd = 1.0 / std::sqrt(std::max(variance, 0.0) + ln.eps);
   const float scale = static_cast<float>(rstd), shift = static_cast<float>(-mean * rstd);
   const float slope = static_cast<float>(kLeakySlope);
+  // LeakyReLU as max(v, slope v), the same value for 0 < slope < 1 (signed zeros and NaN
+  // included): a branch the compiler cannot turn into a select under the default trapping-math,
+  // mispredicted on every other value, cost more than the rest of the step's norms together.
+  static_assert(kLeakySlope > 0.0 && kLeakySlope < 1.0, "max(v, slope v) is LeakyReLU only for 0 < slope < 1");
   for (k = 0; k < n; ++k) {
     const float v = (x[k] * scale + shift) * ln.gamma[k] + ln.beta[k];
-    y[k] = v > 0.0f ? v : v * slope;
+    y[k] = std::max(v, v * slope);
   }
   if (pe != nullptr)
     for (k = 0; k < n; ++k) y[k] += pe[k];
