@@ -294,6 +294,14 @@ T2M_AVX2 inline float reduce(__m256 acc0, __m256 acc1) {
   return _mm_cvtss_f32(_mm_add_ss(p, _mm_shuffle_ps(p, p, 1)));
 }
 
+// A one-row tile (4 samples) reads its weights as one stream, which the hardware prefetcher alone
+// did not keep at the memory's rate: 4 KB ahead, fp32 x 4 motions took 72-76 ms against 82-87 on
+// Zen 5 with the AVX-512 tile (1 KB ahead: 77; 8 KB: 73-77), 72-73 against 77-80 with the AVX2
+// one (T2M_ISA=avx2, the same machine). Several rows a tile are several streams and need none.
+constexpr std::int64_t kPrefetchAhead = 4096;
+template <WeightType T>
+constexpr std::int64_t kWeightBytes = T == WeightType::kF32 ? 4 : 2;
+
 // R rows x S samples at once: 2*R*S accumulators stay in the 16 registers for R*S <= 4. Each weight
 // vector is loaded once and used for the S samples.
 template <WeightType T, int R, int S>
@@ -305,6 +313,9 @@ T2M_AVX2 void tile(const Weights& w, std::int64_t r0, const float* x, std::int64
     for (int s = 0; s < S; ++s) acc[r][s][0] = acc[r][s][1] = _mm256_setzero_ps();
   for (std::int64_t k = 0; k < body; k += kStep) {
     for (int r = 0; r < R; ++r) {
+      if constexpr (R == 1)
+        _mm_prefetch(static_cast<const char*>(w.data) + ((r0 + r) * cols + k) * kWeightBytes<T> + kPrefetchAhead,
+                     _MM_HINT_T0);
       const __m256 w0 = load8<T>(w.data, (r0 + r) * cols + k);
       const __m256 w1 = load8<T>(w.data, (r0 + r) * cols + k + kLanes);
       for (int s = 0; s < S; ++s) {
@@ -483,13 +494,6 @@ T2M_AVX512 inline __m512 load16(const void* data, std::int64_t index) {
 T2M_AVX512 inline float reduce512(__m512 acc) {
   return reduce(_mm512_castps512_ps256(acc), _mm256_castpd_ps(_mm512_extractf64x4_pd(_mm512_castps_pd(acc), 1)));
 }
-
-// A one-row tile (4 samples) reads its weights as one stream, which the hardware prefetcher alone
-// did not keep at the memory's rate: 4 KB ahead, fp32 x 4 motions took 72-76 ms against 82-87 on
-// Zen 5 (1 KB ahead: 77; 8 KB: 73-77). Several rows a tile are several streams and need none.
-constexpr std::int64_t kPrefetchAhead = 4096;
-template <WeightType T>
-constexpr std::int64_t kWeightBytes = T == WeightType::kF32 ? 4 : 2;
 
 template <WeightType T, int R, int S>
 T2M_AVX512 void tile512(const Weights& w, std::int64_t r0, const float* x, std::int64_t x_stride, float* y,
