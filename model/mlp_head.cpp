@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "model/leaky_relu.h"
 #include "model/linear_rows.h"
 #include "skeleton/error.h"
 
@@ -53,10 +54,9 @@ void Head::run(const float* x_in, float* out) const {
     for (float v : y) var += (v - mean) * (v - mean);
     var /= static_cast<double>(y.size());
     const double inv = 1.0 / std::sqrt(var + static_cast<double>(eps_));
-    for (std::size_t i = 0; i < y.size(); ++i) {
-      const float v = static_cast<float>((y[i] - mean) * inv) * b.norm_weight[i] + b.norm_bias[i];
-      y[i] = v >= 0.0f ? v : v * slope_;
-    }
+    for (std::size_t i = 0; i < y.size(); ++i)
+      y[i] = static_cast<float>((y[i] - mean) * inv) * b.norm_weight[i] + b.norm_bias[i];
+    leaky_relu(y.data(), static_cast<std::int64_t>(y.size()), slope_);
     x.swap(y);
   }
   gemv::linear_rows(output_, x.data(), 1, out);

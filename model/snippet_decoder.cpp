@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "model/leaky_relu.h"
 #include "model/linear_rows.h"
 #include "skeleton/error.h"
 
@@ -73,14 +74,7 @@ void Decoder::gather_taps(const Layer& l, const float* taps, std::int64_t steps,
       const float* tk = taps + t * rows + k * l.out;
       for (std::int64_t o = 0; o < l.out; ++o) yj[o] += tk[o];
     }
-    // max(v, slope v) is LeakyReLU for 0 < slope < 1 (the official 0.2), bit for bit, and a select
-    // the compiler vectorises where the branch (mispredicted on every other value) is not.
-    // (slope in a local: a store to yj might otherwise be a store to slope_, and nothing vectorises.)
-    const float slope = slope_;
-    if (slope > 0.0f && slope < 1.0f)
-      for (std::int64_t o = 0; o < l.out; ++o) yj[o] = std::max(yj[o], yj[o] * slope);
-    else
-      for (std::int64_t o = 0; o < l.out; ++o) yj[o] = yj[o] >= 0.0f ? yj[o] : yj[o] * slope;
+    leaky_relu(yj, l.out, slope_);
   }
 }
 

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "model/leaky_relu.h"
 #include "model/linear_rows.h"
 #include "skeleton/error.h"
 
@@ -84,21 +85,12 @@ void Encoder::run(const float* frames_in, std::int64_t frames, std::int64_t stri
   if (codes < 1 || codes > quarter)
     fail(source, "codes", std::to_string(codes) + " asked, a motion padded to " + std::to_string(padded) +
                               " frames gives 1.." + std::to_string(quarter));
-  // max(v, slope v) is LeakyReLU for 0 < slope < 1 (the official 0.2), bit for bit, in a loop the
-  // compiler vectorises (the branch is mispredicted on every other value); slope in a local, which
-  // no store to y can change.
-  auto activate = [slope = slope_](const Layer& l, std::int64_t rows, float* y) {
-    const bool as_max = slope > 0.0f && slope < 1.0f;
+  auto activate = [this](const Layer& l, std::int64_t rows, float* y) {
     const float* bias = l.bias.data();
     for (std::int64_t r = 0; r < rows; ++r) {
       float* yr = y + r * l.out;
-      if (as_max)
-        for (std::int64_t o = 0; o < l.out; ++o) yr[o] = std::max(yr[o] + bias[o], (yr[o] + bias[o]) * slope);
-      else
-        for (std::int64_t o = 0; o < l.out; ++o) {
-          const float v = yr[o] + bias[o];
-          yr[o] = v >= 0.0f ? v : v * slope;
-        }
+      for (std::int64_t o = 0; o < l.out; ++o) yr[o] += bias[o];
+      leaky_relu(yr, l.out, slope_);
     }
   };
   // Code i reads the first layer's outputs 2i - 1 .. 2i + 2: those below `half` are the layer's,

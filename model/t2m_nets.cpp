@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "model/batched_gemv.h"
+#include "model/leaky_relu.h"
 #include "model/linear_rows.h"
 #include "model/runtime/system_info.h"
 #include "model/runtime/thread_pool.h"
@@ -418,14 +419,8 @@ void norm_leaky(const float* x, std::int64_t n, const RowNorm& ln, const float* 
   const double rstd = 1.0 / std::sqrt(std::max(variance, 0.0) + ln.eps);
   const float scale = static_cast<float>(rstd), shift = static_cast<float>(-mean * rstd);
   const float slope = static_cast<float>(kLeakySlope);
-  // LeakyReLU as max(v, slope v), the same value for 0 < slope < 1 (signed zeros and NaN
-  // included): a branch the compiler cannot turn into a select under the default trapping-math,
-  // mispredicted on every other value, cost more than the rest of the step's norms together.
-  static_assert(kLeakySlope > 0.0 && kLeakySlope < 1.0, "max(v, slope v) is LeakyReLU only for 0 < slope < 1");
-  for (k = 0; k < n; ++k) {
-    const float v = (x[k] * scale + shift) * ln.gamma[k] + ln.beta[k];
-    y[k] = std::max(v, v * slope);
-  }
+  for (k = 0; k < n; ++k) y[k] = (x[k] * scale + shift) * ln.gamma[k] + ln.beta[k];
+  leaky_relu(y, n, slope);
   if (pe != nullptr)
     for (k = 0; k < n; ++k) y[k] += pe[k];
 }
