@@ -2,8 +2,6 @@
 
 #include <algorithm>
 
-#include <cblas.h>
-
 namespace t2m::gemv {
 
 void linear_rows(const PackedWeights& w, const float* x, std::int64_t rows, float* y) {
@@ -20,18 +18,6 @@ void linear_rows(const PackedWeights& w, const float* x, std::int64_t rows, floa
     job.y_stride = w.rows;
     job.run();
   }
-}
-
-void gemm_rows(const PackedWeights& w, const float* x, std::int64_t rows, float* y) {
-  gemm_rows(w, 0, w.rows, x, rows, y, w.rows);
-}
-
-void gemm_rows(const PackedWeights& w, std::int64_t row_begin, std::int64_t row_end, const float* x, std::int64_t rows,
-               float* y, std::int64_t y_stride) {
-  const auto m = static_cast<int>(rows), n = static_cast<int>(row_end - row_begin), k = static_cast<int>(w.cols);
-  if (m < 1 || n < 1) return;
-  cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasTrans, m, n, k, 1.0f, x, k, w.f32.data() + row_begin * w.cols, k, 0.0f,
-              y + row_begin, static_cast<int>(y_stride));
 }
 
 }  // namespace t2m::gemv

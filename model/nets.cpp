@@ -490,17 +490,24 @@ matching::TextParams matching_text_params(TextEncoderBiGRUCoImpl& text, std::vec
   return p;
 }
 
-matching::MotionParams matching_motion_params(MovementConvEncoderImpl& movement, MotionEncoderBiGRUCoImpl& motion,
-                                              std::vector<torch::Tensor>& keep) {
-  matching::MotionParams p;
+snippet::EncoderParams movement_encoder_params(MovementConvEncoderImpl& movement, const std::string& name,
+                                               std::vector<torch::Tensor>& keep) {
+  snippet::EncoderParams p;
   // main: Conv1d, Dropout, LeakyReLU, Conv1d, Dropout, LeakyReLU (the dropouts: identity here).
   auto* c1 = movement.main[0]->as<torch::nn::Conv1d>();
   auto* c2 = movement.main[3]->as<torch::nn::Conv1d>();
-  if (c1 == nullptr || c2 == nullptr) fail("", "movement_encoder.main", "not the official two Conv1d layers");
-  p.movement.conv1 = conv_params(*c1, keep);
-  p.movement.conv2 = conv_params(*c2, keep);
-  p.movement.linear = linear_params(movement.out_net, keep);
-  p.movement.slope = static_cast<float>(kLeakySlope);
+  if (c1 == nullptr || c2 == nullptr) fail("", name + ".main", "not the official two Conv1d layers");
+  p.conv1 = conv_params(*c1, keep);
+  p.conv2 = conv_params(*c2, keep);
+  p.linear = linear_params(movement.out_net, keep);
+  p.slope = static_cast<float>(kLeakySlope);
+  return p;
+}
+
+matching::MotionParams matching_motion_params(MovementConvEncoderImpl& movement, MotionEncoderBiGRUCoImpl& motion,
+                                              std::vector<torch::Tensor>& keep) {
+  matching::MotionParams p;
+  p.movement = movement_encoder_params(movement, "movement_encoder", keep);
   p.input_emb = linear_params(motion.input_emb, keep);
   p.gru = bigru_params(motion.gru, motion.hidden, keep);
   p.head = mlp_params(motion.output_net, 1, "motion_encoder.output_net", keep);

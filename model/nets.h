@@ -223,6 +223,10 @@ void load_state(const std::vector<StateEntry>& entries, const TensorMap& tensors
 textenc::Params text_front_params(torch::nn::Linear& pos_emb, torch::nn::Linear& input_emb, torch::nn::GRU& gru,
                                   const torch::Tensor& hidden, std::vector<torch::Tensor>& keep);
 lengthest::Params estimator_params(MotionLenEstimatorBiGRUImpl& estimator, std::vector<torch::Tensor>& keep);
+// A snippet encoder (the generator's mov_enc, the evaluator's movement encoder), likewise
+// (model/snippet_encoder.h); `name` goes into its errors.
+snippet::EncoderParams movement_encoder_params(MovementConvEncoderImpl& movement, const std::string& name,
+                                               std::vector<torch::Tensor>& keep);
 // The evaluator's encoders, likewise (model/matching_encoders.h).
 matching::TextParams matching_text_params(TextEncoderBiGRUCoImpl& text, std::vector<torch::Tensor>& keep);
 matching::MotionParams matching_motion_params(MovementConvEncoderImpl& movement, MotionEncoderBiGRUCoImpl& motion,

@@ -4,7 +4,7 @@
 #include <cmath>
 
 #include "model/leaky_relu.h"
-#include "model/linear_rows.h"
+#include "model/panel_gemm.h"
 #include "skeleton/error.h"
 
 namespace t2m::snippet {
@@ -43,7 +43,7 @@ Decoder::Layer Decoder::pack_layer(const ConvTransposeParams& p, const std::stri
     for (std::int64_t o = 0; o < p.out; ++o)
       for (int k = 0; k < kTaps; ++k)
         rows[static_cast<std::size_t>((k * p.out + o) * p.in + c)] = p.weight[(c * p.out + o) * kTaps + k];
-  l.taps = gemv::pack(rows.data(), nullptr, p.out * kTaps, p.in, gemv::WeightType::kF32, source);
+  l.taps = gemm::pack(rows.data(), nullptr, p.out * kTaps, p.in, source);
   l.bias.assign(p.bias, p.bias + p.out);
   return l;
 }
@@ -55,7 +55,7 @@ Decoder::Decoder(const DecoderParams& params, const std::string& source) {
   latent_ = params.deconv1.in;
   hidden_ = params.deconv1.out;
   pose_ = params.deconv2.out;
-  linear_ = gemv::pack(params.linear_weight, params.linear_bias, pose_, pose_, gemv::WeightType::kF32, source + " linear");
+  linear_ = gemm::pack(params.linear_weight, params.linear_bias, pose_, pose_, source + " linear");
   slope_ = params.slope;
 }
 
@@ -96,12 +96,20 @@ std::int64_t Decoder::chunks(int stage) const {
 }
 
 void Decoder::run_chunk(int stage, std::int64_t chunk, Work& w) const {
-  const gemv::PackedWeights& weights = stage == 0 ? l1_.taps : stage == 1 ? l2_.taps : linear_;
-  const float* x = stage == 0 ? w.codes : stage == 1 ? w.hidden.data() : w.pose.data();
+  const gemm::PanelWeights& weights = stage == 0 ? l1_.taps : stage == 1 ? l2_.taps : linear_;
   const std::int64_t rows = stage == 0 ? w.steps : stage == 1 ? w.steps * kStride : w.steps * kFramesPerCode;
   float* y = stage == 2 ? w.out : w.taps.data();
   const std::int64_t r0 = chunk * kRowBlock, r1 = std::min(weights.rows, r0 + kRowBlock);
-  gemv::gemm_rows(weights, r0, r1, x, rows, y, weights.rows);
+  gemm::Job job;
+  job.weights = &weights;
+  job.row_begin = r0;
+  job.row_end = r1;
+  job.x = stage == 0 ? w.codes : stage == 1 ? w.hidden.data() : w.pose.data();
+  job.x_stride = weights.cols;
+  job.count = rows;
+  job.y = y;
+  job.y_stride = weights.rows;
+  job.run();
   if (stage != 2) return;
   for (std::int64_t t = 0; t < rows; ++t)
     for (std::int64_t r = r0; r < r1; ++r) y[t * weights.rows + r] += linear_.bias[static_cast<std::size_t>(r)];

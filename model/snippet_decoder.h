@@ -5,12 +5,12 @@
 //
 // A transposed convolution with stride 2 and padding 1 is one matrix product of the T inputs with
 // the weights laid out as (4 taps x out channels) rows of `in` columns, whose T x 4 results are
-// added into the output frames 2t - 1 + tap. The products are OpenBLAS's single-threaded SGEMM
-// (49-196 rows a sample: where a GEMM's blocking pays, unlike the step loop's batches of 1-8,
-// model/batched_gemv.h); every output frame then sums its two contributions in the order of t, adds
-// the bias and applies the slope. So a sample's numbers depend on its own codes only (not on a batch
-// or the threads), and no T2M_ISA path changes them. Call it with BLAS held to one thread (the
-// generator's decode_each does), so that no BLAS pool is woken.
+// added into the output frames 2t - 1 + tap. The products are the runtime's panel GEMM
+// (model/panel_gemm.h: 49-196 rows a sample, where each weight serves many rows, unlike the step
+// loop's batches of 1-8, model/batched_gemv.h), every output one sum in the order of k; every
+// output frame then sums its two contributions in the order of t, adds the bias and applies the
+// slope. So a sample's numbers depend on its own codes only (not on a batch, the threads, the
+// T2M_ISA path or the machine).
 //
 // Weights are copied (packed) when the decoder is built: a snapshot, to be built again after the
 // weights change. The torch module (model/nets.h MovementConvDecoder) is the reference it is tested
@@ -21,7 +21,7 @@
 #include <string>
 #include <vector>
 
-#include "model/batched_gemv.h"  // PackedWeights
+#include "model/panel_gemm.h"  // PanelWeights
 
 namespace t2m::snippet {
 
@@ -81,7 +81,7 @@ class Decoder {
 
  private:
   struct Layer {
-    gemv::PackedWeights taps;  // (4 * out, in): row k * out + o is the tap k of output channel o
+    gemm::PanelWeights taps;  // (4 * out, in): row k * out + o is the tap k of output channel o
     std::vector<float> bias;
     std::int64_t in = 0, out = 0;
   };
@@ -91,7 +91,7 @@ class Decoder {
   void gather_taps(const Layer& l, const float* taps, std::int64_t steps, float* y) const;
 
   Layer l1_, l2_;
-  gemv::PackedWeights linear_;  // (pose, pose) with its bias
+  gemm::PanelWeights linear_;  // (pose, pose) with its bias
   float slope_ = 0.2f;
   std::int64_t latent_ = 0, hidden_ = 0, pose_ = 0;
 };

@@ -4,7 +4,7 @@
 #include <cmath>
 
 #include "model/leaky_relu.h"
-#include "model/linear_rows.h"
+#include "model/panel_gemm.h"
 #include "skeleton/error.h"
 
 namespace t2m::snippet {
@@ -57,7 +57,7 @@ Encoder::Layer Encoder::pack_layer(const ConvParams& p, const std::string& sourc
     for (std::int64_t c = 0; c < p.in; ++c)
       for (int k = 0; k < kTaps; ++k)
         rows[static_cast<std::size_t>((o * kTaps + k) * p.in + c)] = p.weight[(o * p.in + c) * kTaps + k];
-  l.taps = gemv::pack(rows.data(), nullptr, p.out, kTaps * p.in, gemv::WeightType::kF32, source);
+  l.taps = gemm::pack(rows.data(), nullptr, p.out, kTaps * p.in, source);
   l.bias.assign(p.bias, p.bias + p.out);
   return l;
 }
@@ -66,8 +66,7 @@ Encoder::Encoder(const EncoderParams& params, const std::string& source) {
   params.validate(source);
   l1_ = pack_layer(params.conv1, source + " conv1");
   l2_ = pack_layer(params.conv2, source + " conv2");
-  linear_ = gemv::pack(params.linear.weight, params.linear.bias, params.linear.out, params.linear.in,
-                       gemv::WeightType::kF32, source + " linear");
+  linear_ = gemm::pack(params.linear.weight, params.linear.bias, params.linear.out, params.linear.in, source + " linear");
   slope_ = params.slope;
   input_ = params.conv1.in;
   latent_ = params.conv2.out;
@@ -99,12 +98,12 @@ void Encoder::run(const float* frames_in, std::int64_t frames, std::int64_t stri
   std::vector<float> cols, hidden(static_cast<std::size_t>(hidden_rows * l1_.out)),
       latent(static_cast<std::size_t>(codes * l2_.out));
   gather(frames_in, frames, stride, l1_.in, hidden_rows, cols);
-  gemv::gemm_rows(l1_.taps, cols.data(), hidden_rows, hidden.data());
+  gemm::multiply(l1_.taps, cols.data(), hidden_rows, hidden.data());
   activate(l1_, hidden_rows, hidden.data());
   gather(hidden.data(), hidden_rows, l1_.out, l2_.in, codes, cols);
-  gemv::gemm_rows(l2_.taps, cols.data(), codes, latent.data());
+  gemm::multiply(l2_.taps, cols.data(), codes, latent.data());
   activate(l2_, codes, latent.data());
-  gemv::gemm_rows(linear_, latent.data(), codes, out);
+  gemm::multiply(linear_, latent.data(), codes, out);
   for (std::int64_t i = 0; i < codes; ++i)
     for (std::int64_t o = 0; o < latent_; ++o) out[i * latent_ + o] += linear_.bias[static_cast<std::size_t>(o)];
 }

@@ -6,9 +6,9 @@
 //
 // A convolution with stride 2 and padding 1 is one matrix product: output j takes the input rows
 // 2j - 1 .. 2j + 2 side by side (4 taps x `in` columns, zero outside the motion) times the weights
-// laid out as (out, 4 taps x in). The products are OpenBLAS's single-threaded SGEMM, as in the
-// decoder (model/snippet_decoder.h): a motion's numbers depend on its own frames only (not on a
-// batch or the threads), and no T2M_ISA path changes them.
+// laid out as (out, 4 taps x in). The products are the runtime's panel GEMM, as in the decoder
+// (model/snippet_decoder.h, model/panel_gemm.h): a motion's numbers depend on its own frames only
+// (not on a batch, the threads, the T2M_ISA path or the machine).
 //
 // The official evaluation pads every motion with zero frames to 196 before encoding, so its last
 // codes see the padding: the encoder is told the padded length and computes what torch computes
@@ -23,7 +23,7 @@
 #include <string>
 #include <vector>
 
-#include "model/batched_gemv.h"     // PackedWeights
+#include "model/panel_gemm.h"       // PanelWeights
 #include "model/text_gru_encoder.h"  // textenc::LinearParams
 
 namespace t2m::snippet {
@@ -63,13 +63,13 @@ class Encoder {
 
  private:
   struct Layer {
-    gemv::PackedWeights taps;  // (out, 4 * in): column k * in + c is tap k of input channel c
+    gemm::PanelWeights taps;  // (out, 4 * in): column k * in + c is tap k of input channel c
     std::vector<float> bias;
     std::int64_t in = 0, out = 0;
   };
   static Layer pack_layer(const ConvParams& p, const std::string& source);
   Layer l1_, l2_;
-  gemv::PackedWeights linear_;  // (latent, latent) with its bias
+  gemm::PanelWeights linear_;  // (latent, latent) with its bias
   float slope_ = 0.2f;
   std::int64_t input_ = 0, latent_ = 0;
 };

@@ -549,6 +549,13 @@ void T2MGeneratorImpl::snapshot_runtime() {
   std::vector<torch::Tensor> keep;
   const textenc::Params t = text_front_params(text_enc->pos_emb, text_enc->input_emb, text_enc->gru, text_enc->hidden, keep);
   text_encoder_ = std::make_shared<const textenc::Encoder>(t, "text_enc");
+  {
+    const snippet::Encoder enc(movement_encoder_params(*mov_enc, "mov_enc", keep), "mov_enc");
+    const std::int64_t frames = config.unit_length;
+    const std::vector<float> zeros(static_cast<std::size_t>(frames * enc.input()), 0.0f);
+    initial_code_ = torch::empty({1, enc.latent()});
+    enc.run(zeros.data(), frames, enc.input(), frames, 1, initial_code_.data_ptr<float>(), "mov_enc");
+  }
 
   auto packed = [&](nn::Linear& l, const std::string& name) {
     const torch::Tensor w = f32(l->weight);
@@ -697,7 +704,8 @@ Generation T2MGeneratorImpl::generate(const torch::Tensor& word_embs, const torc
   Prologue p;
   p.batch = batch;
   p.codes.assign(codes_left.data_ptr<std::int64_t>(), codes_left.data_ptr<std::int64_t>() + batch);
-  p.mov_in0 = rows_for(initial_code(1), batch);
+  if (!initial_code_.defined()) snapshot_runtime();
+  p.mov_in0 = rows_for(initial_code_, batch);
   // The runtime's encoder, caption by caption, padded as torch's packed batch pads them: to the
   // longest caption, with zero states past each one's length.
   if (!cap_lens.defined() || cap_lens.numel() != word_embs.size(0))
@@ -789,7 +797,8 @@ Generation T2MGeneratorImpl::generate(const Conditions& c, const NoiseFn& noise,
   } else {
     for (std::size_t l = 0; l < init_pri.front().size(); ++l) p.h_pri.push_back(gather(init_pri, l));
     for (std::size_t l = 0; l < init_dec.front().size(); ++l) p.h_dec.push_back(gather(init_dec, l));
-    p.mov_in0 = rows_for(initial_code(1), batch);
+    if (!initial_code_.defined()) snapshot_runtime();
+    p.mov_in0 = rows_for(initial_code_, batch);
   }
   return run_steps(p, noise, steps);
 }

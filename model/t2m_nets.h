@@ -162,6 +162,9 @@ class T2MGeneratorImpl : public torch::nn::Module {
   // projections (generate), taken by set_step_precision or the first call that needs them.
   std::shared_ptr<const snippet::Decoder> decoder_;
   std::shared_ptr<const textenc::Encoder> text_encoder_;
+  // initial_code(1) computed by the runtime's snippet encoder (model/snippet_encoder.h) from the
+  // same weights: torch's Conv1d sums through the BLAS, whose order depends on the CPU it finds.
+  torch::Tensor initial_code_;
   // The prologue's linear layers (att_layer's W_k, W_v; seq_pri's and seq_dec's z2init), packed for
   // the runtime's products: a caption's keys, values and initial states from its own rows only.
   struct PrologueWeights;

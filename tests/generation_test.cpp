@@ -10,11 +10,16 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdlib>
+#include <fstream>
+#include <iterator>
+#include <unistd.h>
 #include <thread>
 
 #include "app/generation_worker.h"
 #include "bundle_fixture.h"
 #include "expect_error.h"
+#include "model/batched_gemv.h"
 #include "model/evaluation.h"
 #include "model/library_info.h"
 #include "model/runtime/system_info.h"
@@ -392,6 +397,50 @@ TEST_F(GenerationTest, NaiveBaselineAndCrossFade) {
   EXPECT_NE(std::vector<float>(c.features.values.begin() + 40 * dim, c.features.values.end()),
             std::vector<float>(n.features.values.begin() + 40 * dim, n.features.values.end()));
 }
+
+#ifdef T2M_CLI
+// A seed's motions are the same files on every machine: no product of the generation goes through
+// the BLAS, whose sums' order follows the CPU it finds (OpenBLAS picks its kernels by CPU, or by
+// OPENBLAS_CORETYPE), and every T2M_ISA path sums in the same order. `t2m sample` on the bundled
+// model with OpenBLAS forced to other cores and with each kernel path forced: byte for byte the same.
+TEST(GenerationCli, SampleFilesDoNotDependOnTheBlasCoreOrTheKernelPath) {
+  const fs::path bundle = fs::path(T2M_SOURCE_DIR) / "assets" / "default";
+  if (!fs::exists(bundle / "bundle.json")) GTEST_SKIP() << "the bundled model assets/default is missing";
+  if (!fs::exists("/usr/share/wordnet")) GTEST_SKIP() << "WordNet (wordnet-base) is not installed: sample tokenises";
+  const fs::path dir = fs::temp_directory_path() / ("t2m_generation_cli_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  auto sample = [&](const std::string& name, const std::string& env) {
+    const fs::path out = dir / name;
+    const std::string cmd = "env -u OPENBLAS_CORETYPE " + env + " " + T2M_CLI + " sample --bundle " + bundle.string() +
+                            " --text 'a person walks forward and waves' -n 3 --seed 7 --threads 2 --out " + out.string() +
+                            " >" + (dir / (name + ".log")).string() + " 2>&1";
+    EXPECT_EQ(std::system(cmd.c_str()), 0) << cmd;
+    return out;
+  };
+  auto bytes = [](const fs::path& f) {
+    std::ifstream in(f, std::ios::binary);
+    return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  };
+  const fs::path reference = sample("default", "");
+  std::vector<std::pair<std::string, std::string>> runs = {{"nehalem", "OPENBLAS_CORETYPE=NEHALEM"},
+                                                           {"portable", "T2M_ISA=portable"}};
+  if (gemv::supports(gemv::Isa::kAvx2)) {
+    runs.push_back({"haswell", "OPENBLAS_CORETYPE=HASWELL"});
+    runs.push_back({"avx2", "T2M_ISA=avx2"});
+  }
+  std::size_t files = 0;
+  for (const auto& [name, env] : runs) {
+    const fs::path other = sample(name, env);
+    for (const auto& e : fs::directory_iterator(reference)) {
+      ++files;
+      EXPECT_EQ(bytes(e.path()), bytes(other / e.path().filename())) << env << ": " << e.path().filename();
+    }
+  }
+  EXPECT_GE(files, runs.size() * 3 * 3);  // BVH, JSON and .npy files of 3 samples a run
+  fs::remove_all(dir);
+}
+#endif
 
 }  // namespace
 }  // namespace t2m
