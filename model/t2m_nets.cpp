@@ -16,6 +16,7 @@
 #include "model/linear_rows.h"
 #include "model/runtime/system_info.h"
 #include "model/runtime/thread_pool.h"
+#include "model/vector_math.h"
 #include "skeleton/error.h"
 
 namespace t2m::nets {
@@ -362,20 +363,19 @@ class StepLinears {
   std::vector<std::size_t> at_;
 };
 
-float sigmoid(float x) { return 1.0f / (1.0f + std::exp(-x)); }
-// tanh through one expf: glibc's tanhf (via expm1f) cost more than all the rest of a step's
-// elementwise work. Absolute error about 1e-7 (the rounding of 2 / (1 + e) next to 1).
-float tanh_by_exp(float x) { return 2.0f / (1.0f + std::exp(-2.0f * x)) - 1.0f; }
-
-// at::gru_cell's arithmetic (ATen's GRUCell, op for op but for tanh) on one sample's gates computed outside:
-// gi = W_ih x + b_ih, gh = W_hh h + b_hh (3 * hidden each); h[begin, end) is updated in place.
+// at::gru_cell's arithmetic (ATen's GRUCell, op for op but for exp and tanh) on one sample's gates
+// computed outside: gi = W_ih x + b_ih, gh = W_hh h + b_hh (3 * hidden each); h[begin, end) is
+// updated in place. vmath's exp and tanh (tanh through one exp: glibc's tanhf, via expm1f, cost
+// more than all the rest of a step's elementwise work) are inline arithmetic, so the compiler
+// vectorises the loop (with glibc's expf, three calls a unit, the loop and expf were 7 to 10 % of
+// the CPU time of generating 4 motions).
 void gru_update(const float* gi, const float* gh, std::int64_t hidden, std::int64_t begin, std::int64_t end,
                 float* h) {
   const std::int64_t n = hidden;
   for (std::int64_t j = begin; j < end; ++j) {
-    const float reset = sigmoid(gh[j] + gi[j]);
-    const float input = sigmoid(gh[n + j] + gi[n + j]);
-    const float fresh = tanh_by_exp(gi[2 * n + j] + gh[2 * n + j] * reset);
+    const float reset = vmath::sigmoid(gh[j] + gi[j]);
+    const float input = vmath::sigmoid(gh[n + j] + gi[n + j]);
+    const float fresh = vmath::tanh(gi[2 * n + j] + gh[2 * n + j] * reset);
     h[j] = (h[j] - fresh) * input + fresh;
   }
 }
