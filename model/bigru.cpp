@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "model/linear_rows.h"
+#include "model/vector_math.h"
 #include "skeleton/error.h"
 
 namespace t2m::bigru {
@@ -18,8 +19,6 @@ void check_direction(const DirectionParams& p, const std::string& source, const 
   if (p.b_hh == nullptr) fail(source, name + ".b_hh", "no data");
   if (p.h0 == nullptr) fail(source, name + ".h0", "no data");
 }
-
-float sigmoid(float v) { return 1.0f / (1.0f + std::exp(-v)); }
 
 }  // namespace
 
@@ -68,10 +67,11 @@ void BiGru::run_direction(const Direction& d, const float* x, std::int64_t steps
     const std::int64_t t = backward ? steps - 1 - i : i;
     rec.run();  // gh = W_hh h + b_hh
     const float* g = gi.data() + t * h3;
+    // vmath's exp inline (tanh through it too) rather than a libm call a gate: the loop vectorises.
     for (std::int64_t j = 0; j < hidden_; ++j) {
-      const float r = sigmoid(g[j] + gh[j]);
-      const float z = sigmoid(g[hidden_ + j] + gh[hidden_ + j]);
-      const float n = std::tanh(g[2 * hidden_ + j] + r * gh[2 * hidden_ + j]);
+      const float r = vmath::sigmoid(g[j] + gh[j]);
+      const float z = vmath::sigmoid(g[hidden_ + j] + gh[hidden_ + j]);
+      const float n = vmath::tanh(g[2 * hidden_ + j] + r * gh[2 * hidden_ + j]);
       h[j] = (1.0f - z) * n + z * h[j];
     }
     if (sequence != nullptr) std::copy(h.begin(), h.end(), sequence + t * 2 * hidden_ + offset);
