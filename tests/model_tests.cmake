@@ -1,10 +1,10 @@
 # Tests of model/ (safetensors is torch-free; the network tests link libtorch).
 t2m_add_test(safetensors_test SOURCES safetensors_test.cpp LIBS safetensors)
 t2m_add_test(batched_gemv_test SOURCES batched_gemv_test.cpp LIBS t2m_gemv safetensors)
-# The runtime's header-only exp, sigmoid and tanh (model/vector_math.h; t2m_gemv for the include path).
-t2m_add_test(vector_math_test SOURCES vector_math_test.cpp LIBS t2m_gemv)
 # The inference runtime's thread pool, linked without libtorch (model/runtime is torch-free).
 t2m_add_test(thread_pool_test SOURCES thread_pool_test.cpp LIBS t2m_runtime)
+# The runtime's header-only exp, sigmoid and tanh (model/vector_math.h; t2m_gemv for the include path).
+t2m_add_test(vector_math_test SOURCES vector_math_test.cpp LIBS t2m_gemv)
 t2m_add_test(metrics_test SOURCES metrics_test.cpp LIBS model safetensors)
 t2m_add_test(eval_table_test SOURCES eval_table_test.cpp LIBS model)
 # The dataset builder (torch-free).
