@@ -104,9 +104,11 @@ int all_threads() { return static_cast<int>(std::max(1u, std::thread::hardware_c
 
 // One loaded Sampler per (bundle, threads, precision), kept for the whole run (the model is loaded).
 sampler::Sampler& sampler_for(const fs::path& dir, int threads, sampler::Precision precision) {
-  static std::map<std::string, std::unique_ptr<sampler::Sampler>> cache;
+  // Never destroyed: a Sampler restores libtorch's thread count when it goes, and at exit
+  // libtorch's own statics may be gone first (the process then hung in at::set_num_threads).
+  static auto* cache = new std::map<std::string, std::unique_ptr<sampler::Sampler>>;
   const std::string key = dir.string() + "/" + std::to_string(threads) + "/" + sampler::precision_name(precision);
-  auto& s = cache[key];
+  auto& s = (*cache)[key];
   if (!s) {
     sampler::SamplerOptions o;
     o.threads = threads;
