@@ -118,18 +118,24 @@ void Job::validate(const std::string& source) const {
   if (w.rows < 1 || w.cols < 1) fail(source, "weights", "needs at least one row and one column");
   if (w.data == nullptr) fail(source, "weights", "no data");
   if (w.type == WeightType::kI8 && w.row_scale == nullptr) fail(source, "row_scale", "int8 weights need row scales");
-  if (row_begin < 0 || row_end > w.rows || row_begin >= row_end)
-    fail(source, "rows", "[" + std::to_string(row_begin) + ", " + std::to_string(row_end) +
-                             ") is not a non-empty range of the " + std::to_string(w.rows) + " rows");
-  if (batch < 1) fail(source, "batch", "needs at least one sample");
   if ((xq.q == nullptr) != (xq.scale == nullptr)) fail(source, "xq", "a rounded input needs both its values and its scales");
   if (xq.q != nullptr && w.type != WeightType::kI8) fail(source, "xq", "a rounded input is for int8 weights only");
   if (xr != nullptr && w.type != WeightType::kBF16) fail(source, "xr", "a bfloat16-rounded input is for bfloat16 weights only");
+  check_product(source, w.rows, w.cols, row_begin, row_end, batch, "batch", x, x_stride, y, y_stride);
+}
+
+void check_product(const std::string& source, std::int64_t rows, std::int64_t cols, std::int64_t row_begin,
+                   std::int64_t row_end, std::int64_t inputs, const char* inputs_field, const float* x,
+                   std::int64_t x_stride, const float* y, std::int64_t y_stride) {
+  if (row_begin < 0 || row_end > rows || row_begin >= row_end)
+    fail(source, "rows", "[" + std::to_string(row_begin) + ", " + std::to_string(row_end) +
+                             ") is not a non-empty range of the " + std::to_string(rows) + " rows");
+  if (inputs < 1) fail(source, inputs_field, "needs at least one input");
   if (x == nullptr) fail(source, "x", "no input");
   if (y == nullptr) fail(source, "y", "no output");
-  if (batch > 1 && x_stride < w.cols)
-    fail(source, "x_stride", std::to_string(x_stride) + " is shorter than a row of " + std::to_string(w.cols));
-  if (batch > 1 && y_stride < row_end)
+  if (inputs > 1 && x_stride < cols)
+    fail(source, "x_stride", std::to_string(x_stride) + " is shorter than a row of " + std::to_string(cols));
+  if (inputs > 1 && y_stride < row_end)
     fail(source, "y_stride", std::to_string(y_stride) + " is shorter than the " + std::to_string(row_end) +
                                  " outputs it must hold");
 }

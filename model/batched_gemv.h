@@ -85,6 +85,14 @@ void round_bf16_input(const float* x, std::int64_t x_stride, std::int64_t batch,
 std::uint16_t float_to_bf16(float x);  // nearest even; NaN stays NaN
 float bf16_to_float(std::uint16_t h);
 
+// The checks every product job makes (this one's and model/panel_gemm.h's): rows [row_begin,
+// row_end) of a (rows, cols) matrix, `inputs` >= 1 input rows (the field named `inputs_field`) of
+// x, x_stride floats apart, into y, y_stride floats apart. Throws t2m::Error naming `source` and
+// the field at fault.
+void check_product(const std::string& source, std::int64_t rows, std::int64_t cols, std::int64_t row_begin,
+                   std::int64_t row_end, std::int64_t inputs, const char* inputs_field, const float* x,
+                   std::int64_t x_stride, const float* y, std::int64_t y_stride);
+
 // y[s * y_stride + r] = (W x_s)[r] + b[r] for r in [row_begin, row_end), s < batch, with
 // x_s = x + s * x_stride (cols floats). Rows of one layer may be split over threads as jobs.
 struct Job {

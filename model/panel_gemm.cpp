@@ -41,20 +41,10 @@ void Job::validate(const std::string& source) const {
   if (w.data.size() != static_cast<std::size_t>(w.panels() * w.cols * kPanel))
     fail(source, "weights", "not packed (" + std::to_string(w.data.size()) + " values for " + std::to_string(w.rows) +
                                 " x " + std::to_string(w.cols) + ")");
-  if (row_begin < 0 || row_end > w.rows || row_begin >= row_end)
-    fail(source, "rows", "[" + std::to_string(row_begin) + ", " + std::to_string(row_end) +
-                             ") is not a non-empty range of the " + std::to_string(w.rows) + " rows");
+  gemv::check_product(source, w.rows, w.cols, row_begin, row_end, count, "count", x, x_stride, y, y_stride);
   if (row_begin % kPanel != 0 || (row_end % kPanel != 0 && row_end != w.rows))
-    fail(source, "rows", "[" + std::to_string(row_begin) + ", " + std::to_string(row_end) + ") does not start and end on panels of " +
-                             std::to_string(kPanel) + " rows");
-  if (count < 1) fail(source, "count", "needs at least one input row");
-  if (x == nullptr) fail(source, "x", "no input");
-  if (y == nullptr) fail(source, "y", "no output");
-  if (count > 1 && x_stride < w.cols)
-    fail(source, "x_stride", std::to_string(x_stride) + " is shorter than a row of " + std::to_string(w.cols));
-  if (count > 1 && y_stride < row_end)
-    fail(source, "y_stride", std::to_string(y_stride) + " is shorter than the " + std::to_string(row_end) +
-                                 " outputs it must hold");
+    fail(source, "rows", "[" + std::to_string(row_begin) + ", " + std::to_string(row_end) +
+                             ") does not start and end on panels of " + std::to_string(kPanel) + " rows");
 }
 
 namespace {
