@@ -587,6 +587,11 @@ torch::Tensor project_rows(const gemv::PackedWeights& w, const torch::Tensor& x,
 }
 }  // namespace
 
+const torch::Tensor& T2MGeneratorImpl::runtime_initial_code() {
+  if (!initial_code_.defined()) snapshot_runtime();
+  return initial_code_;
+}
+
 std::pair<torch::Tensor, torch::Tensor> T2MGeneratorImpl::project_keys(const torch::Tensor& word_hids) const {
   if (!prologue_) fail("", "generate", "the runtime's snapshot is not taken (encode_text takes it)");
   return {project_rows(prologue_->keys, word_hids, "att_layer.W_k"),
@@ -704,8 +709,7 @@ Generation T2MGeneratorImpl::generate(const torch::Tensor& word_embs, const torc
   Prologue p;
   p.batch = batch;
   p.codes.assign(codes_left.data_ptr<std::int64_t>(), codes_left.data_ptr<std::int64_t>() + batch);
-  if (!initial_code_.defined()) snapshot_runtime();
-  p.mov_in0 = rows_for(initial_code_, batch);
+  p.mov_in0 = rows_for(runtime_initial_code(), batch);
   // The runtime's encoder, caption by caption, padded as torch's packed batch pads them: to the
   // longest caption, with zero states past each one's length.
   if (!cap_lens.defined() || cap_lens.numel() != word_embs.size(0))
@@ -797,8 +801,7 @@ Generation T2MGeneratorImpl::generate(const Conditions& c, const NoiseFn& noise,
   } else {
     for (std::size_t l = 0; l < init_pri.front().size(); ++l) p.h_pri.push_back(gather(init_pri, l));
     for (std::size_t l = 0; l < init_dec.front().size(); ++l) p.h_dec.push_back(gather(init_dec, l));
-    if (!initial_code_.defined()) snapshot_runtime();
-    p.mov_in0 = rows_for(initial_code_, batch);
+    p.mov_in0 = rows_for(runtime_initial_code(), batch);
   }
   return run_steps(p, noise, steps);
 }

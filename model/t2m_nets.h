@@ -165,6 +165,7 @@ class T2MGeneratorImpl : public torch::nn::Module {
   // initial_code(1) computed by the runtime's snippet encoder (model/snippet_encoder.h) from the
   // same weights: torch's Conv1d sums through the BLAS, whose order depends on the CPU it finds.
   torch::Tensor initial_code_;
+  const torch::Tensor& runtime_initial_code();  // initial_code_, the snapshot taken first if need be
   // The prologue's linear layers (att_layer's W_k, W_v; seq_pri's and seq_dec's z2init), packed for
   // the runtime's products: a caption's keys, values and initial states from its own rows only.
   struct PrologueWeights;

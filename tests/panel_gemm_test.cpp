@@ -127,6 +127,7 @@ TEST(PanelGemm, PackHoldsEveryWeightAndZeroPadsTheLastPanel) {
 }
 
 TEST(PanelGemm, UnsupportedPathIsAnError) {
+  if (t2m::gemv::supports(Isa::kAvx512)) GTEST_SKIP() << "this CPU has every path: none to refuse";
   for (Isa isa : kIsas) {
     if (t2m::gemv::supports(isa)) continue;
     Case c(16, 4, 1);
