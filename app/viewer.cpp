@@ -455,6 +455,11 @@ double frame_interval_for(double display_interval, bool generating, double fps_w
   return std::max(display_interval, 1.0 / fps_while_generating);
 }
 
+bool scene_due(bool have_scene, bool generating, double seconds_since_scene, double fps_while_generating) {
+  if (!have_scene || !generating || !(fps_while_generating > 0.0)) return true;
+  return seconds_since_scene >= 0.5 / fps_while_generating;
+}
+
 double Viewer::frame_interval(double display_interval) const {
   return frame_interval_for(display_interval, worker_ && worker_->status().busy(), fps_while_generating_);
 }
@@ -1536,7 +1541,17 @@ void Viewer::draw_scene(glm::ivec2 framebuffer, glm::ivec2 window) {
     ro.supersample = 1;  // without MSAA, no supersampling either (it costs more than MSAA)
     target_ = std::make_unique<render::RenderTarget>(framebuffer, ro);
     target_samples_ = samples;
+    scene_drawn_at_ = {};  // a new target holds no scene
   }
+  const bool same_target = target_->size() == framebuffer;
+  const auto now = SteadyClock::now();
+  if (!scene_due(same_target && scene_drawn_at_ != SteadyClock::time_point{}, worker_ && worker_->status().busy(),
+                 std::chrono::duration<double>(now - scene_drawn_at_).count(), fps_while_generating_)) {
+    target_->blit_to_default();  // the last scene, kept in the target
+    glViewport(0, 0, framebuffer.x, framebuffer.y);
+    return;
+  }
+  scene_drawn_at_ = now;
   target_->resize(framebuffer);
   target_->bind();
   const glm::vec4 bg = render::SceneDraw{}.background;

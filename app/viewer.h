@@ -99,6 +99,15 @@ struct UiRect {
 // while a generation runs (when that is longer and fps_while_generating > 0).
 double frame_interval_for(double display_interval, bool generating, double fps_while_generating);
 
+// Whether a frame draws the 3D scene anew (true) or shows the last one again under a fresh UI. While
+// a generation runs (and fps_while_generating > 0), the scene is drawn anew once at least half of
+// 1 / fps_while_generating has passed since the last one, so the frame in which Generate is clicked
+// (a screen frame after the last scene) leaves the cores to the networks: a software-rendered scene
+// frame takes both cores for ~13-18 ms on the project's 2, and with it the 8-sample generation took
+// 1.5-1.6x `t2m sample`'s time (bench/viewer_generate_while_playing.sh). The frames the generation
+// lasts beyond that still move the scene, at fps_while_generating. No scene yet: always true.
+bool scene_due(bool have_scene, bool generating, double seconds_since_scene, double fps_while_generating);
+
 // The viewer's Dear ImGui look (light, rounded); call after ImGui::CreateContext().
 void style_viewer();
 
@@ -239,6 +248,7 @@ class Viewer {
   bool msaa_auto_ = true;     // MSAA on a GPU, none on a software rasteriser
   bool msaa_on_ = true;    // when not automatic
   int target_samples_ = -1;
+  std::chrono::steady_clock::time_point scene_drawn_at_{};  // when target_ last got a scene (scene_due)
   glm::ivec2 last_window_{0, 0};
 
   // Generating.

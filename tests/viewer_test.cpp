@@ -145,6 +145,27 @@ TEST(ViewerLogic, FramesAreSpacedOutWhileGenerating) {
   EXPECT_EQ(app::ViewerOptions{}.fps_while_generating, 12.0);  // the measured default (bench/viewer_generate_while_playing.sh)
 }
 
+TEST(ViewerLogic, SceneIsDrawnAnewAtTheGeneratingRateOnly) {
+  struct Case {
+    bool have_scene, generating;
+    double since, fps;
+    bool want;
+  };
+  const Case cases[] = {
+      {false, true, 0.0, 12.0, true},       // no scene yet: drawn whatever else
+      {true, false, 0.0, 12.0, true},       // not generating: every frame
+      {true, true, 1.0 / 60, 12.0, false},  // the frame Generate is clicked in: the last scene again
+      {true, true, 0.5 / 12 - 1e-6, 12.0, false},
+      {true, true, 0.5 / 12, 12.0, true},   // half the generating interval: due
+      {true, true, 1.0 / 12, 12.0, true},   // the generating frames themselves: drawn
+      {true, true, 1.0 / 60, 0.0, true},    // 0: no limit, every frame
+      {true, true, 1.0 / 60, -3.0, true},   // negative: no limit either
+  };
+  for (const Case& c : cases)
+    EXPECT_EQ(app::scene_due(c.have_scene, c.generating, c.since, c.fps), c.want)
+        << c.have_scene << " " << c.generating << " " << c.since << " " << c.fps;
+}
+
 TEST(ViewerLogic, BarClickFixesItsLength) {
   EXPECT_FALSE(app::length_of_bar(0, 4));   // an empty motion
   EXPECT_FALSE(app::length_of_bar(-1, 4));
