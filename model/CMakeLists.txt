@@ -33,7 +33,7 @@ add_library(t2m_gemv STATIC batched_gemv.cpp panel_gemm.cpp linear_rows.cpp snip
             mlp_head.cpp length_estimator.cpp matching_encoders.cpp)
 target_include_directories(t2m_gemv PUBLIC ${PROJECT_SOURCE_DIR})
 # The snippet decoder's and encoder's products are the runtime's own (panel_gemm.h): no BLAS.
-target_link_libraries(t2m_gemv PUBLIC skeleton PRIVATE safetensors)
+target_link_libraries(t2m_gemv PUBLIC skeleton t2m_runtime PRIVATE safetensors)
 target_compile_options(t2m_gemv PRIVATE -ffp-contract=off)
 
 find_package(Torch REQUIRED)

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "model/linear_rows.h"
+#include "model/runtime/thread_pool.h"
 #include "model/vector_math.h"
 #include "skeleton/error.h"
 
@@ -82,8 +83,16 @@ void BiGru::run_direction(const Direction& d, const float* x, std::int64_t steps
 void BiGru::run(const float* x, std::int64_t steps, float* sequence, float* last, const std::string& source) const {
   if (steps < 1) fail(source, "steps", "needs at least one step");
   if (x == nullptr) fail(source, "inputs", "no data");
-  run_direction(fwd_, x, steps, false, sequence, 0, last);
-  run_direction(bwd_, x, steps, true, sequence, hidden_, last != nullptr ? last + hidden_ : nullptr);
+  // The directions are independent: one a thread (the official sizes' text encoder, 12 words: the
+  // step loop's other core sat idle for the ~3 ms the two took one after the other). Each writes
+  // its own half of `sequence` and `last`, so the numbers do not depend on who runs which. Inside
+  // a chunk of the pool (the evaluation's per-motion encoders) both run on the calling thread.
+  runtime::pool().run(2, [&](std::int64_t direction, int) {
+    if (direction == 0)
+      run_direction(fwd_, x, steps, false, sequence, 0, last);
+    else
+      run_direction(bwd_, x, steps, true, sequence, hidden_, last != nullptr ? last + hidden_ : nullptr);
+  });
 }
 
 }  // namespace t2m::bigru
