@@ -70,17 +70,12 @@ Weights PackedWeights::view() const {
 
 PackedWeights pack(const float* weights, const float* bias, std::int64_t rows, std::int64_t cols, WeightType type,
                    const std::string& source) {
-  if (rows < 1 || cols < 1) fail(source, "shape", "needs at least one row and one column");
-  if (weights == nullptr) fail(source, "weights", "no data");
+  check_weights(source, weights, rows, cols);
   PackedWeights p;
   p.type = type;
   p.rows = rows;
   p.cols = cols;
   const std::size_t n = static_cast<std::size_t>(rows * cols);
-  for (std::size_t i = 0; i < n; ++i)
-    if (!std::isfinite(weights[i]))
-      fail(source, "weights", "non-finite value at row " + std::to_string(i / cols) + ", column " +
-                                  std::to_string(i % cols));
   if (bias != nullptr) p.bias.assign(bias, bias + rows);
   switch (type) {
     case WeightType::kF32:
@@ -122,6 +117,16 @@ void Job::validate(const std::string& source) const {
   if (xq.q != nullptr && w.type != WeightType::kI8) fail(source, "xq", "a rounded input is for int8 weights only");
   if (xr != nullptr && w.type != WeightType::kBF16) fail(source, "xr", "a bfloat16-rounded input is for bfloat16 weights only");
   check_product(source, w.rows, w.cols, row_begin, row_end, batch, "batch", x, x_stride, y, y_stride);
+}
+
+void check_weights(const std::string& source, const float* weights, std::int64_t rows, std::int64_t cols) {
+  if (rows < 1 || cols < 1) fail(source, "shape", "the weights need at least one row and one column");
+  if (weights == nullptr) fail(source, "weights", "no data");
+  const std::size_t n = static_cast<std::size_t>(rows * cols);
+  for (std::size_t i = 0; i < n; ++i)
+    if (!std::isfinite(weights[i]))
+      fail(source, "weights", "non-finite value at row " + std::to_string(i / static_cast<std::size_t>(cols)) +
+                                  ", column " + std::to_string(i % static_cast<std::size_t>(cols)));
 }
 
 void check_product(const std::string& source, std::int64_t rows, std::int64_t cols, std::int64_t row_begin,

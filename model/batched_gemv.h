@@ -85,6 +85,12 @@ void round_bf16_input(const float* x, std::int64_t x_stride, std::int64_t batch,
 std::uint16_t float_to_bf16(float x);  // nearest even; NaN stays NaN
 float bf16_to_float(std::uint16_t h);
 
+// The checks every pack makes of the float32 weights it is given (pack() above and
+// model/panel_gemm.h's): sizes of at least one row and one column, data, finite values. Throws
+// t2m::Error naming `source` and the field at fault ("shape" or "weights"; a non-finite value by
+// its row and column).
+void check_weights(const std::string& source, const float* weights, std::int64_t rows, std::int64_t cols);
+
 // The checks every product job makes (this one's and model/panel_gemm.h's): rows [row_begin,
 // row_end) of a (rows, cols) matrix, `inputs` >= 1 input rows (the field named `inputs_field`) of
 // x, x_stride floats apart, into y, y_stride floats apart. Throws t2m::Error naming `source` and

@@ -18,19 +18,14 @@ constexpr std::int64_t kPanel = PanelWeights::kPanel;
 
 PanelWeights pack(const float* weights, const float* bias, std::int64_t rows, std::int64_t cols,
                   const std::string& source) {
-  if (rows < 1 || cols < 1) fail(source, "weights", "needs at least one row and one column");
-  if (weights == nullptr) fail(source, "weights", "no data");
+  gemv::check_weights(source, weights, rows, cols);
   PanelWeights p;
   p.rows = rows;
   p.cols = cols;
   p.data.assign(static_cast<std::size_t>(p.panels() * cols * kPanel), 0.0f);
   for (std::int64_t r = 0; r < rows; ++r)
-    for (std::int64_t k = 0; k < cols; ++k) {
-      const float v = weights[r * cols + k];
-      if (!std::isfinite(v))
-        fail(source, "weights", "non-finite value at row " + std::to_string(r) + ", column " + std::to_string(k));
-      p.data[static_cast<std::size_t>(((r / kPanel) * cols + k) * kPanel + r % kPanel)] = v;
-    }
+    for (std::int64_t k = 0; k < cols; ++k)
+      p.data[static_cast<std::size_t>(((r / kPanel) * cols + k) * kPanel + r % kPanel)] = weights[r * cols + k];
   if (bias != nullptr) p.bias.assign(bias, bias + rows);
   return p;
 }
