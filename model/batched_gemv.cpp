@@ -308,7 +308,8 @@ T2M_AVX2 inline float reduce(__m256 acc0, __m256 acc1) {
 // A one-row tile (4 samples) reads its weights as one stream, which the hardware prefetcher alone
 // did not keep at the memory's rate: 4 KB ahead, fp32 x 4 motions took 72-76 ms against 82-87 on
 // Zen 5 with the AVX-512 tile (1 KB ahead: 77; 8 KB: 73-77), 72-73 against 77-80 with the AVX2
-// one (T2M_ISA=avx2, the same machine). Several rows a tile are several streams and need none.
+// one (T2M_ISA=avx2, the same machine). The AVX-512 int8 and bf16 tiles of four rows prefetch
+// each row too (measured below); the other tiles of several rows do without.
 constexpr std::int64_t kPrefetchAhead = 4096;
 template <WeightType T>
 constexpr std::int64_t kWeightBytes = T == WeightType::kF32 ? 4 : 2;
@@ -420,6 +421,7 @@ T2M_AVX2 void int8_tile(const Weights& w, std::int64_t r0, const std::int16_t* q
       for (int s = 0; s < S; ++s) acc[r][s] = _mm256_setzero_si256();
     for (std::int64_t k = k0; k < k1; k += kStep) {
       for (int r = 0; r < R; ++r) {
+        _mm_prefetch(reinterpret_cast<const char*>(data + (r0 + r) * cols + k) + kPrefetchAhead, _MM_HINT_T0);
         const __m256i wv = _mm256_cvtepi8_epi16(_mm_loadu_si128(reinterpret_cast<const __m128i*>(data + (r0 + r) * cols + k)));
         for (int s = 0; s < S; ++s) {
           const __m256i xv = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(q + s * cols + k));
@@ -506,6 +508,12 @@ T2M_AVX512 inline float reduce512(__m512 acc) {
   return reduce(_mm512_castps512_ps256(acc), _mm256_castpd_ps(_mm512_extractf64x4_pd(_mm512_castps_pd(acc), 1)));
 }
 
+// The 4-sample tile's rows. One row (one weight stream, prefetched) for fp32 and fp16: two or four
+// rows were 5-40 % slower there on Zen 5. Four rows, each prefetched, for bfloat16, whose widening
+// (a shift after the zero extension) the four rows' samples share: bf16 x 4 motions 61-64 -> 47-53 ms.
+template <WeightType T>
+constexpr int kRowsFor4 = T == WeightType::kBF16 ? 4 : 1;
+
 template <WeightType T, int R, int S>
 T2M_AVX512 void tile512(const Weights& w, std::int64_t r0, const float* x, std::int64_t x_stride, float* y,
                         std::int64_t y_stride) {
@@ -515,7 +523,7 @@ T2M_AVX512 void tile512(const Weights& w, std::int64_t r0, const float* x, std::
     for (int s = 0; s < S; ++s) acc[r][s] = _mm512_setzero_ps();
   for (std::int64_t k = 0; k < body; k += kStep) {
     for (int r = 0; r < R; ++r) {
-      if constexpr (R == 1)
+      if constexpr (R == 1 || T == WeightType::kBF16)
         _mm_prefetch(static_cast<const char*>(w.data) + ((r0 + r) * cols + k) * kWeightBytes<T> + kPrefetchAhead,
                      _MM_HINT_T0);
       const __m512 wv = load16<T>(w.data, (r0 + r) * cols + k);
@@ -541,7 +549,7 @@ T2M_AVX512 void run_avx512_typed(const Job& j) {
   std::int64_t x_stride = 0;
   const float* xs = float_inputs(j, x_stride);
   std::int64_t s = 0;
-  for (; s + 4 <= j.batch; s += 4) rows_of512<T, 1, 4>(j, xs, x_stride, s);
+  for (; s + 4 <= j.batch; s += 4) rows_of512<T, kRowsFor4<T>, 4>(j, xs, x_stride, s);
   switch (j.batch - s) {
     case 3: rows_of512<T, 2, 3>(j, xs, x_stride, s); break;
     case 2: rows_of512<T, 4, 2>(j, xs, x_stride, s); break;
@@ -552,6 +560,8 @@ T2M_AVX512 void run_avx512_typed(const Job& j) {
 
 // int8 by vpdpwssd: 32 int16 products a instruction, summed in pairs into 16 int32 lanes (exact:
 // kIntChunk columns are at most 128 products of 127 * 32767 a lane), a last 16 columns in 8 lanes.
+// Each row's stream is prefetched kPrefetchAhead ahead as the float tiles' is (int8 1 motion
+// 15.2-15.4 -> 14.3-14.5 ms on Zen 5; 4 motions ~1 ms less).
 template <int R, int S>
 T2M_AVX512 void int8_tile512(const Weights& w, std::int64_t r0, const std::int16_t* q, const float* x_scale, float* y,
                              std::int64_t y_stride) {
@@ -568,6 +578,7 @@ T2M_AVX512 void int8_tile512(const Weights& w, std::int64_t r0, const std::int16
     std::int64_t k = k0;
     for (; k + 2 * kStep <= k1; k += 2 * kStep) {
       for (int r = 0; r < R; ++r) {
+        _mm_prefetch(reinterpret_cast<const char*>(data + (r0 + r) * cols + k) + kPrefetchAhead, _MM_HINT_T0);
         const __m512i wv = _mm512_cvtepi8_epi16(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(data + (r0 + r) * cols + k)));
         for (int s = 0; s < S; ++s)
           acc[r][s] = _mm512_dpwssd_epi32(acc[r][s], wv, _mm512_loadu_si512(q + s * cols + k));
