@@ -134,16 +134,18 @@ sampler::SampleRequest request(int n) {
 }
 
 // Sums `threads` shares of a 512 MB float array (far beyond the caches): the read bandwidth the step
-// loop's weight reads meet. Returns the time of one pass in seconds.
+// loop's weight reads meet. Returns the time of one pass in seconds. BM_MemoryRead and the bound
+// counters both time this loop.
+constexpr std::size_t kReadFloats = 128u << 20;  // 512 MB
+constexpr double kReadBytes = static_cast<double>(sizeof(float)) * kReadFloats;
 double read_pass(int threads) {
-  constexpr std::size_t kFloats = 128u << 20;  // 512 MB
-  static std::vector<float> data(kFloats, 1.0f);
+  static std::vector<float> data(kReadFloats, 1.0f);
   std::vector<double> sums(static_cast<std::size_t>(threads));
   const auto start = std::chrono::steady_clock::now();
   std::vector<std::thread> pool;
   for (int t = 0; t < threads; ++t)
     pool.emplace_back([&, t] {
-      const std::size_t begin = kFloats / threads * t, end = kFloats / threads * (t + 1);
+      const std::size_t begin = kReadFloats / threads * t, end = kReadFloats / threads * (t + 1);
       float acc[8] = {};
       for (std::size_t i = begin; i < end; i += 8)
         for (int l = 0; l < 8; ++l) acc[l] += data[i + l];
@@ -153,18 +155,21 @@ double read_pass(int threads) {
   benchmark::DoNotOptimize(sums.data());
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
-constexpr double kReadBytes = static_cast<double>(sizeof(float)) * (128u << 20);
 
-// Bytes per second read on `threads` threads: the median of 5 passes, measured once per count.
+// Bytes per second read on `threads` threads, measured once per count: the median of 9 passes after
+// a second of passes. The first passes over fresh pages read slower (50-55 GB/s against 75-85 later
+// on the 2-core Zen 5 VM, 2026-12-24), and the step loop reads the same weights again and again,
+// as BM_MemoryRead's many passes do: a bound taken from the first passes was a third too lenient.
 double read_bandwidth(int threads) {
   static std::map<int, double> cache;
   auto& bw = cache[threads];
   if (bw == 0) {
-    read_pass(threads);  // pages in
+    const auto warm_until = std::chrono::steady_clock::now() + std::chrono::seconds(1);
+    while (std::chrono::steady_clock::now() < warm_until) read_pass(threads);
     std::vector<double> t;
-    for (int i = 0; i < 5; ++i) t.push_back(read_pass(threads));
+    for (int i = 0; i < 9; ++i) t.push_back(read_pass(threads));
     std::sort(t.begin(), t.end());
-    bw = kReadBytes / t[2];
+    bw = kReadBytes / t[4];
   }
   return bw;
 }
@@ -420,24 +425,8 @@ BENCHMARK(BM_PrecisionDeviation)->ArgName("precision")->DenseRange(2, 4)->Unit(b
 // beyond the caches), the bound the step loop's weight reads meet. Counter: GB/s.
 void BM_MemoryRead(benchmark::State& state) {
   const int threads = static_cast<int>(state.range(0));
-  constexpr std::size_t kFloats = 128u << 20;  // 512 MB
-  static std::vector<float> data(kFloats, 1.0f);
-  std::vector<double> sums(static_cast<std::size_t>(threads));
-  for (auto _ : state) {
-    std::vector<std::thread> pool;
-    for (int t = 0; t < threads; ++t)
-      pool.emplace_back([&, t] {
-        const std::size_t begin = kFloats / threads * t, end = kFloats / threads * (t + 1);
-        float acc[8] = {};
-        for (std::size_t i = begin; i < end; i += 8)
-          for (int l = 0; l < 8; ++l) acc[l] += data[i + l];
-        sums[static_cast<std::size_t>(t)] = acc[0] + acc[7];
-      });
-    for (auto& th : pool) th.join();
-    benchmark::DoNotOptimize(sums.data());
-  }
-  state.counters["GB/s"] = benchmark::Counter(static_cast<double>(kFloats * sizeof(float)) * 1e-9,
-                                              benchmark::Counter::kIsIterationInvariantRate);
+  for (auto _ : state) read_pass(threads);
+  state.counters["GB/s"] = benchmark::Counter(kReadBytes * 1e-9, benchmark::Counter::kIsIterationInvariantRate);
 }
 BENCHMARK(BM_MemoryRead)->ArgName("threads")->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->ReportAggregatesOnly(true)->UseRealTime();
 
