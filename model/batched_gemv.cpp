@@ -308,8 +308,11 @@ T2M_AVX2 inline float reduce(__m256 acc0, __m256 acc1) {
 // A one-row tile (4 samples) reads its weights as one stream, which the hardware prefetcher alone
 // did not keep at the memory's rate: 4 KB ahead, fp32 x 4 motions took 72-76 ms against 82-87 on
 // Zen 5 with the AVX-512 tile (1 KB ahead: 77; 8 KB: 73-77), 72-73 against 77-80 with the AVX2
-// one (T2M_ISA=avx2, the same machine). The AVX-512 int8 and bf16 tiles of four rows prefetch
-// each row too (measured below); the other tiles of several rows do without.
+// one (T2M_ISA=avx2, the same machine). A tile of several rows in half precision (fp16, bf16)
+// prefetches the same columns of the next tile's rows: their widening holds the loads back, and
+// without it 1 motion took 32-35 ms against 25-27 (fp16) and 27-31 against 24-26 (bf16) on Zen 5,
+// both paths alike. fp32's tiles of several rows move no faster with it (measured), and int8's
+// prefetch each row 4 KB ahead (below).
 constexpr std::int64_t kPrefetchAhead = 4096;
 template <WeightType T>
 constexpr std::int64_t kWeightBytes = T == WeightType::kF32 ? 4 : 2;
@@ -328,6 +331,8 @@ T2M_AVX2 void tile(const Weights& w, std::int64_t r0, const float* x, std::int64
       if constexpr (R == 1)
         _mm_prefetch(static_cast<const char*>(w.data) + ((r0 + r) * cols + k) * kWeightBytes<T> + kPrefetchAhead,
                      _MM_HINT_T0);
+      else if constexpr (T != WeightType::kF32)
+        _mm_prefetch(static_cast<const char*>(w.data) + ((r0 + R + r) * cols + k) * kWeightBytes<T>, _MM_HINT_T0);
       const __m256 w0 = load8<T>(w.data, (r0 + r) * cols + k);
       const __m256 w1 = load8<T>(w.data, (r0 + r) * cols + k + kLanes);
       for (int s = 0; s < S; ++s) {
@@ -508,11 +513,12 @@ T2M_AVX512 inline float reduce512(__m512 acc) {
   return reduce(_mm512_castps512_ps256(acc), _mm256_castpd_ps(_mm512_extractf64x4_pd(_mm512_castps_pd(acc), 1)));
 }
 
-// The 4-sample tile's rows. One row (one weight stream, prefetched) for fp32 and fp16: two or four
-// rows were 5-40 % slower there on Zen 5. Four rows, each prefetched, for bfloat16, whose widening
-// (a shift after the zero extension) the four rows' samples share: bf16 x 4 motions 61-64 -> 47-53 ms.
+// The 4-sample tile's rows. One row (one weight stream, 4 KB ahead) for fp32: two or four rows
+// were no faster or up to 40 % slower on Zen 5. Four rows, the next tile's prefetched, in half
+// precision, whose widening the four samples then share: 4 motions fp16 47-48 -> 42-43 ms, bf16
+// 61-64 -> 44-45 on Zen 5.
 template <WeightType T>
-constexpr int kRowsFor4 = T == WeightType::kBF16 ? 4 : 1;
+constexpr int kRowsFor4 = T == WeightType::kF32 ? 1 : 4;
 
 template <WeightType T, int R, int S>
 T2M_AVX512 void tile512(const Weights& w, std::int64_t r0, const float* x, std::int64_t x_stride, float* y,
@@ -523,9 +529,11 @@ T2M_AVX512 void tile512(const Weights& w, std::int64_t r0, const float* x, std::
     for (int s = 0; s < S; ++s) acc[r][s] = _mm512_setzero_ps();
   for (std::int64_t k = 0; k < body; k += kStep) {
     for (int r = 0; r < R; ++r) {
-      if constexpr (R == 1 || T == WeightType::kBF16)
+      if constexpr (R == 1)
         _mm_prefetch(static_cast<const char*>(w.data) + ((r0 + r) * cols + k) * kWeightBytes<T> + kPrefetchAhead,
                      _MM_HINT_T0);
+      else if constexpr (T != WeightType::kF32)
+        _mm_prefetch(static_cast<const char*>(w.data) + ((r0 + R + r) * cols + k) * kWeightBytes<T>, _MM_HINT_T0);
       const __m512 wv = load16<T>(w.data, (r0 + r) * cols + k);
       for (int s = 0; s < S; ++s) acc[r][s] = _mm512_fmadd_ps(wv, _mm512_loadu_ps(x + s * x_stride + k), acc[r][s]);
     }
