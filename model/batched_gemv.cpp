@@ -161,9 +161,15 @@ float weight_at(const Weights& w, std::int64_t index) {
 }
 
 // The fixed order's last part, shared by both paths: tail columns, bias (float weights).
-float finish_row(const Weights& w, std::int64_t r, float sum, const float* x) {
+float tail_sum(const Weights& w, std::int64_t r, float sum, const float* x) {
   const std::int64_t cols = w.cols, body = cols - cols % kStep;
   for (std::int64_t k = body; k < cols; ++k) sum = std::fma(weight_at(w, r * cols + k), x[k], sum);
+  return sum;
+}
+// Inline, the tail out of line: the kernels call this once per row and sample, and the step loop's
+// layers have no tail (their widths are multiples of 16).
+inline float finish_row(const Weights& w, std::int64_t r, float sum, const float* x) {
+  if (w.cols % kStep != 0) sum = tail_sum(w, r, sum, x);
   if (w.bias != nullptr) sum += w.bias[r];
   return sum;
 }
@@ -200,7 +206,7 @@ float quantize_portable(const float* x, std::int64_t cols, std::int16_t* q) {
 }
 
 // The integer sum's columns past the last multiple of 16, then the scales and the bias.
-float finish_int_row(const Weights& w, std::int64_t r, std::int64_t sum, const std::int16_t* q, float x_scale) {
+inline float finish_int_row(const Weights& w, std::int64_t r, std::int64_t sum, const std::int16_t* q, float x_scale) {
   const std::int64_t cols = w.cols, body = cols - cols % kStep;
   const auto* row = static_cast<const std::int8_t*>(w.data) + r * cols;
   for (std::int64_t k = body; k < cols; ++k) sum += std::int64_t{row[k]} * q[k];
