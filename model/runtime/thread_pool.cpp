@@ -38,10 +38,14 @@ constexpr auto kCallerSpin = std::chrono::microseconds(50);
 // 500 us threshold, ran 2 threads solo most of the time with the machine idle).
 constexpr auto kStall = std::chrono::microseconds(1000);
 constexpr std::uint64_t kStallPair = 64;
-// Stages run solo after a stall before the workers are tried again: 512 (about 50 generator steps),
+// Stages run solo after a stall before the workers are tried again: 64 (about 6 generator steps),
 // doubled at each stall within the first kProbeStages after a solo spell (the load is still there),
-// up to kMaxSoloStages (a few seconds of generation), back to 512 after a probe without a stall.
-constexpr int kSoloStages = 512;
+// up to kMaxSoloStages (a few seconds of generation), back to 64 after a probe without a stall.
+// Short first: a stall is often one passing burst, such as the viewer's frame in which Generate is
+// clicked (llvmpipe takes both cores), and a 512-stage spell ran the whole 20 ms request solo
+// (viewer / `t2m sample`, 8 samples: 1.72 cold, 1.48 warm with 512; 1.49, 1.23 with 64; under a
+// lasting load the doubling soon makes the spells long, and busy / idle one thread was no worse).
+constexpr int kSoloStages = 64;
 constexpr int kMaxSoloStages = 8192;
 constexpr int kProbeStages = 512;
 // The other sign of overload: over a window of shared stages, sharing took longer than the caller
