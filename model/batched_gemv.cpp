@@ -576,14 +576,36 @@ T2M_AVX512 void run_avx512_typed(const Job& j) {
 // kIntChunk columns are at most 128 products of 127 * 32767 a lane), a last 16 columns in 8 lanes.
 // Each row's stream is prefetched kPrefetchAhead ahead as the float tiles' is (int8 1 motion
 // 15.2-15.4 -> 14.3-14.5 ms on Zen 5; 4 motions ~1 ms less).
+// Each row's 4 samples' int32 lanes (stored by the tile) summed together into sums[r][0..3]: pairs,
+// then fours of lanes within each 128-bit block (unpack and add, a transpose), then widened to
+// int64 across the blocks. At most 4 lanes meet in int32 (4 x 128 products of 127 * 32767 < 2^31),
+// so the sums are exact and equal the lane-by-lane ones. Out of line and through memory: kept in
+// the tile, GCC 12 copied its 16 accumulators around every vpdpwssd.
+template <int R>
+__attribute__((noinline)) T2M_AVX512 void add_row_sums4(const std::int32_t (&lanes)[R][4][16], std::int64_t (&sums)[R][4]) {
+  for (int r = 0; r < R; ++r) {
+    const __m512i a0 = _mm512_load_si512(lanes[r][0]), a1 = _mm512_load_si512(lanes[r][1]);
+    const __m512i a2 = _mm512_load_si512(lanes[r][2]), a3 = _mm512_load_si512(lanes[r][3]);
+    const __m512i c01 = _mm512_add_epi32(_mm512_unpacklo_epi32(a0, a1), _mm512_unpackhi_epi32(a0, a1));
+    const __m512i c23 = _mm512_add_epi32(_mm512_unpacklo_epi32(a2, a3), _mm512_unpackhi_epi32(a2, a3));
+    const __m512i e = _mm512_add_epi32(_mm512_unpacklo_epi64(c01, c23), _mm512_unpackhi_epi64(c01, c23));
+    const __m512i f = _mm512_add_epi64(_mm512_cvtepi32_epi64(_mm512_castsi512_si256(e)),
+                                       _mm512_cvtepi32_epi64(_mm512_extracti64x4_epi64(e, 1)));
+    auto* out = reinterpret_cast<__m256i*>(sums[r]);
+    _mm256_store_si256(out, _mm256_add_epi64(_mm256_load_si256(out), _mm256_add_epi64(_mm512_castsi512_si256(f),
+                                                                                      _mm512_extracti64x4_epi64(f, 1))));
+  }
+}
+
 template <int R, int S>
 T2M_AVX512 void int8_tile512(const Weights& w, std::int64_t r0, const std::int16_t* q, const float* x_scale, float* y,
                              std::int64_t y_stride) {
   const std::int64_t cols = w.cols, body = cols - cols % kStep;
   const auto* data = static_cast<const std::int8_t*>(w.data);
-  __m512i acc64[R][S];
-  for (int r = 0; r < R; ++r)
-    for (int s = 0; s < S; ++s) acc64[r][s] = _mm512_setzero_si512();
+  __m512i acc64[S == 4 ? 1 : R][S];            // S == 4: sums4 instead
+  alignas(32) std::int64_t sums4[R][4] = {};  // S == 4: row r's 4 samples' sums
+  for (auto& row : acc64)
+    for (auto& a : row) a = _mm512_setzero_si512();
   for (std::int64_t k0 = 0; k0 < body; k0 += kIntChunk) {
     const std::int64_t k1 = std::min(body, k0 + kIntChunk);
     __m512i acc[R][S];
@@ -608,16 +630,26 @@ T2M_AVX512 void int8_tile512(const Weights& w, std::int64_t r0, const std::int16
         }
       }
     }
-    for (int r = 0; r < R; ++r)
-      for (int s = 0; s < S; ++s)
-        acc64[r][s] = _mm512_add_epi64(
-            acc64[r][s], _mm512_add_epi64(_mm512_cvtepi32_epi64(_mm512_castsi512_si256(acc[r][s])),
-                                          _mm512_cvtepi32_epi64(_mm512_extracti64x4_epi64(acc[r][s], 1))));
+    if constexpr (S == 4) {
+      alignas(64) std::int32_t lanes[R][S][16];
+      for (int r = 0; r < R; ++r)
+        for (int s = 0; s < S; ++s) _mm512_store_si512(lanes[r][s], acc[r][s]);
+      add_row_sums4<R>(lanes, sums4);
+    } else {
+      for (int r = 0; r < R; ++r)
+        for (int s = 0; s < S; ++s)
+          acc64[r][s] = _mm512_add_epi64(
+              acc64[r][s], _mm512_add_epi64(_mm512_cvtepi32_epi64(_mm512_castsi512_si256(acc[r][s])),
+                                            _mm512_cvtepi32_epi64(_mm512_extracti64x4_epi64(acc[r][s], 1))));
+    }
   }
   for (int r = 0; r < R; ++r)
-    for (int s = 0; s < S; ++s)
-      y[s * y_stride + r0 + r] =
-          finish_int_row(w, r0 + r, _mm512_reduce_add_epi64(acc64[r][s]), q + s * cols, x_scale[s]);
+    for (int s = 0; s < S; ++s) {
+      std::int64_t sum = 0;
+      if constexpr (S == 4) sum = sums4[r][s];
+      else sum = _mm512_reduce_add_epi64(acc64[r][s]);
+      y[s * y_stride + r0 + r] = finish_int_row(w, r0 + r, sum, q + s * cols, x_scale[s]);
+    }
 }
 
 template <int R, int S>

@@ -301,29 +301,34 @@ TEST(BatchedGemvBf16, RoundingIsNearestEven) {
 
 // int8 runs on integers: every weight 127 (scale 1/127 of a peak of 1) and every input at its
 // peak gives sums past int32 (cols * 127 * 32767 > 2^31 for cols > 516, and the lanes' chunk of
-// 2048 columns is crossed), which must come back exact: cols * 1.0 * peak.
+// 2048 columns is crossed), which must come back exact: cols * 1.0 * peak. 5 rows and 1 to 4 samples
+// take every tile (four rows and four samples sum their lanes together, 4 lanes at most in int32).
 TEST(BatchedGemvInt8, SumsPastInt32AreExact) {
+  constexpr std::int64_t kRows = 5;
+  const float value[] = {0.5f, -2.0f, 1.0f, -0.25f};
   for (Isa isa : kIsas) {
     if (!t2m::gemv::supports(isa)) continue;
-    for (std::int64_t cols : {517, 2048, 2049, 4111, 8192}) {
-      const std::vector<float> w(static_cast<std::size_t>(3 * cols), 1.0f);
-      const PackedWeights p = t2m::gemv::pack(w.data(), nullptr, 3, cols, WeightType::kI8, "l");
-      std::vector<float> x(static_cast<std::size_t>(2 * cols), 0.5f), y(6, 0.0f);
-      std::fill(x.begin() + cols, x.end(), -2.0f);
-      Job j;
-      j.weights = p.view();
-      j.row_end = 3;
-      j.batch = 2;
-      j.x = x.data();
-      j.x_stride = cols;
-      j.y = y.data();
-      j.y_stride = 3;
-      j.run(isa);
-      for (int r = 0; r < 3; ++r) {
-        EXPECT_FLOAT_EQ(y[static_cast<std::size_t>(r)], 0.5f * static_cast<float>(cols)) << isa_name(isa) << " cols " << cols;
-        EXPECT_FLOAT_EQ(y[static_cast<std::size_t>(3 + r)], -2.0f * static_cast<float>(cols)) << isa_name(isa) << " cols " << cols;
+    for (std::int64_t cols : {517, 2048, 2049, 4111, 8192})
+      for (std::int64_t batch = 1; batch <= 4; ++batch) {
+        const std::vector<float> w(static_cast<std::size_t>(kRows * cols), 1.0f);
+        const PackedWeights p = t2m::gemv::pack(w.data(), nullptr, kRows, cols, WeightType::kI8, "l");
+        std::vector<float> x(static_cast<std::size_t>(batch * cols)), y(static_cast<std::size_t>(batch * kRows), 0.0f);
+        for (std::int64_t s = 0; s < batch; ++s)
+          std::fill(x.begin() + s * cols, x.begin() + (s + 1) * cols, value[s]);
+        Job j;
+        j.weights = p.view();
+        j.row_end = kRows;
+        j.batch = batch;
+        j.x = x.data();
+        j.x_stride = cols;
+        j.y = y.data();
+        j.y_stride = kRows;
+        j.run(isa);
+        for (std::int64_t s = 0; s < batch; ++s)
+          for (std::int64_t r = 0; r < kRows; ++r)
+            EXPECT_FLOAT_EQ(y[static_cast<std::size_t>(s * kRows + r)], value[s] * static_cast<float>(cols))
+                << isa_name(isa) << " cols " << cols << " batch " << batch << " sample " << s << " row " << r;
       }
-    }
   }
 }
 
