@@ -36,6 +36,21 @@ std::vector<float> random_values(std::size_t n, std::uint32_t seed, float scale 
 }
 
 // A layer, its pack and inputs for `batch` samples (rows padded by 3 floats to test strides).
+// Every row of `p` for `batch` inputs x (x_stride apart) into y (y_stride apart).
+Job whole_job(const PackedWeights& p, std::int64_t batch, const float* x, std::int64_t x_stride, float* y,
+              std::int64_t y_stride) {
+  Job j;
+  j.weights = p.view();
+  j.row_begin = 0;
+  j.row_end = p.rows;
+  j.batch = batch;
+  j.x = x;
+  j.x_stride = x_stride;
+  j.y = y;
+  j.y_stride = y_stride;
+  return j;
+}
+
 struct Case {
   std::int64_t rows, cols, batch;
   WeightType type;
@@ -54,16 +69,7 @@ struct Case {
   std::vector<float> output() const { return std::vector<float>(static_cast<std::size_t>(batch * y_stride), -1.0f); }
   Job job(std::vector<float>& y) const {
     y = output();
-    Job j;
-    j.weights = packed.view();
-    j.row_begin = 0;
-    j.row_end = rows;
-    j.batch = batch;
-    j.x = x.data();
-    j.x_stride = x_stride;
-    j.y = y.data();
-    j.y_stride = y_stride;
-    return j;
+    return whole_job(packed, batch, x.data(), x_stride, y.data(), y_stride);
   }
   // The weight the packed type holds, as a float.
   double weight(std::int64_t r, std::int64_t k) const {
@@ -315,15 +321,7 @@ TEST(BatchedGemvInt8, SumsPastInt32AreExact) {
         std::vector<float> x(static_cast<std::size_t>(batch * cols)), y(static_cast<std::size_t>(batch * kRows), 0.0f);
         for (std::int64_t s = 0; s < batch; ++s)
           std::fill(x.begin() + s * cols, x.begin() + (s + 1) * cols, value[s]);
-        Job j;
-        j.weights = p.view();
-        j.row_end = kRows;
-        j.batch = batch;
-        j.x = x.data();
-        j.x_stride = cols;
-        j.y = y.data();
-        j.y_stride = kRows;
-        j.run(isa);
+        whole_job(p, batch, x.data(), cols, y.data(), kRows).run(isa);
         for (std::int64_t s = 0; s < batch; ++s)
           for (std::int64_t r = 0; r < kRows; ++r)
             EXPECT_FLOAT_EQ(y[static_cast<std::size_t>(s * kRows + r)], value[s] * static_cast<float>(cols))
