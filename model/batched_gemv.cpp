@@ -572,10 +572,6 @@ T2M_AVX512 void run_avx512_typed(const Job& j) {
   }
 }
 
-// int8 by vpdpwssd: 32 int16 products a instruction, summed in pairs into 16 int32 lanes (exact:
-// kIntChunk columns are at most 128 products of 127 * 32767 a lane), a last 16 columns in 8 lanes.
-// Each row's stream is prefetched kPrefetchAhead ahead as the float tiles' is (int8 1 motion
-// 15.2-15.4 -> 14.3-14.5 ms on Zen 5; 4 motions ~1 ms less).
 // Each row's 4 samples' int32 lanes (stored by the tile) summed together into sums[r][0..3]: pairs,
 // then fours of lanes within each 128-bit block (unpack and add, a transpose), then widened to
 // int64 across the blocks. At most 4 lanes meet in int32 (4 x 128 products of 127 * 32767 < 2^31),
@@ -597,15 +593,16 @@ __attribute__((noinline)) T2M_AVX512 void add_row_sums4(const std::int32_t (&lan
   }
 }
 
+// int8 by vpdpwssd: 32 int16 products a instruction, summed in pairs into 16 int32 lanes (exact:
+// kIntChunk columns are at most 128 products of 127 * 32767 a lane), a last 16 columns in 8 lanes.
+// Each row's stream is prefetched kPrefetchAhead ahead as the float tiles' is (int8 1 motion
+// 15.2-15.4 -> 14.3-14.5 ms on Zen 5; 4 motions ~1 ms less).
 template <int R, int S>
 T2M_AVX512 void int8_tile512(const Weights& w, std::int64_t r0, const std::int16_t* q, const float* x_scale, float* y,
                              std::int64_t y_stride) {
   const std::int64_t cols = w.cols, body = cols - cols % kStep;
   const auto* data = static_cast<const std::int8_t*>(w.data);
-  __m512i acc64[S == 4 ? 1 : R][S];            // S == 4: sums4 instead
-  alignas(32) std::int64_t sums4[R][4] = {};  // S == 4: row r's 4 samples' sums
-  for (auto& row : acc64)
-    for (auto& a : row) a = _mm512_setzero_si512();
+  alignas(32) std::int64_t sums[R][S] = {};  // exact, over the chunks
   for (std::int64_t k0 = 0; k0 < body; k0 += kIntChunk) {
     const std::int64_t k1 = std::min(body, k0 + kIntChunk);
     __m512i acc[R][S];
@@ -634,22 +631,16 @@ T2M_AVX512 void int8_tile512(const Weights& w, std::int64_t r0, const std::int16
       alignas(64) std::int32_t lanes[R][S][16];
       for (int r = 0; r < R; ++r)
         for (int s = 0; s < S; ++s) _mm512_store_si512(lanes[r][s], acc[r][s]);
-      add_row_sums4<R>(lanes, sums4);
+      add_row_sums4<R>(lanes, sums);
     } else {
       for (int r = 0; r < R; ++r)
         for (int s = 0; s < S; ++s)
-          acc64[r][s] = _mm512_add_epi64(
-              acc64[r][s], _mm512_add_epi64(_mm512_cvtepi32_epi64(_mm512_castsi512_si256(acc[r][s])),
-                                            _mm512_cvtepi32_epi64(_mm512_extracti64x4_epi64(acc[r][s], 1))));
+          sums[r][s] += _mm512_reduce_add_epi64(_mm512_add_epi64(_mm512_cvtepi32_epi64(_mm512_castsi512_si256(acc[r][s])),
+                                                                 _mm512_cvtepi32_epi64(_mm512_extracti64x4_epi64(acc[r][s], 1))));
     }
   }
   for (int r = 0; r < R; ++r)
-    for (int s = 0; s < S; ++s) {
-      std::int64_t sum = 0;
-      if constexpr (S == 4) sum = sums4[r][s];
-      else sum = _mm512_reduce_add_epi64(acc64[r][s]);
-      y[s * y_stride + r0 + r] = finish_int_row(w, r0 + r, sum, q + s * cols, x_scale[s]);
-    }
+    for (int s = 0; s < S; ++s) y[s * y_stride + r0 + r] = finish_int_row(w, r0 + r, sums[r][s], q + s * cols, x_scale[s]);
 }
 
 template <int R, int S>

@@ -35,7 +35,6 @@ std::vector<float> random_values(std::size_t n, std::uint32_t seed, float scale 
   return v;
 }
 
-// A layer, its pack and inputs for `batch` samples (rows padded by 3 floats to test strides).
 // Every row of `p` for `batch` inputs x (x_stride apart) into y (y_stride apart).
 Job whole_job(const PackedWeights& p, std::int64_t batch, const float* x, std::int64_t x_stride, float* y,
               std::int64_t y_stride) {
@@ -51,6 +50,7 @@ Job whole_job(const PackedWeights& p, std::int64_t batch, const float* x, std::i
   return j;
 }
 
+// A layer, its pack and inputs for `batch` samples (rows padded by 3 floats to test strides).
 struct Case {
   std::int64_t rows, cols, batch;
   WeightType type;
