@@ -12,11 +12,11 @@
 #include <vector>
 
 #include "model/batched_gemv.h"
+#include "model/gru_gates.h"
 #include "model/leaky_relu.h"
 #include "model/linear_rows.h"
 #include "model/runtime/system_info.h"
 #include "model/runtime/thread_pool.h"
-#include "model/vector_math.h"
 #include "skeleton/error.h"
 
 namespace t2m::nets {
@@ -273,39 +273,55 @@ class StepLinears {
   StepLinears(StepPrecision precision, std::int64_t batch, runtime::ThreadPool& pool)
       : precision_(precision), batch_(batch), pool_(pool) {}
 
-  void run(std::initializer_list<LinearCall> calls) { run(calls.begin(), calls.size()); }
+  // One pool stage: the calls' row blocks, then `tasks` chunks of other work (task(t, worker)) that
+  // reads none of the calls' outputs, taken by whichever thread is free once the blocks are gone.
+  using Task = std::function<void(std::int64_t, int)>;
+  void run(std::initializer_list<LinearCall> calls, std::int64_t tasks = 0, const Task& task = nullptr) {
+    run_stage(calls.begin(), calls.size(), 0, 0, [](std::int64_t, std::int64_t) {}, tasks, task);
+  }
   void run(const LinearCall* calls, std::size_t count) {
+    run_stage(calls, count, 0, 0, [](std::int64_t, std::int64_t) {}, 0, nullptr);
+  }
+
+  // Layers whose rows are consumed `width` at a time (the GRU's r, z, n gates; mu and logvar): the
+  // block [a, b) of the width is rows p * width + [a, b) of every call and part p, then `after(a, b)`
+  // in the same chunk, so it reads only rows that chunk wrote (no stage between). `more`: layers
+  // that share the stage, in plain row blocks after the aligned ones.
+  template <typename After>
+  void run_aligned(std::initializer_list<LinearCall> calls, std::int64_t width, After&& after,
+                   const std::vector<LinearCall>& more = {}) {
+    stage_.assign(calls.begin(), calls.end());
+    stage_.insert(stage_.end(), more.begin(), more.end());
+    run_stage(stage_.data(), stage_.size(), calls.size(), width, after, 0, nullptr);
+  }
+
+ private:
+  // The first `aligned` calls aligned on `width` (run_aligned), the rest in blocks of kRowBlock rows,
+  // then the tasks.
+  template <typename After>
+  void run_stage(const LinearCall* calls, std::size_t count, std::size_t aligned, std::int64_t width,
+                 After&& after, std::int64_t tasks, const Task& task) {
     round_inputs(calls, count);
-    std::int64_t total = 0;
-    for (std::size_t c = 0; c < count; ++c) total += blocks_of(calls[c].layer->view().rows, kRowBlock);
-    pool_.run(total, [&](std::int64_t k, int) {
-      std::size_t c = 0;
-      std::int64_t first = k;  // block k is block `first` of call c
+    const std::int64_t aligned_blocks = aligned > 0 ? blocks_of(width, kAlignedBlock) : 0;
+    std::int64_t blocks = aligned_blocks;
+    for (std::size_t c = aligned; c < count; ++c) blocks += blocks_of(calls[c].layer->view().rows, kRowBlock);
+    pool_.run(blocks + tasks, [&](std::int64_t k, int worker) {
+      if (k >= blocks) return task(k - blocks, worker);
+      if (k < aligned_blocks) {
+        const std::int64_t a = k * kAlignedBlock, b = std::min(a + kAlignedBlock, width);
+        for (std::size_t c = 0; c < aligned; ++c)
+          for (std::int64_t part = 0; part < calls[c].layer->view().rows; part += width)
+            run_rows(calls[c], c, part + a, part + b);
+        return after(a, b);
+      }
+      std::size_t c = aligned;
+      std::int64_t first = k - aligned_blocks;  // block `first` of call c
       for (; first >= blocks_of(calls[c].layer->view().rows, kRowBlock); ++c)
         first -= blocks_of(calls[c].layer->view().rows, kRowBlock);
       run_rows(calls[c], c, first * kRowBlock, std::min((first + 1) * kRowBlock, calls[c].layer->view().rows));
     });
   }
 
-  // Layers whose rows are consumed `width` at a time (the GRU's r, z, n gates; mu and logvar): the
-  // block [a, b) of the width is rows p * width + [a, b) of every call and part p, then `after(a, b)`
-  // in the same chunk, so it reads only rows that chunk wrote (no stage between).
-  template <typename After>
-  void run_aligned(std::initializer_list<LinearCall> calls, std::int64_t width, After&& after) {
-    round_inputs(calls.begin(), calls.size());
-    pool_.run(blocks_of(width, kAlignedBlock), [&](std::int64_t k, int) {
-      const std::int64_t a = k * kAlignedBlock, b = std::min(a + kAlignedBlock, width);
-      std::size_t c = 0;
-      for (const LinearCall& call : calls) {
-        for (std::int64_t part = 0; part < call.layer->view().rows; part += width)
-          run_rows(call, c, part + a, part + b);
-        ++c;
-      }
-      after(a, b);
-    });
-  }
-
- private:
   // 128 rows of a 1024-wide float32 layer are 512 KB: a chunk of 10 to 50 us, small enough that a
   // thread descheduled while it holds one delays the stage little, large enough to amortise the
   // claim; the rows stay in a core's cache while each group of samples reads them.
@@ -361,24 +377,8 @@ class StepLinears {
   std::vector<std::int16_t> q_;
   std::vector<float> scale_, xr_;
   std::vector<std::size_t> at_;
+  std::vector<LinearCall> stage_;  // run_aligned's calls
 };
-
-// at::gru_cell's arithmetic (ATen's GRUCell, op for op but for exp and tanh) on one sample's gates
-// computed outside: gi = W_ih x + b_ih, gh = W_hh h + b_hh (3 * hidden each); h[begin, end) is
-// updated in place. vmath's exp and tanh (tanh through one exp: glibc's tanhf, via expm1f, cost
-// more than all the rest of a step's elementwise work) are inline arithmetic, so the compiler
-// vectorises the loop (with glibc's expf, three calls a unit, the loop and expf were 7 to 10 % of
-// the CPU time of generating 4 motions).
-void gru_update(const float* gi, const float* gh, std::int64_t hidden, std::int64_t begin, std::int64_t end,
-                float* h) {
-  const std::int64_t n = hidden;
-  for (std::int64_t j = begin; j < end; ++j) {
-    const float reset = vmath::sigmoid(gh[j] + gi[j]);
-    const float input = vmath::sigmoid(gh[n + j] + gi[n + j]);
-    const float fresh = vmath::tanh(gi[2 * n + j] + gh[2 * n + j] * reset);
-    h[j] = (h[j] - fresh) * input + fresh;
-  }
-}
 
 // A LayerNorm's affine parameters and eps, read as plain rows.
 struct RowNorm {
@@ -818,6 +818,7 @@ Generation T2MGeneratorImpl::run_steps(const Prologue& p, const NoiseFn& noise, 
   runtime::ThreadPool& pool = runtime::pool();
   const int threads = pool.threads();
   StepLinears linears(precision_, batch, pool);
+  const gemv::Isa isa = gemv::chosen_isa();  // the GRU updates' path, as the products'
 
   // What does not change over the steps: c0 (or the start's code), the words' attention keys and
   // values, the initial states (the prologue's).
@@ -865,14 +866,16 @@ Generation T2MGeneratorImpl::run_steps(const Prologue& p, const NoiseFn& noise, 
   out.mus_pri = torch::empty({steps * batch, dz}, f32);
   out.logvars_pri = torch::empty({steps * batch, dz}, f32);
 
-  // The attention query and the recurrent halves of every GRU read only the previous states: one group.
   std::vector<Rows> hs_pri, hs_dec;
   for (const torch::Tensor& h : h_pri) hs_pri.push_back(rows(h));
   for (const torch::Tensor& h : h_dec) hs_dec.push_back(rows(h));
-  std::vector<LinearCall> recurrent{{&w.att_q, hs_dec.back(), query}};
+  // The recurrent halves of the GRUs (W_hh h) read only the states a step starts from: the prior's
+  // run beside its mu and logvar of the step before, the generator's beside its output layer (with
+  // the attention query, which reads the same state).
+  std::vector<LinearCall> pri_recurrent, dec_recurrent;
   for (std::int64_t l = 0; l < config.n_layers; ++l) {
-    recurrent.push_back({&w.pri_hh[l], hs_pri[l], pri_gh[l]});
-    recurrent.push_back({&w.dec_hh[l], hs_dec[l], dec_gh[l]});
+    pri_recurrent.push_back({&w.pri_hh[l], hs_pri[l], pri_gh[l]});
+    dec_recurrent.push_back({&w.dec_hh[l], hs_dec[l], dec_gh[l]});
   }
 
   // Per sample: the positional row of step i, tta = m_len / unit_length - i held at 0 past the end.
@@ -881,15 +884,26 @@ Generation T2MGeneratorImpl::run_steps(const Prologue& p, const NoiseFn& noise, 
   auto tta = [&](std::int64_t s, std::int64_t i) { return std::max<std::int64_t>(left[s] - i, 0); };
   const std::int64_t hid_pri = h_pri[0].size(1), hid_dec = h_dec[0].size(1);
   const Rows weights = rows(out.att_weights);
+  // Step i's attention, sample s: from the query of the generator's state before step i.
+  auto attend = [&](std::int64_t i, std::int64_t s, int worker) {
+    attention.run(s, query.row(s), in_att.row(s), weights.row(s) + i, steps, worker);
+  };
+  // Step 0's recurrent halves, query and attention; each later step's come in stages of the step
+  // before.
+  {
+    std::vector<LinearCall> first{{&w.att_q, hs_dec.back(), query}};
+    first.insert(first.end(), pri_recurrent.begin(), pri_recurrent.end());
+    first.insert(first.end(), dec_recurrent.begin(), dec_recurrent.end());
+    linears.run(first.data(), first.size());
+    pool.run(batch, [&](std::int64_t s, int worker) { attend(0, s, worker); });
+  }
 
   // One step, on the calling thread: the layers' row blocks (and the attention's samples) are pool
-  // stages; what is cheap (layer norms, rounding of the inputs) the caller does between them.
+  // stages, 7 a step, each waiting on the one before; what is cheap (layer norms, rounding of the
+  // inputs) the caller does between them.
+  std::vector<LinearCall> calls;  // a stage's, reused
   auto step = [&](std::int64_t i, Rows eps) {
-    linears.run(recurrent.data(), recurrent.size());
-    pool.run(batch, [&](std::int64_t s, int worker) {
-      attention.run(s, query.row(s), in_att.row(s), weights.row(s) + i, steps, worker);
-    });
-
+    const bool next = i + 1 < steps;
     // Prior: every layer reads the same x (official).
     linears.run({{&w.pri_emb, in_pri, pri_e}});
     for (std::int64_t s = 0; s < batch; ++s)
@@ -897,16 +911,19 @@ Generation T2MGeneratorImpl::run_steps(const Prologue& p, const NoiseFn& noise, 
     for (std::int64_t l = 0; l < config.n_layers; ++l) {
       const Rows gh = pri_gh[l], h = hs_pri[l];
       linears.run_aligned({{&w.pri_ih[l], mine.pri_x, pri_gi}}, hid_pri, [&](std::int64_t a, std::int64_t b) {
-        for (std::int64_t s = 0; s < batch; ++s) gru_update(pri_gi.row(s), gh.row(s), hid_pri, a, b, h.row(s));
+        for (std::int64_t s = 0; s < batch; ++s)
+          gru::update(isa, pri_gi.row(s), gh.row(s), hid_pri, a, b, h.row(s), h.row(s));
       });
     }
-    // mu and logvar straight into this step's rows of the stacked outputs, then z.
+    // mu and logvar straight into this step's rows of the stacked outputs, then z; beside them the
+    // next step's W_hh h of the prior.
     const Rows mu{rows(out.mus_pri).row(i * batch), dz}, logvar{rows(out.logvars_pri).row(i * batch), dz};
     linears.run_aligned({{&w.pri_mu, hs_pri.back(), mu}, {&w.pri_logvar, hs_pri.back(), logvar}}, dz,
                         [&](std::int64_t a, std::int64_t b) {
                           for (std::int64_t s = 0; s < batch; ++s)
                             reparameterise(eps.row(s) + a, mu.row(s) + a, logvar.row(s) + a, b - a, in_z.row(s) + a);
-                        });
+                        },
+                        next ? pri_recurrent : std::vector<LinearCall>{});
 
     // Generator; its code goes straight into the next step's input.
     linears.run({{&w.dec_emb, in_dec, dec_e}});
@@ -916,13 +933,23 @@ Generation T2MGeneratorImpl::run_steps(const Prologue& p, const NoiseFn& noise, 
     for (std::int64_t l = 0; l < config.n_layers; ++l) {
       const Rows gh = dec_gh[l], h = hs_dec[l];
       linears.run_aligned({{&w.dec_ih[l], x, dec_gi}}, hid_dec, [&](std::int64_t a, std::int64_t b) {
-        for (std::int64_t s = 0; s < batch; ++s) gru_update(dec_gi.row(s), gh.row(s), hid_dec, a, b, h.row(s));
+        for (std::int64_t s = 0; s < batch; ++s)
+          gru::update(isa, dec_gi.row(s), gh.row(s), hid_dec, a, b, h.row(s), h.row(s));
       });
       x = h;
     }
-    linears.run({{&w.dec_out0, x, dec_o0}});
+    // The next step's query and W_hh h of the generator read the state the output layer reads, and
+    // its attention only the query: they share the output's two stages (the attention writes
+    // att_vec, which no part of this step reads any more).
+    calls.assign({{&w.dec_out0, x, dec_o0}});
+    if (next) {
+      calls.push_back({&w.att_q, x, query});
+      calls.insert(calls.end(), dec_recurrent.begin(), dec_recurrent.end());
+    }
+    linears.run(calls.data(), calls.size());
     for (std::int64_t s = 0; s < batch; ++s) norm_leaky(dec_o0.row(s), hid_dec, ln_out, nullptr, mine.o.row(s));
-    linears.run({{&w.dec_out3, mine.o, in_mov}});
+    linears.run({{&w.dec_out3, mine.o, in_mov}}, next ? batch : 0,
+                [&](std::int64_t s, int worker) { attend(i + 1, s, worker); });
   };
 
   const Rows codes = rows(out.codes);
