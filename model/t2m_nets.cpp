@@ -332,27 +332,45 @@ class StepLinears {
   static std::int64_t blocks_of(std::int64_t rows, std::int64_t block) { return (rows + block - 1) / block; }
 
   // int8 and bf16: the group's inputs rounded once, by the calling thread, before the stage (a few
-  // microseconds); call c's samples at q[at[c]] (scales at scale[c * batch]) or xr[at[c]].
+  // microseconds); call c's samples at q[at[c]] (scales at scale[scale_at[c]]) or xr[at[c]].
   void round_inputs(const LinearCall* calls, std::size_t count) {
     if (precision_ != StepPrecision::kInt8 && precision_ != StepPrecision::kBf16) return;
     const auto batch = static_cast<std::size_t>(batch_);
+    // Calls that read the same input (the output layer, the query and W_hh h all read the
+    // generator's state) share its one rounding: the same numbers, computed once.
     at_.resize(count);
-    std::size_t total = 0;
+    scale_at_.resize(count);
+    own_.resize(count);
+    std::size_t total = 0, inputs = 0;
     for (std::size_t c = 0; c < count; ++c) {
+      std::size_t same = 0;
+      while (same < c && !(calls[same].x.data == calls[c].x.data && calls[same].x.stride == calls[c].x.stride &&
+                           calls[same].layer->view().cols == calls[c].layer->view().cols))
+        ++same;
+      own_[c] = same == c;
+      if (!own_[c]) {
+        at_[c] = at_[same];
+        scale_at_[c] = scale_at_[same];
+        continue;
+      }
       at_[c] = total;
+      scale_at_[c] = inputs++ * batch;
       total += batch * static_cast<std::size_t>(calls[c].layer->view().cols);
     }
-    if (precision_ == StepPrecision::kBf16) {
-      xr_.resize(total);
-      for (std::size_t c = 0; c < count; ++c)
-        gemv::round_bf16_input(calls[c].x.data, calls[c].x.stride, batch_, calls[c].layer->view().cols, xr_.data() + at_[c]);
-      return;
+    if (precision_ == StepPrecision::kBf16) xr_.resize(total);
+    if (precision_ == StepPrecision::kInt8) {
+      q_.resize(total);
+      scale_.resize(inputs * batch);
     }
-    q_.resize(total);
-    scale_.resize(count * batch);
-    for (std::size_t c = 0; c < count; ++c)
-      gemv::quantize_input(calls[c].x.data, calls[c].x.stride, batch_, calls[c].layer->view().cols,
-                           q_.data() + at_[c], scale_.data() + c * batch);
+    for (std::size_t c = 0; c < count; ++c) {
+      if (!own_[c]) continue;
+      const gemv::Weights v = calls[c].layer->view();
+      if (precision_ == StepPrecision::kBf16)
+        gemv::round_bf16_input(calls[c].x.data, calls[c].x.stride, batch_, v.cols, xr_.data() + at_[c]);
+      else
+        gemv::quantize_input(calls[c].x.data, calls[c].x.stride, batch_, v.cols, q_.data() + at_[c],
+                             scale_.data() + scale_at_[c]);
+    }
   }
 
   // Rows [begin, end) of call c (the c-th of its group, for its rounded input).
@@ -366,7 +384,7 @@ class StepLinears {
     job.x_stride = call.x.stride;
     job.y = call.y.data;
     job.y_stride = call.y.stride;
-    if (precision_ == StepPrecision::kInt8) job.xq = {q_.data() + at_[c], scale_.data() + c * static_cast<std::size_t>(batch_)};
+    if (precision_ == StepPrecision::kInt8) job.xq = {q_.data() + at_[c], scale_.data() + scale_at_[c]};
     if (precision_ == StepPrecision::kBf16) job.xr = xr_.data() + at_[c];
     job.run();
   }
@@ -376,7 +394,8 @@ class StepLinears {
   runtime::ThreadPool& pool_;
   std::vector<std::int16_t> q_;
   std::vector<float> scale_, xr_;
-  std::vector<std::size_t> at_;
+  std::vector<std::size_t> at_, scale_at_;  // per call: its rounded input's offsets in q_ or xr_, and scale_
+  std::vector<char> own_;                    // per call: the first to read its input (rounds it)
   std::vector<LinearCall> stage_;  // run_aligned's calls
 };
 
@@ -658,16 +677,21 @@ std::vector<torch::Tensor> T2MGeneratorImpl::decode_each(const torch::Tensor& co
   // hand-offs); with fewer (1 motion on 2 threads), every block a chunk, so that one sample's
   // decoding takes all the threads (one 196-frame sample: 3.2 ms on one thread, 2.2 on two).
   std::vector<snippet::Decoder::Work> work(lengths.size());
-  for (std::int64_t k = 0; k < n; ++k) {
+  auto prepare = [&](std::int64_t k) {
     const auto i = static_cast<std::size_t>(k);
     dec.prepare(work[i], c.data_ptr<float>() + k * c.size(1) * c.size(2), lengths[i], out[i].data_ptr<float>(),
                 "decode_each sample " + std::to_string(k));
-  }
+  };
   runtime::ThreadPool& pool = runtime::pool();
   if (n >= pool.threads()) {
-    pool.run(n, [&](std::int64_t k, int) { dec.run(work[static_cast<std::size_t>(k)]); });
+    // Each sample's buffers (0.8 MB at the official sizes, zeroed) sized by the thread that decodes it.
+    pool.run(n, [&](std::int64_t k, int) {
+      prepare(k);
+      dec.run(work[static_cast<std::size_t>(k)]);
+    });
     return out;
   }
+  for (std::int64_t k = 0; k < n; ++k) prepare(k);
   for (int stage = 0; stage < snippet::Decoder::kStages; ++stage) {
     const std::int64_t blocks = dec.chunks(stage);
     pool.run(n * blocks, [&](std::int64_t chunk, int) {
