@@ -212,6 +212,9 @@ void smooth_segment(float* m, int at, int own, int dim, double sigma) {
 
 constexpr auto kRows = static_cast<std::int64_t>(text::kTextSequence);
 constexpr auto kPos = static_cast<std::int64_t>(text::kPosCategories);
+// torch's CPU normal (ATen's normal_fill) draws a tensor's uniforms in order and maps them 16 at a
+// time (nets_test: TorchNormal.ADrawOfRowsIsItsRowsDrawnOneAfterTheOther).
+constexpr std::int64_t kNormalBlock = 16;
 
 }  // namespace
 
@@ -520,17 +523,29 @@ std::vector<ItemResult> Pipeline::Impl::generate(const std::vector<TextInput>& t
       }
       // Each item's noise from its own generator, only for its own steps: what it draws next (a
       // later segment's length and noise) then never depends on the call's longest member.
+      // torch's normal draws the uniforms of a whole tensor in order, then maps them 16 at a time,
+      // so for dz a multiple of 16 one draw of (run, dz) is `run` draws of (dz) in a row, number for
+      // number: each item's noise is drawn at once rather than one small torch call a step.
+      const bool at_once = !o.noise && dz % kNormalBlock == 0;
+      std::vector<torch::Tensor> drawn(static_cast<std::size_t>(n));
+      for (std::int64_t k = 0; at_once && k < n; ++k) {
+        const std::size_t r = rows[static_cast<std::size_t>(k)];
+        drawn[static_cast<std::size_t>(k)] = torch::randn({plan[r][j].run, dz}, gens[r], torch::kFloat32);
+      }
       torch::Tensor eps = torch::zeros({n, dz}, torch::kFloat32);
       auto noise = [&](std::int64_t step, torch::IntArrayRef) {
         for (std::int64_t k = 0; k < n; ++k) {
           const std::size_t r = rows[static_cast<std::size_t>(k)];
+          float* e = eps.data_ptr<float>() + k * dz;
           if (step >= plan[r][j].run) {
-            eps[k].zero_();
+            std::fill(e, e + dz, 0.0f);
             continue;
           }
           const int global = state[r].steps_done + static_cast<int>(step);
           if (o.noise)
-            o.noise(static_cast<int>(r), global, eps[k].data_ptr<float>(), static_cast<int>(dz));
+            o.noise(static_cast<int>(r), global, e, static_cast<int>(dz));
+          else if (at_once)
+            std::copy_n(drawn[static_cast<std::size_t>(k)].data_ptr<float>() + step * dz, dz, e);
           else
             eps[k].copy_(torch::randn({dz}, gens[r], torch::kFloat32));
         }

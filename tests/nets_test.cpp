@@ -603,6 +603,21 @@ TEST_F(OfficialModules, StateRoundTripThroughSafetensorsF32AndF16) {
 
 // The last ThreadsLease lets the networks' threads go (the runtime's pool parked, libtorch's
 // intra-op count at 1: its pthreadpool's workers end); set_num_threads brings them back.
+// What the generation pipeline's noise relies on (model/generation.cpp, kNormalBlock): for a width
+// that is a multiple of 16, one draw of (steps, width) gives the numbers of `steps` draws of
+// (width) in a row, and leaves the generator where they leave it.
+TEST(TorchNormal, ADrawOfRowsIsItsRowsDrawnOneAfterTheOther) {
+  for (std::int64_t width : {16, 32, 128, 512}) {
+    SCOPED_TRACE(width);
+    at::Generator whole = at::make_generator<at::CPUGeneratorImpl>(11);
+    at::Generator rows = at::make_generator<at::CPUGeneratorImpl>(11);
+    const torch::Tensor at_once = torch::randn({49, width}, whole, torch::kFloat32);
+    for (std::int64_t step = 0; step < 49; ++step)
+      ASSERT_TRUE(torch::equal(at_once[step], torch::randn({width}, rows, torch::kFloat32))) << "step " << step;
+    EXPECT_TRUE(torch::equal(torch::randn({width}, whole, torch::kFloat32), torch::randn({width}, rows, torch::kFloat32)));
+  }
+}
+
 TEST(ThreadsLease, TheLastOneLetsTheThreadsGo) {
   auto threads_now = [] {
     int n = 0;
