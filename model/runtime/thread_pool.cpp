@@ -38,7 +38,7 @@ constexpr auto kCallerSpin = std::chrono::microseconds(50);
 // 500 us threshold, ran 2 threads solo most of the time with the machine idle).
 constexpr auto kStall = std::chrono::microseconds(1000);
 constexpr std::uint64_t kStallPair = 64;
-// Stages run solo after a stall before the workers are tried again: 64 (about 6 generator steps),
+// Stages run solo after a stall before the workers are tried again: 64 (about 9 generator steps),
 // doubled at each stall within the first kProbeStages after a solo spell (the load is still there),
 // up to kMaxSoloStages (a few seconds of generation), back to 64 after a probe without a stall.
 // Short first: a stall is often one passing burst, such as the viewer's frame in which Generate is
