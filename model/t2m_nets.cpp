@@ -926,6 +926,7 @@ Generation T2MGeneratorImpl::run_steps(const Prologue& p, const NoiseFn& noise, 
   // stages, 7 a step, each waiting on the one before; what is cheap (layer norms, rounding of the
   // inputs) the caller does between them.
   std::vector<LinearCall> calls;  // a stage's, reused
+  const std::vector<LinearCall> none;
   auto step = [&](std::int64_t i, Rows eps) {
     const bool next = i + 1 < steps;
     // Prior: every layer reads the same x (official).
@@ -947,7 +948,7 @@ Generation T2MGeneratorImpl::run_steps(const Prologue& p, const NoiseFn& noise, 
                           for (std::int64_t s = 0; s < batch; ++s)
                             reparameterise(eps.row(s) + a, mu.row(s) + a, logvar.row(s) + a, b - a, in_z.row(s) + a);
                         },
-                        next ? pri_recurrent : std::vector<LinearCall>{});
+                        next ? pri_recurrent : none);
 
     // Generator; its code goes straight into the next step's input.
     linears.run({{&w.dec_emb, in_dec, dec_e}});
