@@ -523,9 +523,8 @@ std::vector<ItemResult> Pipeline::Impl::generate(const std::vector<TextInput>& t
       }
       // Each item's noise from its own generator, only for its own steps: what it draws next (a
       // later segment's length and noise) then never depends on the call's longest member.
-      // torch's normal draws the uniforms of a whole tensor in order, then maps them 16 at a time,
-      // so for dz a multiple of 16 one draw of (run, dz) is `run` draws of (dz) in a row, number for
-      // number: each item's noise is drawn at once rather than one small torch call a step.
+      // For dz a multiple of kNormalBlock one draw of (run, dz) is `run` draws of (dz) in a row, number
+      // for number: each item's noise is drawn at once rather than one small torch call a step.
       const bool at_once = !o.noise && dz % kNormalBlock == 0;
       std::vector<torch::Tensor> drawn(static_cast<std::size_t>(n));
       for (std::int64_t k = 0; at_once && k < n; ++k) {

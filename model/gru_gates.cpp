@@ -40,14 +40,9 @@ __attribute__((target("avx512f,avx512dq,avx512vl,avx512bw,avx2"))) void update_a
   update_units(gi, gh, n, begin, end, h, h_next);
 }
 #else
-void update_avx2(const float* gi, const float* gh, std::int64_t n, std::int64_t begin, std::int64_t end,
-                 const float* h, float* h_next) {
-  update_units(gi, gh, n, begin, end, h, h_next);
-}
-void update_avx512(const float* gi, const float* gh, std::int64_t n, std::int64_t begin, std::int64_t end,
-                   const float* h, float* h_next) {
-  update_units(gi, gh, n, begin, end, h, h_next);
-}
+// No such paths off x86 (gemv::supports refuses them before any call).
+constexpr auto update_avx2 = update_portable;
+constexpr auto update_avx512 = update_portable;
 #endif
 
 }  // namespace
