@@ -5,10 +5,16 @@
 #include <cstdlib>
 #include <cstring>
 #include <limits>
+#include <type_traits>
+#include <utility>
 
 #if defined(__x86_64__) || defined(__i386__)
 #include <immintrin.h>
 #define T2M_GEMV_X86 1
+// GCC 12's AVX-512 intrinsics pass _mm512_undefined_*() as the merge source of unmasked
+// operations, which -W(maybe-)uninitialized reports wherever they are inlined: a false alarm.
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#pragma GCC diagnostic ignored "-Wuninitialized"
 #endif
 
 #include "model/safetensors.h"
@@ -64,6 +70,7 @@ Weights PackedWeights::view() const {
            : type == WeightType::kI8 ? static_cast<const void*>(i8.data())
                                      : static_cast<const void*>(f16.data());
   w.row_scale = type == WeightType::kI8 ? row_scale.data() : nullptr;
+  w.row_sum = type == WeightType::kI8 ? row_sum.data() : nullptr;
   w.bias = bias.empty() ? nullptr : bias.data();
   return w;
 }
@@ -89,21 +96,30 @@ PackedWeights pack(const float* weights, const float* bias, std::int64_t rows, s
       p.f16.resize(n);
       for (std::size_t i = 0; i < n; ++i) p.f16[i] = float_to_bf16(weights[i]);
       break;
-    case WeightType::kI8:
-      p.i8.resize(n);
+    case WeightType::kI8: {
+      const Int8Layout layout{rows, cols};
+      p.i8.assign(static_cast<std::size_t>(layout.bytes()), std::int8_t{0});
       p.row_scale.resize(static_cast<std::size_t>(rows));
+      p.row_sum.resize(static_cast<std::size_t>(rows));
       for (std::int64_t r = 0; r < rows; ++r) {
         const float* row = weights + r * cols;
         float peak = 0.0f;
         for (std::int64_t k = 0; k < cols; ++k) peak = std::max(peak, std::fabs(row[k]));
         const float scale = peak > 0.0f ? peak / 127.0f : 1.0f;
         p.row_scale[static_cast<std::size_t>(r)] = scale;
+        std::int64_t sum = 0;
         for (std::int64_t k = 0; k < cols; ++k) {
           const float q = std::nearbyint(row[k] / scale);
-          p.i8[static_cast<std::size_t>(r * cols + k)] = static_cast<std::int8_t>(std::clamp(q, -127.0f, 127.0f));
+          const auto v = static_cast<std::int8_t>(std::clamp(q, -127.0f, 127.0f));
+          p.i8[static_cast<std::size_t>(layout.index(r, k))] = v;
+          sum += v;
         }
+        if (sum > std::numeric_limits<std::int32_t>::max() || sum < std::numeric_limits<std::int32_t>::min())
+          fail(source, "shape", std::to_string(cols) + " columns are too many for int8 weights");
+        p.row_sum[static_cast<std::size_t>(r)] = static_cast<std::int32_t>(sum);
       }
       break;
+    }
   }
   return p;
 }
@@ -113,6 +129,7 @@ void Job::validate(const std::string& source) const {
   if (w.rows < 1 || w.cols < 1) fail(source, "weights", "needs at least one row and one column");
   if (w.data == nullptr) fail(source, "weights", "no data");
   if (w.type == WeightType::kI8 && w.row_scale == nullptr) fail(source, "row_scale", "int8 weights need row scales");
+  if (w.type == WeightType::kI8 && w.row_sum == nullptr) fail(source, "row_sum", "int8 weights need row sums");
   if ((xq.q == nullptr) != (xq.scale == nullptr)) fail(source, "xq", "a rounded input needs both its values and its scales");
   if (xq.q != nullptr && w.type != WeightType::kI8) fail(source, "xq", "a rounded input is for int8 weights only");
   if (xr != nullptr && w.type != WeightType::kBF16) fail(source, "xr", "a bfloat16-rounded input is for bfloat16 weights only");
@@ -177,9 +194,7 @@ inline float finish_row(const Weights& w, std::int64_t r, float sum, const float
 // ---- int8: integer products --------------------------------------------------------------------
 // Each sample's input is rounded to int16 against its own peak (max |x| -> 32767), so a product of
 // int8 weights and the input is a sum of integer products: exact, in any order, on any ISA. int32
-// lanes hold at most kIntChunk columns' products (2048 * 127 * 32767 < 2^31), then go into int64.
 constexpr std::int64_t kInputPeak = 32767;
-constexpr std::int64_t kIntChunk = 2048;
 
 // One input value rounded: nearest even of x * (32767 / peak), held within +-32767.
 inline std::int16_t round_input(float x, float inv) {
@@ -205,41 +220,59 @@ float quantize_portable(const float* x, std::int64_t cols, std::int16_t* q) {
   return peak / static_cast<float>(kInputPeak);
 }
 
-// The integer sum's columns past the last multiple of 16, then the scales and the bias.
-inline float finish_int_row(const Weights& w, std::int64_t r, std::int64_t sum, const std::int16_t* q, float x_scale) {
-  const std::int64_t cols = w.cols, body = cols - cols % kStep;
-  const auto* row = static_cast<const std::int8_t*>(w.data) + r * cols;
-  for (std::int64_t k = body; k < cols; ++k) sum += std::int64_t{row[k]} * q[k];
+// A row's exact integer sum, then the scales and the bias (the order every path keeps).
+inline float finish_int(const Weights& w, std::int64_t r, std::int64_t sum, float x_scale) {
   float v = static_cast<float>(sum) * w.row_scale[r] * x_scale;
   if (w.bias != nullptr) v += w.bias[r];
   return v;
 }
 
+// One sample's planes (QuantizedInput::planes) from its rounded values.
+void split_planes(const std::int16_t* q, std::int64_t cols, std::uint8_t* planes) {
+  const std::int64_t padded = input_plane_bytes(cols) / 2;
+  for (std::int64_t k = 0; k < padded; ++k) {
+    const auto u = static_cast<std::uint16_t>((k < cols ? q[k] : 0) + 32768);
+    planes[k] = static_cast<std::uint8_t>(u & 0xFFu);
+    planes[padded + k] = static_cast<std::uint8_t>(u >> 8);
+  }
+}
+
 // The job's rounded inputs: given, or rounded here into a per-thread buffer reused between jobs.
+// With a `split` function, the planes too (split here from q when the job was given q alone).
+using SplitPlanes = void (*)(const std::int16_t* q, std::int64_t cols, std::uint8_t* planes);
 template <typename Quantize>
-QuantizedInput quantized_inputs(const Job& j, Quantize quantize) {
-  if (j.xq.q != nullptr) return j.xq;
+QuantizedInput quantized_inputs(const Job& j, Quantize quantize, SplitPlanes split_one = nullptr) {
+  const std::int64_t cols = j.weights.cols, plane = input_plane_bytes(cols);
   thread_local std::vector<std::int16_t> q;
   thread_local std::vector<float> scale;
-  const std::int64_t cols = j.weights.cols;
-  q.resize(static_cast<std::size_t>(j.batch * cols));
-  scale.resize(static_cast<std::size_t>(j.batch));
-  for (std::int64_t s = 0; s < j.batch; ++s)
-    scale[static_cast<std::size_t>(s)] = quantize(j.x + s * j.x_stride, cols, q.data() + s * cols);
-  return {q.data(), scale.data()};
+  thread_local std::vector<std::uint8_t> split;
+  QuantizedInput in = j.xq;
+  if (in.q == nullptr) {
+    q.resize(static_cast<std::size_t>(j.batch * cols));
+    scale.resize(static_cast<std::size_t>(j.batch));
+    for (std::int64_t s = 0; s < j.batch; ++s)
+      scale[static_cast<std::size_t>(s)] = quantize(j.x + s * j.x_stride, cols, q.data() + s * cols);
+    in = {q.data(), scale.data(), nullptr};
+  }
+  if (split_one != nullptr && in.planes == nullptr) {
+    split.resize(static_cast<std::size_t>(j.batch * plane));
+    for (std::int64_t s = 0; s < j.batch; ++s) split_one(in.q + s * cols, cols, split.data() + s * plane);
+    in.planes = split.data();
+  }
+  return in;
 }
 
 void run_portable_int8(const Job& j) {
   const Weights& w = j.weights;
   const QuantizedInput in = quantized_inputs(j, quantize_portable);
-  const std::int64_t body = w.cols - w.cols % kStep;
+  const auto* data = static_cast<const std::int8_t*>(w.data);
+  const Int8Layout layout{w.rows, w.cols};
   for (std::int64_t s = 0; s < j.batch; ++s) {
     const std::int16_t* q = in.q + s * w.cols;
     for (std::int64_t r = j.row_begin; r < j.row_end; ++r) {
-      const auto* row = static_cast<const std::int8_t*>(w.data) + r * w.cols;
       std::int64_t sum = 0;
-      for (std::int64_t k = 0; k < body; ++k) sum += std::int64_t{row[k]} * q[k];
-      j.y[s * j.y_stride + r] = finish_int_row(w, r, sum, q, in.scale[s]);
+      for (std::int64_t k = 0; k < w.cols; ++k) sum += std::int64_t{data[layout.index(r, k)]} * q[k];
+      j.y[s * j.y_stride + r] = finish_int(w, r, sum, in.scale[s]);
     }
   }
 }
@@ -284,6 +317,18 @@ void run_portable(const Job& j) {
       y[r] = finish_row(w, r, sum, x);
     }
   }
+}
+
+// f(std::integral_constant<int, i>) for i = 0 .. N-1, written out at compile time: array indices
+// in a kernel's loops over rows and samples are then constants before GCC decides which arrays
+// live in registers.
+template <typename F, int... I>
+__attribute__((always_inline)) inline void unrolled_over(F&& f, std::integer_sequence<int, I...>) {
+  (f(std::integral_constant<int, I>{}), ...);
+}
+template <int N, typename F>
+__attribute__((always_inline)) inline void unrolled(F&& f) {
+  unrolled_over(f, std::make_integer_sequence<int, N>{});
 }
 
 #ifdef T2M_GEMV_X86
@@ -404,69 +449,89 @@ T2M_AVX2 float quantize_avx2(const float* x, std::int64_t cols, std::int16_t* q)
   return peak / static_cast<float>(kInputPeak);
 }
 
-T2M_AVX2 inline __m256i widen_add(__m256i acc64, __m256i acc32) {
-  return _mm256_add_epi64(acc64, _mm256_add_epi64(_mm256_cvtepi32_epi64(_mm256_castsi256_si128(acc32)),
-                                                  _mm256_cvtepi32_epi64(_mm256_extracti128_si256(acc32, 1))));
+// One sample's planes (split_planes), 32 values at a time: u = q + 32768 is q with its sign bit
+// flipped; packus keeps each 16-bit lane's low byte once the high one is cleared.
+T2M_AVX2 void split_planes_avx2(const std::int16_t* q, std::int64_t cols, std::uint8_t* planes) {
+  const std::int64_t padded = input_plane_bytes(cols) / 2;
+  const __m256i flip = _mm256_set1_epi16(static_cast<std::int16_t>(0x8000)), low = _mm256_set1_epi16(0xFF);
+  std::int64_t k = 0;
+  for (; k + 32 <= cols; k += 32) {
+    const __m256i a = _mm256_xor_si256(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(q + k)), flip);
+    const __m256i b = _mm256_xor_si256(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(q + k + 16)), flip);
+    // packus works within 128-bit lanes: restore the order with a 64-bit permute.
+    const __m256i lo = _mm256_packus_epi16(_mm256_and_si256(a, low), _mm256_and_si256(b, low));
+    const __m256i hi = _mm256_packus_epi16(_mm256_srli_epi16(a, 8), _mm256_srli_epi16(b, 8));
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(planes + k), _mm256_permute4x64_epi64(lo, 0xD8));
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(planes + padded + k), _mm256_permute4x64_epi64(hi, 0xD8));
+  }
+  for (; k < padded; ++k) {
+    const auto u = static_cast<std::uint16_t>((k < cols ? q[k] : 0) + 32768);
+    planes[k] = static_cast<std::uint8_t>(u & 0xFFu);
+    planes[padded + k] = static_cast<std::uint8_t>(u >> 8);
+  }
 }
 
-T2M_AVX2 inline std::int64_t lanes_sum(__m256i acc64) {
-  alignas(32) std::int64_t v[4];
-  _mm256_store_si256(reinterpret_cast<__m256i*>(v), acc64);
-  return (v[0] + v[1]) + (v[2] + v[3]);
-}
+// A lane of vpmaddwd takes 2 products a group of 4 columns: 256 groups (1024 columns) are at most
+// 512 products of 127 * 32767 < 2^31, then go into int64.
+constexpr std::int64_t kAvx2GroupsPerChunk = 256;
 
-// R rows x S samples of int8 weights and int16 inputs: 16 products per vpmaddwd, the weights
-// loaded once for the S samples.
-template <int R, int S>
-T2M_AVX2 void int8_tile(const Weights& w, std::int64_t r0, const std::int16_t* q, const float* x_scale, float* y,
-                        std::int64_t y_stride) {
-  const std::int64_t cols = w.cols, body = cols - cols % kStep;
-  const auto* data = static_cast<const std::int8_t*>(w.data);
-  __m256i acc64[R][S];
-  for (int r = 0; r < R; ++r)
-    for (int s = 0; s < S; ++s) acc64[r][s] = _mm256_setzero_si256();
-  for (std::int64_t k0 = 0; k0 < body; k0 += kIntChunk) {
-    const std::int64_t k1 = std::min(body, k0 + kIntChunk);
-    __m256i acc[R][S];
-    for (int r = 0; r < R; ++r)
-      for (int s = 0; s < S; ++s) acc[r][s] = _mm256_setzero_si256();
-    for (std::int64_t k = k0; k < k1; k += kStep) {
-      for (int r = 0; r < R; ++r) {
-        _mm_prefetch(reinterpret_cast<const char*>(data + (r0 + r) * cols + k) + kPrefetchAhead, _MM_HINT_T0);
-        const __m256i wv = _mm256_cvtepi8_epi16(_mm_loadu_si128(reinterpret_cast<const __m128i*>(data + (r0 + r) * cols + k)));
-        for (int s = 0; s < S; ++s) {
-          const __m256i xv = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(q + s * cols + k));
-          acc[r][s] = _mm256_add_epi32(acc[r][s], _mm256_madd_epi16(wv, xv));
-        }
+// Rows [row_begin, row_end) of one 16-row block (Int8Layout) for S samples. Each group's 64 bytes
+// are widened a quarter (4 rows x 4 columns) at a time and multiplied by the sample's 4 values
+// repeated: lanes 2i and 2i+1 of the product are row i's two pairs of columns.
+template <int S>
+T2M_AVX2 void int8_block(const Weights& w, std::int64_t block, const std::int16_t* q, const float* x_scale, float* y,
+                         std::int64_t y_stride, std::int64_t row_begin, std::int64_t row_end) {
+  const Int8Layout layout{w.rows, w.cols};
+  const std::int64_t cols = w.cols, full = cols / Int8Layout::kGroupCols;
+  const std::int64_t groups = layout.padded_cols() / Int8Layout::kGroupCols;
+  const auto* data = static_cast<const std::int8_t*>(w.data) + block * Int8Layout::kBlockRows * layout.padded_cols();
+  alignas(8) std::int16_t last[S][4] = {};  // a last group's columns past cols are zero
+  for (int s = 0; s < S; ++s)
+    for (std::int64_t k = full * 4; k < cols; ++k) last[s][k - full * 4] = q[s * cols + k];
+  std::int64_t sums[S][16] = {};
+  for (std::int64_t g0 = 0; g0 < groups; g0 += kAvx2GroupsPerChunk) {
+    const std::int64_t g1 = std::min(groups, g0 + kAvx2GroupsPerChunk);
+    __m256i acc[4][S];
+    for (int i = 0; i < 4; ++i)
+      for (int s = 0; s < S; ++s) acc[i][s] = _mm256_setzero_si256();
+    for (std::int64_t g = g0; g < g1; ++g) {
+      const std::int8_t* p = data + g * 64;
+      _mm_prefetch(reinterpret_cast<const char*>(p) + kPrefetchAhead, _MM_HINT_T0);
+      __m256i x[S];
+      for (int s = 0; s < S; ++s) {
+        std::int64_t v;
+        std::memcpy(&v, g < full ? q + s * cols + g * 4 : last[s], sizeof v);
+        x[s] = _mm256_set1_epi64x(v);
+      }
+      for (int i = 0; i < 4; ++i) {
+        const __m256i wv = _mm256_cvtepi8_epi16(_mm_loadu_si128(reinterpret_cast<const __m128i*>(p + 16 * i)));
+        for (int s = 0; s < S; ++s) acc[i][s] = _mm256_add_epi32(acc[i][s], _mm256_madd_epi16(wv, x[s]));
       }
     }
-    for (int r = 0; r < R; ++r)
-      for (int s = 0; s < S; ++s) acc64[r][s] = widen_add(acc64[r][s], acc[r][s]);
+    for (int i = 0; i < 4; ++i)
+      for (int s = 0; s < S; ++s) {
+        alignas(32) std::int32_t lanes[8];
+        _mm256_store_si256(reinterpret_cast<__m256i*>(lanes), acc[i][s]);
+        for (int r = 0; r < 4; ++r) sums[s][4 * i + r] += std::int64_t{lanes[2 * r]} + lanes[2 * r + 1];
+      }
   }
-  for (int r = 0; r < R; ++r)
-    for (int s = 0; s < S; ++s)
-      y[s * y_stride + r0 + r] = finish_int_row(w, r0 + r, lanes_sum(acc64[r][s]), q + s * cols, x_scale[s]);
+  const std::int64_t r0 = block * Int8Layout::kBlockRows;
+  const std::int64_t first = std::max(row_begin, r0), end = std::min(row_end, r0 + Int8Layout::kBlockRows);
+  for (int s = 0; s < S; ++s)
+    for (std::int64_t r = first; r < end; ++r) y[s * y_stride + r] = finish_int(w, r, sums[s][r - r0], x_scale[s]);
 }
 
-template <int R, int S>
-T2M_AVX2 void int8_rows_of(const Job& j, const QuantizedInput& in, std::int64_t s0) {
-  const std::int16_t* q = in.q + s0 * j.weights.cols;
-  const float* scale = in.scale + s0;
-  float* y = j.y + s0 * j.y_stride;
-  std::int64_t r = j.row_begin;
-  for (; r + R <= j.row_end; r += R) int8_tile<R, S>(j.weights, r, q, scale, y, j.y_stride);
-  for (; r < j.row_end; ++r) int8_tile<1, S>(j.weights, r, q, scale, y, j.y_stride);
-}
-
+// Block by block, the samples two at a time (four would need 16 accumulators, all the registers),
+// so a block's 16 rows are read from memory once and from the cache for the other pairs.
 T2M_AVX2 void run_avx2_int8(const Job& j) {
   const QuantizedInput in = quantized_inputs(j, quantize_avx2);
-  std::int64_t s = 0;
-  for (; s + 4 <= j.batch; s += 4) int8_rows_of<1, 4>(j, in, s);
-  switch (j.batch - s) {
-    case 3: int8_rows_of<1, 3>(j, in, s); break;
-    case 2: int8_rows_of<2, 2>(j, in, s); break;
-    case 1: int8_rows_of<4, 1>(j, in, s); break;
-    default: break;
+  const std::int64_t cols = j.weights.cols;
+  for (std::int64_t b = j.row_begin / Int8Layout::kBlockRows; b * Int8Layout::kBlockRows < j.row_end; ++b) {
+    std::int64_t s = 0;
+    for (; s + 2 <= j.batch; s += 2)
+      int8_block<2>(j.weights, b, in.q + s * cols, in.scale + s, j.y + s * j.y_stride, j.y_stride, j.row_begin, j.row_end);
+    if (s < j.batch)
+      int8_block<1>(j.weights, b, in.q + s * cols, in.scale + s, j.y + s * j.y_stride, j.y_stride, j.row_begin, j.row_end);
   }
 }
 
@@ -498,7 +563,7 @@ void run_avx2(const Job& j) {
 // (columns k..k+7 of each 16), lanes 8-15 its second, so adding the halves gives the AVX2 code's
 // acc0 + acc1 and the rest of the reduction is the same: the same bits.
 
-#define T2M_AVX512 __attribute__((target("avx512f,avx512bw,avx512vl,avx512vnni,avx2,fma,f16c")))
+#define T2M_AVX512 __attribute__((target("avx512f,avx512bw,avx512vl,avx512dq,avx512vnni,avx2,fma,f16c")))
 
 template <WeightType T>
 T2M_AVX512 inline __m512 load16(const void* data, std::int64_t index) {
@@ -572,98 +637,142 @@ T2M_AVX512 void run_avx512_typed(const Job& j) {
   }
 }
 
-// Each row's 4 samples' int32 lanes (stored by the tile) summed together into sums[r][0..3]: pairs,
-// then fours of lanes within each 128-bit block (unpack and add, a transpose), then widened to
-// int64 across the blocks. At most 4 lanes meet in int32 (4 x 128 products of 127 * 32767 < 2^31),
-// so the sums are exact and equal the lane-by-lane ones. Out of line and through memory: kept in
-// the tile, GCC 12 copied its 16 accumulators around every vpdpwssd.
-template <int R>
-__attribute__((noinline)) T2M_AVX512 void add_row_sums4(const std::int32_t (&lanes)[R][4][16], std::int64_t (&sums)[R][4]) {
-  for (int r = 0; r < R; ++r) {
-    const __m512i a0 = _mm512_load_si512(lanes[r][0]), a1 = _mm512_load_si512(lanes[r][1]);
-    const __m512i a2 = _mm512_load_si512(lanes[r][2]), a3 = _mm512_load_si512(lanes[r][3]);
-    const __m512i c01 = _mm512_add_epi32(_mm512_unpacklo_epi32(a0, a1), _mm512_unpackhi_epi32(a0, a1));
-    const __m512i c23 = _mm512_add_epi32(_mm512_unpacklo_epi32(a2, a3), _mm512_unpackhi_epi32(a2, a3));
-    const __m512i e = _mm512_add_epi32(_mm512_unpacklo_epi64(c01, c23), _mm512_unpackhi_epi64(c01, c23));
-    const __m512i f = _mm512_add_epi64(_mm512_cvtepi32_epi64(_mm512_castsi512_si256(e)),
-                                       _mm512_cvtepi32_epi64(_mm512_extracti64x4_epi64(e, 1)));
-    auto* out = reinterpret_cast<__m256i*>(sums[r]);
-    _mm256_store_si256(out, _mm256_add_epi64(_mm256_load_si256(out), _mm256_add_epi64(_mm512_castsi512_si256(f),
-                                                                                      _mm512_extracti64x4_epi64(f, 1))));
+// One sample's planes (split_planes), 32 values at a time (vpmovwb keeps each lane's low byte).
+T2M_AVX512 void split_planes_avx512(const std::int16_t* q, std::int64_t cols, std::uint8_t* planes) {
+  const std::int64_t padded = input_plane_bytes(cols) / 2;
+  const __m512i flip = _mm512_set1_epi16(static_cast<std::int16_t>(0x8000));
+  std::int64_t k = 0;
+  for (; k + 32 <= cols; k += 32) {
+    const __m512i u = _mm512_xor_si512(_mm512_loadu_si512(q + k), flip);
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(planes + k), _mm512_cvtepi16_epi8(u));
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(planes + padded + k), _mm512_cvtepi16_epi8(_mm512_srli_epi16(u, 8)));
+  }
+  for (; k < padded; ++k) {
+    const auto u = static_cast<std::uint16_t>((k < cols ? q[k] : 0) + 32768);
+    planes[k] = static_cast<std::uint8_t>(u & 0xFFu);
+    planes[padded + k] = static_cast<std::uint8_t>(u >> 8);
   }
 }
 
-// int8 by vpdpwssd: 32 int16 products a instruction, summed in pairs into 16 int32 lanes (exact:
-// kIntChunk columns are at most 128 products of 127 * 32767 a lane), a last 16 columns in 8 lanes.
-// Each row's stream is prefetched kPrefetchAhead ahead as the float tiles' is (int8 1 motion
-// 15.2-15.4 -> 14.3-14.5 ms on Zen 5; 4 motions ~1 ms less).
+// A lane of vpdpbusd takes 4 products of at most 255 * 127 a group: 4096 groups are < 2^31, then
+// go into int64.
+constexpr std::int64_t kVnniGroupsPerChunk = 4096;
+
+// Groups [g0, g1) of R 16-row blocks (Int8Layout) for S samples, added to sums (int64, lane =
+// row): each group's 64 bytes (4 columns of 16 rows) times the 4 low bytes, then the 4 high bytes,
+// of each sample's u = q + 32768 broadcast to every lane (vpdpbusd: unsigned input bytes, signed
+// weights, 64 products), so nothing is summed across lanes. Every loop over blocks and samples is
+// unrolled() and the accumulators leave through memory: with plain loops, or widened straight from
+// the registers, GCC 12 kept the accumulators on the stack or copied each between two registers
+// every group (4 motions' int8 products took 1.8 to 3 times as long from the L2 cache).
 template <int R, int S>
-T2M_AVX512 void int8_tile512(const Weights& w, std::int64_t r0, const std::int16_t* q, const float* x_scale, float* y,
-                             std::int64_t y_stride) {
-  const std::int64_t cols = w.cols, body = cols - cols % kStep;
-  const auto* data = static_cast<const std::int8_t*>(w.data);
-  alignas(32) std::int64_t sums[R][S] = {};  // exact, over the chunks
-  for (std::int64_t k0 = 0; k0 < body; k0 += kIntChunk) {
-    const std::int64_t k1 = std::min(body, k0 + kIntChunk);
-    __m512i acc[R][S];
-    for (int r = 0; r < R; ++r)
-      for (int s = 0; s < S; ++s) acc[r][s] = _mm512_setzero_si512();
-    std::int64_t k = k0;
-    for (; k + 2 * kStep <= k1; k += 2 * kStep) {
-      for (int r = 0; r < R; ++r) {
-        _mm_prefetch(reinterpret_cast<const char*>(data + (r0 + r) * cols + k) + kPrefetchAhead, _MM_HINT_T0);
-        const __m512i wv = _mm512_cvtepi8_epi16(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(data + (r0 + r) * cols + k)));
-        for (int s = 0; s < S; ++s)
-          acc[r][s] = _mm512_dpwssd_epi32(acc[r][s], wv, _mm512_loadu_si512(q + s * cols + k));
-      }
-    }
-    if (k < k1) {  // 16 columns left in this chunk
-      for (int r = 0; r < R; ++r) {
-        const __m256i wv = _mm256_cvtepi8_epi16(_mm_loadu_si128(reinterpret_cast<const __m128i*>(data + (r0 + r) * cols + k)));
-        for (int s = 0; s < S; ++s) {
-          const __m256i part = _mm256_dpwssd_epi32(_mm256_setzero_si256(), wv,
-                                                   _mm256_loadu_si256(reinterpret_cast<const __m256i*>(q + s * cols + k)));
-          acc[r][s] = _mm512_add_epi32(acc[r][s], _mm512_zextsi256_si512(part));
-        }
-      }
-    }
-    if constexpr (S == 4) {
-      alignas(64) std::int32_t lanes[R][S][16];
-      for (int r = 0; r < R; ++r)
-        for (int s = 0; s < S; ++s) _mm512_store_si512(lanes[r][s], acc[r][s]);
-      add_row_sums4<R>(lanes, sums);
-    } else {
-      for (int r = 0; r < R; ++r)
-        for (int s = 0; s < S; ++s)
-          sums[r][s] += _mm512_reduce_add_epi64(_mm512_add_epi64(_mm512_cvtepi32_epi64(_mm512_castsi512_si256(acc[r][s])),
-                                                                 _mm512_cvtepi32_epi64(_mm512_extracti64x4_epi64(acc[r][s], 1))));
-    }
+__attribute__((noinline)) T2M_AVX512 void int8_chunk512(const std::int8_t* data, std::int64_t block_bytes,
+                                                        const std::uint8_t* planes, std::int64_t plane_bytes,
+                                                        std::int64_t padded, std::int64_t g0, std::int64_t g1,
+                                                        std::int64_t (&sums)[R][S][16]) {
+  __m512i lo[R][S], hi[R][S];
+  unrolled<R>([&](auto r) T2M_AVX512 {
+    unrolled<S>([&](auto s) T2M_AVX512 { lo[r][s] = hi[r][s] = _mm512_setzero_si512(); });
+  });
+  for (std::int64_t g = g0; g < g1; ++g) {
+    __m512i wv[R];
+    unrolled<R>([&](auto r) T2M_AVX512 {
+      const std::int8_t* p = data + r * block_bytes + g * 64;
+      _mm_prefetch(reinterpret_cast<const char*>(p) + kPrefetchAhead, _MM_HINT_T0);
+      wv[r] = _mm512_loadu_si512(p);
+    });
+    unrolled<S>([&](auto s) T2M_AVX512 {
+      const std::uint8_t* ps = planes + s * plane_bytes + g * 4;
+      std::int32_t l, h;
+      std::memcpy(&l, ps, sizeof l);
+      std::memcpy(&h, ps + padded, sizeof h);
+      const __m512i xl = _mm512_set1_epi32(l), xh = _mm512_set1_epi32(h);
+      unrolled<R>([&](auto r) T2M_AVX512 {
+        lo[r][s] = _mm512_dpbusd_epi32(lo[r][s], xl, wv[r]);
+        hi[r][s] = _mm512_dpbusd_epi32(hi[r][s], xh, wv[r]);
+      });
+    });
   }
+  alignas(64) std::int32_t lanes[R][S][2][16];
+  unrolled<R>([&](auto r) T2M_AVX512 {
+    unrolled<S>([&](auto s) T2M_AVX512 {
+      _mm512_store_si512(lanes[r][s][0], lo[r][s]);
+      _mm512_store_si512(lanes[r][s][1], hi[r][s]);
+    });
+  });
+  // 256 x high + low, row by row, into int64.
   for (int r = 0; r < R; ++r)
-    for (int s = 0; s < S; ++s) y[s * y_stride + r0 + r] = finish_int_row(w, r0 + r, sums[r][s], q + s * cols, x_scale[s]);
+    for (int s = 0; s < S; ++s) {
+      auto* out = reinterpret_cast<__m512i*>(sums[r][s]);
+      const __m512i l = _mm512_load_si512(lanes[r][s][0]), h = _mm512_load_si512(lanes[r][s][1]);
+      const __m512i l0 = _mm512_cvtepi32_epi64(_mm512_castsi512_si256(l));
+      const __m512i l1 = _mm512_cvtepi32_epi64(_mm512_extracti64x4_epi64(l, 1));
+      const __m512i h0 = _mm512_slli_epi64(_mm512_cvtepi32_epi64(_mm512_castsi512_si256(h)), 8);
+      const __m512i h1 = _mm512_slli_epi64(_mm512_cvtepi32_epi64(_mm512_extracti64x4_epi64(h, 1)), 8);
+      out[0] = _mm512_add_epi64(out[0], _mm512_add_epi64(l0, h0));
+      out[1] = _mm512_add_epi64(out[1], _mm512_add_epi64(l1, h1));
+    }
+}
+
+// R 16-row blocks from block b0, S samples: the chunks' sums, then W.q = 256 W.hi + W.lo - 32768
+// sum(W), exactly, and the rows asked for.
+template <int R, int S>
+T2M_AVX512 void int8_blocks512(const Weights& w, std::int64_t b0, const std::uint8_t* planes, std::int64_t plane_bytes,
+                               const float* x_scale, float* y, std::int64_t y_stride, std::int64_t row_begin,
+                               std::int64_t row_end) {
+  const Int8Layout layout{w.rows, w.cols};
+  const std::int64_t padded = layout.padded_cols(), groups = padded / Int8Layout::kGroupCols;
+  const std::int64_t block_bytes = Int8Layout::kBlockRows * padded;
+  const auto* data = static_cast<const std::int8_t*>(w.data) + b0 * block_bytes;
+  alignas(64) std::int64_t sums[R][S][16] = {};
+  for (std::int64_t g0 = 0; g0 < groups; g0 += kVnniGroupsPerChunk)
+    int8_chunk512<R, S>(data, block_bytes, planes, plane_bytes, padded, g0, std::min(groups, g0 + kVnniGroupsPerChunk), sums);
+  // The rows asked for, as finish_int computes them: float(sum) * row scale * input scale + bias.
+  for (int r = 0; r < R; ++r) {
+    const std::int64_t r0 = (b0 + r) * Int8Layout::kBlockRows;
+    const std::int64_t first = std::max(row_begin, r0) - r0, end = std::min(row_end, r0 + Int8Layout::kBlockRows) - r0;
+    if (end <= first) continue;
+    const auto mask = static_cast<__mmask16>(((1u << end) - 1u) & ~((1u << first) - 1u));
+    const __m512 rs = _mm512_maskz_loadu_ps(mask, w.row_scale + r0);
+    const __m512 bias = w.bias != nullptr ? _mm512_maskz_loadu_ps(mask, w.bias + r0) : _mm512_setzero_ps();
+    const __m512i rsum = _mm512_maskz_loadu_epi32(mask, w.row_sum + r0);
+    const __m512i c0 = _mm512_slli_epi64(_mm512_cvtepi32_epi64(_mm512_castsi512_si256(rsum)), 15);
+    const __m512i c1 = _mm512_slli_epi64(_mm512_cvtepi32_epi64(_mm512_extracti64x4_epi64(rsum, 1)), 15);
+    for (int s = 0; s < S; ++s) {
+      const auto* t = reinterpret_cast<const __m512i*>(sums[r][s]);
+      const __m256 f0 = _mm512_cvtepi64_ps(_mm512_sub_epi64(t[0], c0));
+      const __m256 f1 = _mm512_cvtepi64_ps(_mm512_sub_epi64(t[1], c1));
+      const __m512 f = _mm512_insertf32x8(_mm512_castps256_ps512(f0), f1, 1);
+      __m512 v = _mm512_mul_ps(_mm512_mul_ps(f, rs), _mm512_set1_ps(x_scale[s]));
+      if (w.bias != nullptr) v = _mm512_add_ps(v, bias);
+      _mm512_mask_storeu_ps(y + s * y_stride + r0, mask, v);
+    }
+  }
 }
 
 template <int R, int S>
-T2M_AVX512 void int8_rows_of512(const Job& j, const QuantizedInput& in, std::int64_t s0) {
-  const std::int16_t* q = in.q + s0 * j.weights.cols;
+T2M_AVX512 void int8_blocks_of512(const Job& j, const QuantizedInput& in, std::int64_t s0) {
+  const std::int64_t plane = input_plane_bytes(j.weights.cols);
+  const std::uint8_t* planes = in.planes + s0 * plane;
   const float* scale = in.scale + s0;
   float* y = j.y + s0 * j.y_stride;
-  std::int64_t r = j.row_begin;
-  for (; r + R <= j.row_end; r += R) int8_tile512<R, S>(j.weights, r, q, scale, y, j.y_stride);
-  for (; r < j.row_end; ++r) int8_tile512<1, S>(j.weights, r, q, scale, y, j.y_stride);
+  const std::int64_t end = (j.row_end + Int8Layout::kBlockRows - 1) / Int8Layout::kBlockRows;
+  std::int64_t b = j.row_begin / Int8Layout::kBlockRows;
+  for (; b + R <= end; b += R) int8_blocks512<R, S>(j.weights, b, planes, plane, scale, y, j.y_stride, j.row_begin, j.row_end);
+  for (; b < end; ++b) int8_blocks512<1, S>(j.weights, b, planes, plane, scale, y, j.y_stride, j.row_begin, j.row_end);
 }
 
-// Four samples take four rows a tile: each input vector loaded once serves four vpdpwssd, so the
-// loads keep up where a core issues two of them a cycle (Zen 5: two rows a tile, the choice made
-// on Zen 4, which issues one, left int8 x 4 motions 11-14 % slower there).
+// Two blocks a tile (for four samples 16 accumulators, 2 weight vectors and 8 broadcasts of the 32
+// registers): the step loop's jobs are runs of 32 rows or blocks of 128. Four blocks for one
+// sample left a 32-row job to the one-block tile: 1 motion 11.2 -> 12.2 ms on Zen 5.
 T2M_AVX512 void run_avx512_int8(const Job& j) {
-  const QuantizedInput in = quantized_inputs(j, quantize_avx2);
+  const QuantizedInput in = quantized_inputs(j, quantize_avx2, split_planes_avx512);
   std::int64_t s = 0;
-  for (; s + 4 <= j.batch; s += 4) int8_rows_of512<4, 4>(j, in, s);
+  for (; s + 4 <= j.batch; s += 4) int8_blocks_of512<2, 4>(j, in, s);
   switch (j.batch - s) {
-    case 3: int8_rows_of512<2, 3>(j, in, s); break;
-    case 2: int8_rows_of512<4, 2>(j, in, s); break;
-    case 1: int8_rows_of512<4, 1>(j, in, s); break;
+    case 3: int8_blocks_of512<2, 3>(j, in, s); break;
+    case 2: int8_blocks_of512<2, 2>(j, in, s); break;
+    case 1: int8_blocks_of512<2, 1>(j, in, s); break;
     default: break;
   }
 }
@@ -685,7 +794,8 @@ bool cpu_has(Isa isa) {
     case Isa::kAvx2: return avx2;
     case Isa::kAvx512:
       return avx2 && __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
-             __builtin_cpu_supports("avx512vl") && __builtin_cpu_supports("avx512vnni");
+             __builtin_cpu_supports("avx512vl") && __builtin_cpu_supports("avx512dq") &&
+             __builtin_cpu_supports("avx512vnni");
   }
   return false;
 }
@@ -695,12 +805,14 @@ bool cpu_has(Isa isa) {
 void run_avx2(const Job&) { fail("", "isa", "AVX2 code is not built for this processor"); }
 void run_avx512(const Job&) { fail("", "isa", "AVX-512 code is not built for this processor"); }
 float quantize_avx2(const float* x, std::int64_t cols, std::int16_t* q) { return quantize_portable(x, cols, q); }
+void split_planes_avx2(const std::int16_t* q, std::int64_t cols, std::uint8_t* planes) { split_planes(q, cols, planes); }
+void split_planes_avx512(const std::int16_t* q, std::int64_t cols, std::uint8_t* planes) { split_planes(q, cols, planes); }
 bool cpu_has(Isa isa) { return isa == Isa::kPortable; }
 
 #endif
 
 const char* lacks(Isa isa) {
-  return isa == Isa::kAvx512 ? "this CPU lacks AVX-512 F/BW/VL/VNNI (or AVX2, FMA, F16C)"
+  return isa == Isa::kAvx512 ? "this CPU lacks AVX-512 F/BW/VL/DQ/VNNI (or AVX2, FMA, F16C)"
                              : "this CPU lacks AVX2, FMA or F16C";
 }
 
@@ -735,11 +847,20 @@ Isa chosen_isa() {
   return isa;
 }
 
+std::int64_t input_plane_bytes(std::int64_t cols) { return 2 * Int8Layout{1, cols}.padded_cols(); }
+
 void quantize_input(const float* x, std::int64_t x_stride, std::int64_t batch, std::int64_t cols, std::int16_t* q,
-                    float* scale) {
-  const bool avx2 = chosen_isa() != Isa::kPortable;
+                    float* scale, std::uint8_t* planes) {
+  const Isa isa = chosen_isa();
   for (std::int64_t s = 0; s < batch; ++s)
-    scale[s] = avx2 ? quantize_avx2(x + s * x_stride, cols, q + s * cols) : quantize_portable(x + s * x_stride, cols, q + s * cols);
+    scale[s] = isa != Isa::kPortable ? quantize_avx2(x + s * x_stride, cols, q + s * cols)
+                                     : quantize_portable(x + s * x_stride, cols, q + s * cols);
+  if (planes == nullptr) return;
+  const SplitPlanes split_one = isa == Isa::kAvx512 ? split_planes_avx512
+                                : isa == Isa::kAvx2 ? split_planes_avx2
+                                                    : split_planes;
+  const std::int64_t plane = input_plane_bytes(cols);
+  for (std::int64_t s = 0; s < batch; ++s) split_one(q + s * cols, cols, planes + s * plane);
 }
 
 void Job::run() const { run(chosen_isa()); }

@@ -12,11 +12,16 @@
 // Weights: float32 (borrowed, e.g. a module's own tensor), or packed copies in IEEE half (F16C
 // converts 8 at a time, half the bytes to read), bfloat16 (the same bytes; each sample's input is
 // rounded to bfloat16 first, so every product is exact in float32 and the sums are the fixed-order
-// float32 FMA sums above) or int8 with one float scale per row (symmetric, a quarter of the bytes). int8 is integer arithmetic: each sample's input is rounded to int16
-// against its own peak (max |x| -> 32767), the products summed exactly in integers (vpmaddwd: 16
-// products per instruction, where converting the weights to float cost more than the multiply),
-// then scaled by row scale x input scale, then the bias. Exact sums have no order, so the same
-// promises hold. Torch-free.
+// float32 FMA sums above) or int8 with one float scale per row (symmetric, a quarter of the bytes).
+// int8 is integer arithmetic: each sample's input is rounded to int16 against its own peak (max |x|
+// -> 32767), the products summed exactly in integers, then scaled by row scale x input scale, then
+// the bias. Exact sums have no order, so the same promises hold. Torch-free.
+//
+// int8 weights are stored in blocks of 16 rows (Int8Layout below) so that one 64-byte vector holds
+// 4 columns of 16 rows: the AVX-512 path multiplies it by 4 bytes of an input broadcast to every
+// lane (vpdpbusd, 64 products, each lane one row's sum: no widening of the weights, no sum across
+// lanes), the input split into its low and high bytes; the AVX2 path widens a quarter of it (4
+// rows x 4 columns) to int16 for vpmaddwd against 4 input values.
 #pragma once
 
 #include <cstdint>
@@ -33,8 +38,25 @@ struct Weights {
   WeightType type = WeightType::kF32;
   std::int64_t rows = 0, cols = 0;
   const void* data = nullptr;        // rows * cols elements: float, uint16_t (half, bfloat16) or int8_t
-  const float* row_scale = nullptr;  // kI8 only: W[r][k] = data[r][k] * row_scale[r]
+  const float* row_scale = nullptr;  // kI8 only: W[r][k] = data[Int8Layout::index(r, k)] * row_scale[r]
+  const std::int32_t* row_sum = nullptr;  // kI8 only: sum over k of data[index(r, k)], rows values
   const float* bias = nullptr;       // rows values, or none
+};
+
+// Where int8 weight (r, k) of a (rows, cols) layer is: blocks of 16 rows in order, each block's
+// columns in groups of 4 in order, each group 64 bytes, row by row (4 bytes a row). Rows are
+// padded with zeros to a multiple of 16, columns to a multiple of 4.
+struct Int8Layout {
+  static constexpr std::int64_t kBlockRows = 16;
+  static constexpr std::int64_t kGroupCols = 4;
+  std::int64_t rows = 0, cols = 0;
+  std::int64_t padded_rows() const { return (rows + kBlockRows - 1) / kBlockRows * kBlockRows; }
+  std::int64_t padded_cols() const { return (cols + kGroupCols - 1) / kGroupCols * kGroupCols; }
+  std::int64_t bytes() const { return padded_rows() * padded_cols(); }
+  std::int64_t index(std::int64_t r, std::int64_t k) const {
+    return (r / kBlockRows) * kBlockRows * padded_cols() + (k / kGroupCols) * kBlockRows * kGroupCols +
+           (r % kBlockRows) * kGroupCols + k % kGroupCols;
+  }
 };
 
 // An owned reduced-precision copy of float32 weights.
@@ -43,8 +65,9 @@ struct PackedWeights {
   std::int64_t rows = 0, cols = 0;
   std::vector<float> f32;           // kF32
   std::vector<std::uint16_t> f16;   // kF16, kBF16: round to nearest even
-  std::vector<std::int8_t> i8;      // kI8: round(W / scale), scale = max |W[r]| / 127 (1 for a zero row)
+  std::vector<std::int8_t> i8;      // kI8: round(W / scale), scale = max |W[r]| / 127 (1 for a zero row), Int8Layout
   std::vector<float> row_scale;     // kI8
+  std::vector<std::int32_t> row_sum;  // kI8: the sum of each row's int8 values
   std::vector<float> bias;          // copied, so the pack is a snapshot of one moment
   Weights view() const;
 };
@@ -56,8 +79,8 @@ PackedWeights pack(const float* weights, const float* bias, std::int64_t rows, s
 // The kernel paths. Every path computes the same bits for every weight type (the sums' order is
 // fixed above; int8's sums are exact integers), so a path changes the speed only.
 //   kAvx2:   AVX2 + FMA + F16C, 8-lane vectors
-//   kAvx512: AVX-512 F/BW/VL + VNNI (and the AVX2 set): one 16-lane accumulator holds what the
-//            AVX2 code's two 8-lane ones hold (so the same sums), int8 products by vpdpwssd
+//   kAvx512: AVX-512 F/BW/VL/DQ + VNNI (and the AVX2 set): one 16-lane accumulator holds what the
+//            AVX2 code's two 8-lane ones hold (so the same sums), int8 products by vpdpbusd
 enum class Isa { kPortable, kAvx2, kAvx512 };
 const char* isa_name(Isa isa);        // "portable", "avx2", "avx512"
 bool supports(Isa isa);               // the CPU has what the path needs (checked once)
@@ -70,15 +93,21 @@ Isa isa_from_setting(const char* value);
 
 // int8 weights' inputs, rounded once for all the jobs of a layer: `batch` rows of `cols` int16
 // values (row s at q + s * cols) and one scale per sample (peak / 32767; 0 for a zero input, NaN
-// for a non-finite one).
+// for a non-finite one). Optionally the same values as the AVX-512 path reads them: for each
+// sample, input_plane_bytes(cols) bytes at planes + s * input_plane_bytes(cols), the low bytes of
+// u = q + 32768 (as unsigned 16-bit) for the columns padded to a multiple of 4, then their high
+// bytes (padding: u = 32768). Without them that path splits q itself, job by job.
 struct QuantizedInput {
   const std::int16_t* q = nullptr;
   const float* scale = nullptr;
+  const std::uint8_t* planes = nullptr;
 };
-// Rounds x_s = x + s * x_stride for s < batch into q and scale (batch * cols and batch values).
-// What Job::run does itself when it is given no QuantizedInput; the ISA changes nothing.
+std::int64_t input_plane_bytes(std::int64_t cols);
+// Rounds x_s = x + s * x_stride for s < batch into q and scale (batch * cols and batch values),
+// and into planes (batch * input_plane_bytes(cols) bytes) unless it is null. What Job::run does
+// itself when it is given no QuantizedInput; the ISA changes nothing.
 void quantize_input(const float* x, std::int64_t x_stride, std::int64_t batch, std::int64_t cols, std::int16_t* q,
-                    float* scale);
+                    float* scale, std::uint8_t* planes = nullptr);
 // bfloat16 weights' inputs: x_s rounded to the nearest bfloat16 (even on ties), kept as floats, into
 // out + s * cols (batch * cols values). What Job::run does itself when it is given no xr.
 void round_bf16_input(const float* x, std::int64_t x_stride, std::int64_t batch, std::int64_t cols, float* out);

@@ -340,8 +340,9 @@ class StepLinears {
     // generator's state) share its one rounding: the same numbers, computed once.
     at_.resize(count);
     scale_at_.resize(count);
+    plane_at_.resize(count);
     own_.resize(count);
-    std::size_t total = 0, inputs = 0;
+    std::size_t total = 0, inputs = 0, plane_total = 0;
     for (std::size_t c = 0; c < count; ++c) {
       std::size_t same = 0;
       while (same < c && !(calls[same].x.data == calls[c].x.data && calls[same].x.stride == calls[c].x.stride &&
@@ -351,16 +352,21 @@ class StepLinears {
       if (!own_[c]) {
         at_[c] = at_[same];
         scale_at_[c] = scale_at_[same];
+        plane_at_[c] = plane_at_[same];
         continue;
       }
+      const std::int64_t cols = calls[c].layer->view().cols;
       at_[c] = total;
       scale_at_[c] = inputs++ * batch;
-      total += batch * static_cast<std::size_t>(calls[c].layer->view().cols);
+      plane_at_[c] = plane_total;
+      total += batch * static_cast<std::size_t>(cols);
+      plane_total += batch * static_cast<std::size_t>(gemv::input_plane_bytes(cols));
     }
     if (precision_ == StepPrecision::kBf16) xr_.resize(total);
     if (precision_ == StepPrecision::kInt8) {
       q_.resize(total);
       scale_.resize(inputs * batch);
+      planes_.resize(plane_total);
     }
     for (std::size_t c = 0; c < count; ++c) {
       if (!own_[c]) continue;
@@ -369,7 +375,7 @@ class StepLinears {
         gemv::round_bf16_input(calls[c].x.data, calls[c].x.stride, batch_, v.cols, xr_.data() + at_[c]);
       else
         gemv::quantize_input(calls[c].x.data, calls[c].x.stride, batch_, v.cols, q_.data() + at_[c],
-                             scale_.data() + scale_at_[c]);
+                             scale_.data() + scale_at_[c], planes_.data() + plane_at_[c]);
     }
   }
 
@@ -384,7 +390,8 @@ class StepLinears {
     job.x_stride = call.x.stride;
     job.y = call.y.data;
     job.y_stride = call.y.stride;
-    if (precision_ == StepPrecision::kInt8) job.xq = {q_.data() + at_[c], scale_.data() + scale_at_[c]};
+    if (precision_ == StepPrecision::kInt8)
+      job.xq = {q_.data() + at_[c], scale_.data() + scale_at_[c], planes_.data() + plane_at_[c]};
     if (precision_ == StepPrecision::kBf16) job.xr = xr_.data() + at_[c];
     job.run();
   }
@@ -393,8 +400,9 @@ class StepLinears {
   std::int64_t batch_;
   runtime::ThreadPool& pool_;
   std::vector<std::int16_t> q_;
+  std::vector<std::uint8_t> planes_;  // q_ as the AVX-512 int8 kernel reads it (gemv::QuantizedInput)
   std::vector<float> scale_, xr_;
-  std::vector<std::size_t> at_, scale_at_;  // per call: its rounded input's offsets in q_ or xr_, and scale_
+  std::vector<std::size_t> at_, scale_at_, plane_at_;  // per call: its rounded input's offsets in q_ or xr_, scale_, planes_
   std::vector<char> own_;                    // per call: the first to read its input (rounds it)
   std::vector<LinearCall> stage_;  // run_aligned's calls
 };

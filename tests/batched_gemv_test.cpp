@@ -2,14 +2,17 @@
 // (columns around multiples of 16, rows around the tiles, batches around 4) against a float64
 // reference, and the promises the step loop rests on: a sample's result does not depend on the
 // batch or the rows asked for, and the AVX2 code equals the portable code bit for bit. Then int8's
-// integer path: sums past int32, zero and non-finite inputs, the cost of rounding the input.
+// integer path: its layout, sums past int32, zero and non-finite inputs, the cost of rounding the
+// input and the input rounded once.
 #include "model/batched_gemv.h"
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <random>
+#include <utility>
 #include <vector>
 
 #include "expect_error.h"
@@ -77,7 +80,11 @@ struct Case {
     switch (type) {
       case WeightType::kF32: return packed.f32[i];
       case WeightType::kF16: return t2m::safetensors::half_to_float(packed.f16[i]);
-      case WeightType::kI8: return static_cast<double>(packed.i8[i]) * packed.row_scale[static_cast<std::size_t>(r)];
+      case WeightType::kI8: {
+        const t2m::gemv::Int8Layout layout{rows, cols};
+        return static_cast<double>(packed.i8[static_cast<std::size_t>(layout.index(r, k))]) *
+               packed.row_scale[static_cast<std::size_t>(r)];
+      }
       case WeightType::kBF16: return t2m::gemv::bf16_to_float(packed.f16[i]);
     }
     return 0;
@@ -122,6 +129,11 @@ TEST(BatchedGemvValidate, EveryInvalidJobNamesItsField) {
       {"weights", [](Job& j) { j.weights.cols = -1; }},
       {"weights", [](Job& j) { j.weights.data = nullptr; }},
       {"row_scale", [](Job& j) { j.weights.type = WeightType::kI8; }},
+      {"row_sum", [](Job& j) {
+         static const float scale[2] = {1.0f, 1.0f};
+         j.weights.type = WeightType::kI8;
+         j.weights.row_scale = scale;
+       }},
       {"rows", [](Job& j) { j.row_begin = -1; }},
       {"rows", [](Job& j) { j.row_end = 3; }},
       {"rows", [](Job& j) { j.row_begin = j.row_end = 1; }},
@@ -132,8 +144,11 @@ TEST(BatchedGemvValidate, EveryInvalidJobNamesItsField) {
       {"y_stride", [](Job& j) { j.y_stride = 1; }},
       {"xq", [](Job& j) {
          static const std::int16_t q[6] = {};
+         static const float scale[2] = {1.0f, 1.0f};
+         static const std::int32_t sum[2] = {};
          j.weights.type = WeightType::kI8;
-         j.weights.row_scale = reinterpret_cast<const float*>(q);
+         j.weights.row_scale = scale;
+         j.weights.row_sum = sum;
          j.xq.q = q;  // without its scales
        }},
       {"xq", [](Job& j) {
@@ -181,6 +196,43 @@ TEST(BatchedGemvPack, Int8KeepsEachWeightWithinHalfAStepOfItsRowScale) {
   const std::vector<float> zero(8, 0.0f);
   const PackedWeights z = t2m::gemv::pack(zero.data(), nullptr, 2, 4, WeightType::kI8, "zero");
   EXPECT_EQ(z.row_scale, (std::vector<float>{1.0f, 1.0f}));
+  EXPECT_EQ(z.row_sum, (std::vector<std::int32_t>{0, 0}));
+}
+
+// int8 weights sit in blocks of 16 rows, 4 columns of a row together, zero past the last row and
+// column; each row's sum is kept. Weights k/127 of a peak of 1 are stored exactly: W[r][k] is
+// (r * 7 + k) % 255 - 127 steps.
+TEST(BatchedGemvPack, Int8BlocksOf16RowsAnd4ColumnsPaddedWithZeros) {
+  for (const auto& [rows, cols] : {std::pair<std::int64_t, std::int64_t>{1, 1}, {5, 37}, {16, 4}, {17, 5}, {33, 64}}) {
+    std::vector<float> w(static_cast<std::size_t>(rows * cols));
+    for (std::int64_t r = 0; r < rows; ++r) {
+      w[static_cast<std::size_t>(r * cols)] = 1.0f;  // each row's peak
+      for (std::int64_t k = 1; k < cols; ++k)
+        w[static_cast<std::size_t>(r * cols + k)] = static_cast<float>((r * 7 + k) % 255 - 127) / 127.0f;
+    }
+    const PackedWeights p = t2m::gemv::pack(w.data(), nullptr, rows, cols, WeightType::kI8, "l");
+    const t2m::gemv::Int8Layout layout{rows, cols};
+    EXPECT_EQ(layout.padded_rows(), (rows + 15) / 16 * 16);
+    EXPECT_EQ(layout.padded_cols(), (cols + 3) / 4 * 4);
+    ASSERT_EQ(p.i8.size(), static_cast<std::size_t>(layout.padded_rows() * layout.padded_cols()));
+    std::vector<int> seen(p.i8.size(), 0);
+    for (std::int64_t r = 0; r < layout.padded_rows(); ++r)
+      for (std::int64_t k = 0; k < layout.padded_cols(); ++k) {
+        const std::int64_t i = layout.index(r, k);
+        ASSERT_LT(i, static_cast<std::int64_t>(p.i8.size()));
+        ++seen[static_cast<std::size_t>(i)];
+        const int want = r >= rows || k >= cols ? 0 : k == 0 ? 127 : static_cast<int>((r * 7 + k) % 255 - 127);
+        EXPECT_EQ(p.i8[static_cast<std::size_t>(i)], want) << "row " << r << " column " << k;
+      }
+    EXPECT_EQ(std::count(seen.begin(), seen.end(), 1), static_cast<std::ptrdiff_t>(seen.size())) << "a byte per weight";
+    // Row 1's first 4 columns follow row 0's: 4 columns of a row are one 32-bit lane.
+    if (rows > 1 && cols > 1) EXPECT_EQ(layout.index(1, 0), 4);
+    for (std::int64_t r = 0; r < rows; ++r) {
+      std::int32_t sum = 127;
+      for (std::int64_t k = 1; k < cols; ++k) sum += static_cast<std::int32_t>((r * 7 + k) % 255 - 127);
+      EXPECT_EQ(p.row_sum[static_cast<std::size_t>(r)], sum) << "row " << r;
+    }
+  }
 }
 
 TEST(BatchedGemvPack, HalfRoundsToNearestAndCopiesTheBias) {
@@ -216,7 +268,7 @@ TEST(BatchedGemvRun, MatchesFloat64AtTheEdgesOfTheTiling) {
 // Sample k equals the same input alone, and a row equals itself computed in any row range.
 TEST(BatchedGemvRun, SampleAndRowResultsDoNotDependOnTheBatchOrTheRowRange) {
   for (WeightType type : kTypes) {
-    const Case all(11, 272, 8, type, 5);
+    const Case all(37, 274, 8, type, 5);
     std::vector<float> y_all;
     all.job(y_all).run();
     for (std::int64_t s = 0; s < all.batch; ++s) {
@@ -230,7 +282,7 @@ TEST(BatchedGemvRun, SampleAndRowResultsDoNotDependOnTheBatchOrTheRowRange) {
         EXPECT_EQ(y_one[static_cast<std::size_t>(r)], y_all[static_cast<std::size_t>(s * all.y_stride + r)])
             << t2m::gemv::weight_type_name(type) << " sample " << s << " row " << r;
     }
-    for (std::int64_t split : {1, 3, 4, 7, 10}) {
+    for (std::int64_t split : {1, 3, 4, 7, 10, 16, 17, 31, 32, 36}) {  // int8: inside and between 16-row blocks
       std::vector<float> y_split;
       Job a = all.job(y_split);
       Job b = a;
@@ -250,7 +302,7 @@ void expect_path_equals_portable(Isa isa) {
   for (WeightType type : kTypes)
     for (std::int64_t cols : {5, 16, 32, 48, 1152, 2064, 4111})
       for (std::int64_t batch : {1, 2, 3, 4, 6, 9}) {
-        const Case c(13, cols, batch, type, static_cast<std::uint32_t>(cols + batch));
+        const Case c(cols < 100 ? 37 : 13, cols, batch, type, static_cast<std::uint32_t>(cols + batch));
         std::vector<float> y_path, y_portable;
         c.job(y_path).run(isa);
         c.job(y_portable).run(Isa::kPortable);
@@ -314,7 +366,7 @@ TEST(BatchedGemvInt8, SumsPastInt32AreExact) {
   const float value[] = {0.5f, -2.0f, 1.0f, -0.25f};
   for (Isa isa : kIsas) {
     if (!t2m::gemv::supports(isa)) continue;
-    for (std::int64_t cols : {517, 2048, 2049, 4111, 8192})
+    for (std::int64_t cols : {517, 1024, 1025, 2048, 2049, 4111, 8192, 16389})
       for (std::int64_t batch = 1; batch <= 4; ++batch) {
         const std::vector<float> w(static_cast<std::size_t>(kRows * cols), 1.0f);
         const PackedWeights p = t2m::gemv::pack(w.data(), nullptr, kRows, cols, WeightType::kI8, "l");
@@ -374,22 +426,37 @@ TEST(BatchedGemvInt8, ZeroAndNonFiniteInputsAndTheInputRounding) {
   }
 }
 
-// Rounding the input once per layer (quantize_input, as the step loop does) gives what every job
-// would round itself, bit for bit.
+// Rounding the input once per layer (quantize_input, as the step loop does), with or without its
+// byte planes, gives what every job would round itself, bit for bit; the planes are the low and
+// high bytes of q + 32768, the padding columns those of 32768.
 TEST(BatchedGemvInt8, InputRoundedOnceEqualsRoundedPerJob) {
   const Case c(9, 1043, 5, WeightType::kI8, 21);
+  const std::int64_t plane = t2m::gemv::input_plane_bytes(c.cols);
+  ASSERT_EQ(plane, 2 * 1044);
   std::vector<std::int16_t> q(static_cast<std::size_t>(c.batch * c.cols));
   std::vector<float> scale(static_cast<std::size_t>(c.batch));
-  t2m::gemv::quantize_input(c.x.data(), c.x_stride, c.batch, c.cols, q.data(), scale.data());
+  std::vector<std::uint8_t> planes(static_cast<std::size_t>(c.batch * plane), 0xAB);
+  t2m::gemv::quantize_input(c.x.data(), c.x_stride, c.batch, c.cols, q.data(), scale.data(), planes.data());
+  for (std::int64_t s = 0; s < c.batch; ++s)
+    for (std::int64_t k = 0; k < plane / 2; ++k) {
+      const auto u = static_cast<std::uint16_t>((k < c.cols ? q[static_cast<std::size_t>(s * c.cols + k)] : 0) + 32768);
+      ASSERT_EQ(planes[static_cast<std::size_t>(s * plane + k)], u & 0xFF) << "sample " << s << " column " << k;
+      ASSERT_EQ(planes[static_cast<std::size_t>(s * plane + plane / 2 + k)], u >> 8) << "sample " << s << " column " << k;
+    }
   for (Isa isa : kIsas) {
     if (!t2m::gemv::supports(isa)) continue;
-    std::vector<float> y_self, y_given;
+    std::vector<float> y_self, y_given, y_planes;
     c.job(y_self).run(isa);
     Job j = c.job(y_given);
     j.xq = {q.data(), scale.data()};
     j.validate("layer");
     j.run(isa);
     EXPECT_EQ(std::memcmp(y_self.data(), y_given.data(), y_self.size() * sizeof(float)), 0) << isa_name(isa);
+    Job with_planes = c.job(y_planes);
+    with_planes.xq = {q.data(), scale.data(), planes.data()};
+    with_planes.validate("layer");
+    with_planes.run(isa);
+    EXPECT_EQ(std::memcmp(y_self.data(), y_planes.data(), y_self.size() * sizeof(float)), 0) << isa_name(isa);
   }
   for (std::int64_t s = 0; s < c.batch; ++s) {
     float peak = 0;

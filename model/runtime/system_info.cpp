@@ -34,6 +34,7 @@ std::vector<std::string> cpu_features() {
   T2M_FEATURE("avx512f")
   T2M_FEATURE("avx512bw")
   T2M_FEATURE("avx512vl")
+  T2M_FEATURE("avx512dq")
   T2M_FEATURE("avx512vnni")
   T2M_FEATURE("avx512bf16")
 #undef T2M_FEATURE

@@ -11,7 +11,7 @@ namespace t2m::runtime {
 // "AMD EPYC ..." from /proc/cpuinfo ("unknown" where absent).
 std::string cpu_model();
 // The features the kernel paths use, those this CPU has, in a fixed order: sse4.2 avx avx2 fma
-// f16c avx512f avx512bw avx512vl avx512vnni avx512bf16 (x86; empty elsewhere).
+// f16c avx512f avx512bw avx512vl avx512dq avx512vnni avx512bf16 (x86; empty elsewhere).
 std::vector<std::string> cpu_features();
 
 // OpenBLAS in this process: its openblas_get_config() ("OpenBLAS 0.3.21 DYNAMIC_ARCH ...") or ""
