@@ -227,15 +227,16 @@ inline float finish_int(const Weights& w, std::int64_t r, std::int64_t sum, floa
   return v;
 }
 
-// One sample's planes (QuantizedInput::planes) from its rounded values.
-void split_planes(const std::int16_t* q, std::int64_t cols, std::uint8_t* planes) {
+// One sample's planes (QuantizedInput::planes) from its rounded values, columns [from, padded).
+void split_planes_from(const std::int16_t* q, std::int64_t cols, std::int64_t from, std::uint8_t* planes) {
   const std::int64_t padded = input_plane_bytes(cols) / 2;
-  for (std::int64_t k = 0; k < padded; ++k) {
+  for (std::int64_t k = from; k < padded; ++k) {
     const auto u = static_cast<std::uint16_t>((k < cols ? q[k] : 0) + 32768);
     planes[k] = static_cast<std::uint8_t>(u & 0xFFu);
     planes[padded + k] = static_cast<std::uint8_t>(u >> 8);
   }
 }
+void split_planes(const std::int16_t* q, std::int64_t cols, std::uint8_t* planes) { split_planes_from(q, cols, 0, planes); }
 
 // The job's rounded inputs: given, or rounded here into a per-thread buffer reused between jobs.
 // With a `split` function, the planes too (split here from q when the job was given q alone).
@@ -464,11 +465,7 @@ T2M_AVX2 void split_planes_avx2(const std::int16_t* q, std::int64_t cols, std::u
     _mm256_storeu_si256(reinterpret_cast<__m256i*>(planes + k), _mm256_permute4x64_epi64(lo, 0xD8));
     _mm256_storeu_si256(reinterpret_cast<__m256i*>(planes + padded + k), _mm256_permute4x64_epi64(hi, 0xD8));
   }
-  for (; k < padded; ++k) {
-    const auto u = static_cast<std::uint16_t>((k < cols ? q[k] : 0) + 32768);
-    planes[k] = static_cast<std::uint8_t>(u & 0xFFu);
-    planes[padded + k] = static_cast<std::uint8_t>(u >> 8);
-  }
+  split_planes_from(q, cols, k, planes);
 }
 
 // A lane of vpmaddwd takes 2 products a group of 4 columns: 256 groups (1024 columns) are at most
@@ -647,11 +644,7 @@ T2M_AVX512 void split_planes_avx512(const std::int16_t* q, std::int64_t cols, st
     _mm256_storeu_si256(reinterpret_cast<__m256i*>(planes + k), _mm512_cvtepi16_epi8(u));
     _mm256_storeu_si256(reinterpret_cast<__m256i*>(planes + padded + k), _mm512_cvtepi16_epi8(_mm512_srli_epi16(u, 8)));
   }
-  for (; k < padded; ++k) {
-    const auto u = static_cast<std::uint16_t>((k < cols ? q[k] : 0) + 32768);
-    planes[k] = static_cast<std::uint8_t>(u & 0xFFu);
-    planes[padded + k] = static_cast<std::uint8_t>(u >> 8);
-  }
+  split_planes_from(q, cols, k, planes);
 }
 
 // A lane of vpdpbusd takes 4 products of at most 255 * 127 a group: 4096 groups are < 2^31, then
@@ -825,7 +818,8 @@ bool supports(Isa isa) {
 
 // The widest path the CPU has. On the project's AMD EPYC (Zen 4, which splits 512-bit operations in
 // two) the AVX-512 path is as fast as AVX2 or faster in every precision for 1 and 4 motions, int8
-// most (vpdpwssd: one instruction for vpmaddwd + vpaddd); docs/runtime.md has the figures.
+// most (then by vpdpwssd, one instruction for vpmaddwd + vpaddd; now vpdpbusd on 16-row blocks);
+// docs/runtime.md has the figures.
 // Every path computes the same bits, so the choice changes only the time.
 Isa best_isa() {
   if (supports(Isa::kAvx512)) return Isa::kAvx512;
