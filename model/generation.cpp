@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <deque>
 #include <map>
 #include <mutex>
 #include <numeric>
@@ -244,7 +245,25 @@ struct Pipeline::Impl {
                           "-d word vectors and a cap_len within 2..22)");
   }
 
+  // The estimator's answers for the last texts asked, by their encoded rows: the viewer asks for a
+  // text's distribution as it is typed and again on Generate, and Sampler::sample and generate()
+  // each asked once more (0.6-1.0 ms each on the bundled model, 2 cores). The same rows give the
+  // same numbers, so an answer kept is the one computed.
+  struct KnownProbabilities {
+    std::vector<float> word_emb, pos_ohot;
+    int cap_len = 0;
+    std::vector<double> p;
+  };
+  static constexpr std::size_t kKnownTexts = 8;
+  std::mutex known_mutex;
+  std::deque<KnownProbabilities> known;  // the newest first
+
   std::vector<double> probabilities(const TextInput& in) {
+    {
+      std::lock_guard<std::mutex> lock(known_mutex);
+      for (const KnownProbabilities& k : known)
+        if (k.cap_len == in.cap_len && k.word_emb == in.word_emb && k.pos_ohot == in.pos_ohot) return k.p;
+    }
     // The runtime's estimator (equal to nets->estimator within 1e-5); the softmax in double.
     const std::vector<float> logits =
         estimator->logits(in.word_emb.data(), in.pos_ohot.data(), static_cast<std::int64_t>(in.cap_len), in.text);
@@ -253,6 +272,9 @@ struct Pipeline::Impl {
     double sum = 0.0;
     for (std::size_t i = 0; i < p.size(); ++i) sum += p[i] = std::exp(logits[i] - peak);
     for (double& v : p) v /= sum;
+    std::lock_guard<std::mutex> lock(known_mutex);
+    known.push_front({in.word_emb, in.pos_ohot, in.cap_len, p});
+    if (known.size() > kKnownTexts) known.pop_back();
     return p;
   }
 

@@ -201,6 +201,34 @@ TEST_F(GenerationTest, GenerationKeepsOpenBlasOnOneThread) {
   EXPECT_EQ(runtime::threads(), 2);  // the runtime's own pool keeps the pipeline's count
 }
 
+// The length estimator's answer for a text asked again (the viewer asks as the text is typed and on
+// Generate; Sampler::sample and generate() ask again) is kept: it equals what a fresh pipeline
+// computes, for 10 texts asked in turn (more than the 8 kept, so some are asked again after they
+// were let go) and for a text encoded anew from its tokens.
+TEST_F(GenerationTest, LengthDistributionsAskedAgainAreTheComputedOnes) {
+  std::vector<TextInput> texts;
+  for (std::size_t n = 1; n <= kTokensA.size(); ++n)
+    texts.push_back(p_->encode_tokens("prefix", std::vector<std::string>(kTokensA.begin(), kTokensA.begin() + n)));
+  texts.push_back(texts_[1]);
+  texts.push_back(texts_[2]);
+  std::vector<std::string> bc = kTokensB;
+  bc.insert(bc.end(), kTokensC.begin(), kTokensC.end());
+  texts.push_back(p_->encode_tokens("b and c", bc));
+  ASSERT_EQ(texts.size(), 10u);
+  std::vector<std::vector<double>> fresh;
+  const auto other = make(1, Precision::kAuto);
+  for (const TextInput& t : texts) fresh.push_back(other->length_distribution(t).probabilities);
+  for (std::size_t i = 1; i < fresh.size(); ++i) EXPECT_NE(fresh[i], fresh[i - 1]) << "texts " << i - 1 << " and " << i;
+  for (int round = 0; round < 3; ++round)
+    for (std::size_t i = 0; i < texts.size(); ++i) {
+      const std::size_t t = (i * 3 + static_cast<std::size_t>(round)) % texts.size();
+      EXPECT_EQ(p_->length_distribution(texts[t]).probabilities, fresh[t]) << "round " << round << " text " << t;
+      EXPECT_EQ(p_->length_distribution(texts[t]).probabilities, fresh[t]) << "asked twice, text " << t;
+    }
+  const TextInput again = p_->encode_tokens("a person walks forward and turns left", kTokensA);
+  EXPECT_EQ(p_->length_distribution(again).probabilities, fresh[kTokensA.size() - 1]);
+}
+
 TEST_F(GenerationTest, GenerationKeepsLibtorchOnOneThread) {
   // libtorch's OpenMP team, once any op above ATen's grain size wakes it, spins on the core the
   // runtime pool's worker needs (12.6 % of a 1-motion int8 run's samples in libgomp, the pool
