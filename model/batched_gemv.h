@@ -37,7 +37,7 @@ const char* weight_type_name(WeightType type);  // "f32", "f16", "i8", "bf16"
 struct Weights {
   WeightType type = WeightType::kF32;
   std::int64_t rows = 0, cols = 0;
-  const void* data = nullptr;        // rows * cols elements: float, uint16_t (half, bfloat16) or int8_t
+  const void* data = nullptr;        // rows * cols elements: float, uint16_t (half, bfloat16); int8_t in Int8Layout
   const float* row_scale = nullptr;  // kI8 only: W[r][k] = data[Int8Layout::index(r, k)] * row_scale[r]
   const std::int32_t* row_sum = nullptr;  // kI8 only: sum over k of data[index(r, k)], rows values
   const float* bias = nullptr;       // rows values, or none
