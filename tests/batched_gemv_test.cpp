@@ -226,7 +226,9 @@ TEST(BatchedGemvPack, Int8BlocksOf16RowsAnd4ColumnsPaddedWithZeros) {
       }
     EXPECT_EQ(std::count(seen.begin(), seen.end(), 1), static_cast<std::ptrdiff_t>(seen.size())) << "a byte per weight";
     // Row 1's first 4 columns follow row 0's: 4 columns of a row are one 32-bit lane.
-    if (rows > 1 && cols > 1) EXPECT_EQ(layout.index(1, 0), 4);
+    if (rows > 1 && cols > 1) {
+      EXPECT_EQ(layout.index(1, 0), 4);
+    }
     for (std::int64_t r = 0; r < rows; ++r) {
       std::int32_t sum = 127;
       for (std::int64_t k = 1; k < cols; ++k) sum += static_cast<std::int32_t>((r * 7 + k) % 255 - 127);
