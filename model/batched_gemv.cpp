@@ -450,24 +450,6 @@ T2M_AVX2 float quantize_avx2(const float* x, std::int64_t cols, std::int16_t* q)
   return peak / static_cast<float>(kInputPeak);
 }
 
-// One sample's planes (split_planes), 32 values at a time: u = q + 32768 is q with its sign bit
-// flipped; packus keeps each 16-bit lane's low byte once the high one is cleared.
-T2M_AVX2 void split_planes_avx2(const std::int16_t* q, std::int64_t cols, std::uint8_t* planes) {
-  const std::int64_t padded = input_plane_bytes(cols) / 2;
-  const __m256i flip = _mm256_set1_epi16(static_cast<std::int16_t>(0x8000)), low = _mm256_set1_epi16(0xFF);
-  std::int64_t k = 0;
-  for (; k + 32 <= cols; k += 32) {
-    const __m256i a = _mm256_xor_si256(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(q + k)), flip);
-    const __m256i b = _mm256_xor_si256(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(q + k + 16)), flip);
-    // packus works within 128-bit lanes: restore the order with a 64-bit permute.
-    const __m256i lo = _mm256_packus_epi16(_mm256_and_si256(a, low), _mm256_and_si256(b, low));
-    const __m256i hi = _mm256_packus_epi16(_mm256_srli_epi16(a, 8), _mm256_srli_epi16(b, 8));
-    _mm256_storeu_si256(reinterpret_cast<__m256i*>(planes + k), _mm256_permute4x64_epi64(lo, 0xD8));
-    _mm256_storeu_si256(reinterpret_cast<__m256i*>(planes + padded + k), _mm256_permute4x64_epi64(hi, 0xD8));
-  }
-  split_planes_from(q, cols, k, planes);
-}
-
 // A lane of vpmaddwd takes 2 products a group of 4 columns: 256 groups (1024 columns) are at most
 // 512 products of 127 * 32767 < 2^31, then go into int64.
 constexpr std::int64_t kAvx2GroupsPerChunk = 256;
@@ -634,7 +616,8 @@ T2M_AVX512 void run_avx512_typed(const Job& j) {
   }
 }
 
-// One sample's planes (split_planes), 32 values at a time (vpmovwb keeps each lane's low byte).
+// One sample's planes (split_planes), 32 values at a time: u = q + 32768 is q with its sign bit
+// flipped, and vpmovwb keeps each 16-bit lane's low byte.
 T2M_AVX512 void split_planes_avx512(const std::int16_t* q, std::int64_t cols, std::uint8_t* planes) {
   const std::int64_t padded = input_plane_bytes(cols) / 2;
   const __m512i flip = _mm512_set1_epi16(static_cast<std::int16_t>(0x8000));
@@ -798,7 +781,6 @@ bool cpu_has(Isa isa) {
 void run_avx2(const Job&) { fail("", "isa", "AVX2 code is not built for this processor"); }
 void run_avx512(const Job&) { fail("", "isa", "AVX-512 code is not built for this processor"); }
 float quantize_avx2(const float* x, std::int64_t cols, std::int16_t* q) { return quantize_portable(x, cols, q); }
-void split_planes_avx2(const std::int16_t* q, std::int64_t cols, std::uint8_t* planes) { split_planes(q, cols, planes); }
 void split_planes_avx512(const std::int16_t* q, std::int64_t cols, std::uint8_t* planes) { split_planes(q, cols, planes); }
 bool cpu_has(Isa isa) { return isa == Isa::kPortable; }
 
@@ -843,6 +825,8 @@ Isa chosen_isa() {
 
 std::int64_t input_plane_bytes(std::int64_t cols) { return 2 * Int8Layout{1, cols}.padded_cols(); }
 
+bool input_planes_read() { return chosen_isa() == Isa::kAvx512; }
+
 void quantize_input(const float* x, std::int64_t x_stride, std::int64_t batch, std::int64_t cols, std::int16_t* q,
                     float* scale, std::uint8_t* planes) {
   const Isa isa = chosen_isa();
@@ -850,9 +834,8 @@ void quantize_input(const float* x, std::int64_t x_stride, std::int64_t batch, s
     scale[s] = isa != Isa::kPortable ? quantize_avx2(x + s * x_stride, cols, q + s * cols)
                                      : quantize_portable(x + s * x_stride, cols, q + s * cols);
   if (planes == nullptr) return;
-  const SplitPlanes split_one = isa == Isa::kAvx512 ? split_planes_avx512
-                                : isa == Isa::kAvx2 ? split_planes_avx2
-                                                    : split_planes;
+  // Only the AVX-512 path reads them (input_planes_read()); for the others, the plain split.
+  const SplitPlanes split_one = isa == Isa::kAvx512 ? split_planes_avx512 : split_planes;
   const std::int64_t plane = input_plane_bytes(cols);
   for (std::int64_t s = 0; s < batch; ++s) split_one(q + s * cols, cols, planes + s * plane);
 }

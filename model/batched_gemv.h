@@ -103,6 +103,9 @@ struct QuantizedInput {
   const std::uint8_t* planes = nullptr;
 };
 std::int64_t input_plane_bytes(std::int64_t cols);
+// Whether the path Job::run() takes reads the planes (the AVX-512 one); the others ignore them, so a
+// caller need not split them.
+bool input_planes_read();
 // Rounds x_s = x + s * x_stride for s < batch into q and scale (batch * cols and batch values),
 // and into planes (batch * input_plane_bytes(cols) bytes) unless it is null. What Job::run does
 // itself when it is given no QuantizedInput; the ISA changes nothing.

@@ -366,7 +366,7 @@ class StepLinears {
     if (precision_ == StepPrecision::kInt8) {
       q_.resize(total);
       scale_.resize(inputs * batch);
-      planes_.resize(plane_total);
+      planes_.resize(gemv::input_planes_read() ? plane_total : 0);
     }
     for (std::size_t c = 0; c < count; ++c) {
       if (!own_[c]) continue;
@@ -375,7 +375,7 @@ class StepLinears {
         gemv::round_bf16_input(calls[c].x.data, calls[c].x.stride, batch_, v.cols, xr_.data() + at_[c]);
       else
         gemv::quantize_input(calls[c].x.data, calls[c].x.stride, batch_, v.cols, q_.data() + at_[c],
-                             scale_.data() + scale_at_[c], planes_.data() + plane_at_[c]);
+                             scale_.data() + scale_at_[c], planes(c));
     }
   }
 
@@ -390,10 +390,15 @@ class StepLinears {
     job.x_stride = call.x.stride;
     job.y = call.y.data;
     job.y_stride = call.y.stride;
-    if (precision_ == StepPrecision::kInt8)
-      job.xq = {q_.data() + at_[c], scale_.data() + scale_at_[c], planes_.data() + plane_at_[c]};
+    if (precision_ == StepPrecision::kInt8) job.xq = {q_.data() + at_[c], scale_.data() + scale_at_[c], planes(c)};
     if (precision_ == StepPrecision::kBf16) job.xr = xr_.data() + at_[c];
     job.run();
+  }
+
+  // Call c's input planes, where the kernel path reads them (else none is split).
+  std::uint8_t* planes(std::size_t c) { return planes_.empty() ? nullptr : planes_.data() + plane_at_[c]; }
+  const std::uint8_t* planes(std::size_t c) const {
+    return planes_.empty() ? nullptr : planes_.data() + plane_at_[c];
   }
 
   StepPrecision precision_;

@@ -601,8 +601,6 @@ TEST_F(OfficialModules, StateRoundTripThroughSafetensorsF32AndF16) {
   fs::remove_all(dir);
 }
 
-// The last ThreadsLease lets the networks' threads go (the runtime's pool parked, libtorch's
-// intra-op count at 1: its pthreadpool's workers end); set_num_threads brings them back.
 // What the generation pipeline's noise relies on (model/generation.cpp, kNormalBlock): for a width
 // that is a multiple of 16, one draw of (steps, width) gives the numbers of `steps` draws of
 // (width) in a row, and leaves the generator where they leave it.
@@ -618,6 +616,8 @@ TEST(TorchNormal, ADrawOfRowsIsItsRowsDrawnOneAfterTheOther) {
   }
 }
 
+// The last ThreadsLease lets the networks' threads go (the runtime's pool parked, libtorch's
+// intra-op count at 1: its pthreadpool's workers end); set_num_threads brings them back.
 TEST(ThreadsLease, TheLastOneLetsTheThreadsGo) {
   auto threads_now = [] {
     int n = 0;
