@@ -24,7 +24,9 @@
 // rows x 4 columns) to int16 for vpmaddwd against 4 input values.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
+#include <new>
 #include <string>
 #include <vector>
 
@@ -59,13 +61,33 @@ struct Int8Layout {
   }
 };
 
-// An owned reduced-precision copy of float32 weights.
+// 64-byte aligned storage. A 64-byte load from an address that is not a multiple of 64 touches
+// two cache lines: large std::vector buffers start 16 bytes into a page (glibc's mmap'd chunks),
+// so every AVX-512 load of weights kept in one would.
+template <typename T>
+struct LineAligned {
+  using value_type = T;
+  static constexpr std::align_val_t kAlign{64};
+  LineAligned() = default;
+  template <typename U>
+  LineAligned(const LineAligned<U>&) {}
+  T* allocate(std::size_t n) { return static_cast<T*>(::operator new(n * sizeof(T), kAlign)); }
+  void deallocate(T* p, std::size_t) { ::operator delete(p, kAlign); }
+  template <typename U>
+  bool operator==(const LineAligned<U>&) const { return true; }
+  template <typename U>
+  bool operator!=(const LineAligned<U>&) const { return false; }
+};
+template <typename T>
+using AlignedVector = std::vector<T, LineAligned<T>>;
+
+// An owned reduced-precision copy of float32 weights, each array 64-byte aligned.
 struct PackedWeights {
   WeightType type = WeightType::kF32;
   std::int64_t rows = 0, cols = 0;
-  std::vector<float> f32;           // kF32
-  std::vector<std::uint16_t> f16;   // kF16, kBF16: round to nearest even
-  std::vector<std::int8_t> i8;      // kI8: round(W / scale), scale = max |W[r]| / 127 (1 for a zero row), Int8Layout
+  AlignedVector<float> f32;           // kF32
+  AlignedVector<std::uint16_t> f16;   // kF16, kBF16: round to nearest even
+  AlignedVector<std::int8_t> i8;      // kI8: round(W / scale), scale = max |W[r]| / 127 (1 for a zero row), Int8Layout
   std::vector<float> row_scale;     // kI8
   std::vector<std::int32_t> row_sum;  // kI8: the sum of each row's int8 values
   std::vector<float> bias;          // copied, so the pack is a snapshot of one moment

@@ -16,7 +16,6 @@
 
 #include <cstddef>
 #include <cstdint>
-#include <new>
 #include <string>
 #include <vector>
 
@@ -24,26 +23,10 @@
 
 namespace t2m::gemm {
 
-// 64-byte aligned storage: a panel's column is one cache line.
-template <typename T>
-struct LineAligned {
-  using value_type = T;
-  static constexpr std::align_val_t kAlign{64};
-  LineAligned() = default;
-  template <typename U>
-  LineAligned(const LineAligned<U>&) {}
-  T* allocate(std::size_t n) { return static_cast<T*>(::operator new(n * sizeof(T), kAlign)); }
-  void deallocate(T* p, std::size_t) { ::operator delete(p, kAlign); }
-  template <typename U>
-  bool operator==(const LineAligned<U>&) const { return true; }
-  template <typename U>
-  bool operator!=(const LineAligned<U>&) const { return false; }
-};
-
 struct PanelWeights {
   static constexpr std::int64_t kPanel = 16;  // rows a panel
   std::int64_t rows = 0, cols = 0;
-  std::vector<float, LineAligned<float>> data;  // panels() * cols * kPanel
+  std::vector<float, gemv::LineAligned<float>> data;  // panels() * cols * kPanel
   std::vector<float> bias;                      // rows values or none (not added by Job::run)
   std::int64_t panels() const { return (rows + kPanel - 1) / kPanel; }
   // W[r][k] as packed.

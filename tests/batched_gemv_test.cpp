@@ -245,6 +245,20 @@ TEST(BatchedGemvPack, HalfRoundsToNearestAndCopiesTheBias) {
   EXPECT_EQ(c.packed.view().bias, c.packed.bias.data());
 }
 
+// The AVX-512 kernels load 64 bytes at a time: a pack that started mid-line would make every load
+// touch two lines. Large buffers (here 0.3 to 1.2 MB, where glibc maps pages and starts a block 16
+// bytes into one) and small ones alike.
+TEST(BatchedGemvPack, EveryWeightArrayStartsOnACacheLine) {
+  for (WeightType type : kTypes)
+    for (std::int64_t rows : {3, 300}) {
+      const std::int64_t cols = 1000;
+      std::vector<float> w(static_cast<std::size_t>(rows * cols), 0.25f);
+      const PackedWeights p = t2m::gemv::pack(w.data(), nullptr, rows, cols, type, "l");
+      const auto address = reinterpret_cast<std::uintptr_t>(p.view().data);
+      EXPECT_EQ(address % 64, 0u) << t2m::gemv::weight_type_name(type) << ", " << rows << " rows";
+    }
+}
+
 // Columns around the 16-column step, rows around the tiles (1, 2, 4), batches around 4.
 TEST(BatchedGemvRun, MatchesFloat64AtTheEdgesOfTheTiling) {
   for (WeightType type : kTypes)
