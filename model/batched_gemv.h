@@ -88,9 +88,9 @@ struct PackedWeights {
   AlignedVector<float> f32;           // kF32
   AlignedVector<std::uint16_t> f16;   // kF16, kBF16: round to nearest even
   AlignedVector<std::int8_t> i8;      // kI8: round(W / scale), scale = max |W[r]| / 127 (1 for a zero row), Int8Layout
-  std::vector<float> row_scale;     // kI8
+  std::vector<float> row_scale;       // kI8
   std::vector<std::int32_t> row_sum;  // kI8: the sum of each row's int8 values
-  std::vector<float> bias;          // copied, so the pack is a snapshot of one moment
+  std::vector<float> bias;            // copied, so the pack is a snapshot of one moment
   Weights view() const;
 };
 // `weights` (rows, cols) row-major, `bias` rows values or null. Throws t2m::Error naming `source`

@@ -26,8 +26,8 @@ namespace t2m::gemm {
 struct PanelWeights {
   static constexpr std::int64_t kPanel = 16;  // rows a panel
   std::int64_t rows = 0, cols = 0;
-  std::vector<float, gemv::LineAligned<float>> data;  // panels() * cols * kPanel
-  std::vector<float> bias;                      // rows values or none (not added by Job::run)
+  gemv::AlignedVector<float> data;  // panels() * cols * kPanel, 64-byte aligned: a panel's column is one line
+  std::vector<float> bias;          // rows values or none (not added by Job::run)
   std::int64_t panels() const { return (rows + kPanel - 1) / kPanel; }
   // W[r][k] as packed.
   float at(std::int64_t r, std::int64_t k) const {
