@@ -936,11 +936,11 @@ Generation T2MGeneratorImpl::run_steps(const Prologue& p, const NoiseFn& noise, 
   }
 
   // One step, on the calling thread: the layers' row blocks (and the attention's samples) are pool
-  // stages, 7 a step, each waiting on the one before; what is cheap (layer norms, rounding of the
-  // inputs) the caller does between them.
-  // The layer norms, a sample a chunk: each reads a whole row of the stage before and costs
-  // ~1.4 us (its lines come from both cores' caches); on the caller alone they were 0.8 ms of an
-  // int8 generation of 4 motions with the worker idle. A sample's norm is the same call either way.
+  // stages, 7 a step, each waiting on the one before, and with two samples or more the 3 layer
+  // norms a sample a chunk; the rounding of the inputs (~1 us) the caller does between them.
+  // A norm reads a whole row of the stage before and costs ~1.4 us (its lines come from both
+  // cores' caches): on the caller alone they were 0.8 ms of an int8 generation of 4 motions with
+  // the worker idle. A sample's norm is the same call either way.
   auto each_sample = [&](auto&& f) {
     if (batch < 2 || threads < 2) {
       for (std::int64_t s = 0; s < batch; ++s) f(s);
