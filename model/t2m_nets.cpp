@@ -936,27 +936,16 @@ Generation T2MGeneratorImpl::run_steps(const Prologue& p, const NoiseFn& noise, 
   }
 
   // One step, on the calling thread: the layers' row blocks (and the attention's samples) are pool
-  // stages, 7 a step, each waiting on the one before, and with two samples or more the 3 layer
-  // norms a sample a chunk; the rounding of the inputs (~1 us) the caller does between them.
-  // A norm reads a whole row of the stage before and costs ~1.4 us (its lines come from both
-  // cores' caches): on the caller alone they were 0.8 ms of an int8 generation of 4 motions with
-  // the worker idle. A sample's norm is the same call either way.
-  auto each_sample = [&](auto&& f) {
-    if (batch < 2 || threads < 2) {
-      for (std::int64_t s = 0; s < batch; ++s) f(s);
-      return;
-    }
-    pool.run(batch, [&](std::int64_t s, int) { f(s); });
-  };
+  // stages, 7 a step, each waiting on the one before; what is cheap (layer norms, rounding of the
+  // inputs) the caller does between them.
   std::vector<LinearCall> calls;  // a stage's, reused
   const std::vector<LinearCall> none;
   auto step = [&](std::int64_t i, Rows eps) {
     const bool next = i + 1 < steps;
     // Prior: every layer reads the same x (official).
     linears.run({{&w.pri_emb, in_pri, pri_e}});
-    each_sample([&](std::int64_t s) {
+    for (std::int64_t s = 0; s < batch; ++s)
       norm_leaky(pri_e.row(s), hid_pri, ln_pri, pe_pri_rows.row(tta(s, i)), mine.pri_x.row(s));
-    });
     for (std::int64_t l = 0; l < config.n_layers; ++l) {
       const Rows gh = pri_gh[l], h = hs_pri[l];
       linears.run_aligned({{&w.pri_ih[l], mine.pri_x, pri_gi}}, hid_pri, [&](std::int64_t a, std::int64_t b) {
@@ -976,9 +965,8 @@ Generation T2MGeneratorImpl::run_steps(const Prologue& p, const NoiseFn& noise, 
 
     // Generator; its code goes straight into the next step's input.
     linears.run({{&w.dec_emb, in_dec, dec_e}});
-    each_sample([&](std::int64_t s) {
+    for (std::int64_t s = 0; s < batch; ++s)
       norm_leaky(dec_e.row(s), hid_dec, ln_dec, pe_dec_rows.row(tta(s, i)), mine.dec_x.row(s));
-    });
     Rows x = mine.dec_x;
     for (std::int64_t l = 0; l < config.n_layers; ++l) {
       const Rows gh = dec_gh[l], h = hs_dec[l];
@@ -997,7 +985,7 @@ Generation T2MGeneratorImpl::run_steps(const Prologue& p, const NoiseFn& noise, 
       calls.insert(calls.end(), dec_recurrent.begin(), dec_recurrent.end());
     }
     linears.run(calls.data(), calls.size());
-    each_sample([&](std::int64_t s) { norm_leaky(dec_o0.row(s), hid_dec, ln_out, nullptr, mine.o.row(s)); });
+    for (std::int64_t s = 0; s < batch; ++s) norm_leaky(dec_o0.row(s), hid_dec, ln_out, nullptr, mine.o.row(s));
     linears.run({{&w.dec_out3, mine.o, in_mov}}, next ? batch : 0,
                 [&](std::int64_t s, int worker) { attend(i + 1, s, worker); });
   };
