@@ -526,6 +526,19 @@ TEST_F(OfficialModules, SeveralTextsInOneCallEqualEachTextAlone) {
       EXPECT_TRUE(alone.end.h_pri[l][0].equal(all.end.h_pri[l][i])) << s;
     }
     EXPECT_TRUE(alone.end.mov_in[0].equal(all.end.mov_in[i])) << s;
+    // The prior's mu and logvar of each step (rows step * batch + sample), in the callers' order
+    // although the samples ran longest first.
+    const std::int64_t batch = static_cast<std::int64_t>(codes.size()), dz = gen.config.dim_z;
+    const torch::Tensor mus = all.mus_pri.view({-1, batch, dz}), logvars = all.logvars_pri.view({-1, batch, dz});
+    EXPECT_TRUE(alone.mus_pri.equal(mus.select(1, i).narrow(0, 0, codes[s]))) << s;
+    EXPECT_TRUE(alone.logvars_pri.equal(logvars.select(1, i).narrow(0, 0, codes[s]))) << s;
+    // A sample leaves the batch after its last code: nothing is computed for it past that.
+    const std::int64_t past = all.codes.size(1) - codes[s];
+    if (past > 0) {
+      EXPECT_EQ(all.codes[i].narrow(0, codes[s], past).abs().sum().item<double>(), 0.0) << s;
+      EXPECT_EQ(all.att_weights[i].narrow(1, codes[s], past).abs().sum().item<double>(), 0.0) << s;
+      EXPECT_EQ(mus.select(1, i).narrow(0, codes[s], past).abs().sum().item<double>(), 0.0) << s;
+    }
   }
 }
 
