@@ -1068,7 +1068,8 @@ Generation T2MGeneratorImpl::run_steps(const Prologue& p, const NoiseFn& noise, 
   if (permuted) {
     // mus and logvars back in the callers' order: sample order[s] is column s of each step.
     std::vector<std::int64_t> inverse(order.size());
-    for (std::size_t s = 0; s < order.size(); ++s) inverse[static_cast<std::size_t>(order[s])] = static_cast<std::int64_t>(s);
+    for (std::size_t s = 0; s < order.size(); ++s)
+      inverse[static_cast<std::size_t>(order[s])] = static_cast<std::int64_t>(s);
     const torch::Tensor back = torch::from_blob(inverse.data(), {batch}, torch::kInt64);
     out.mus_pri = out.mus_pri.view({steps, batch, dz}).index_select(1, back).reshape({steps * batch, dz});
     out.logvars_pri = out.logvars_pri.view({steps, batch, dz}).index_select(1, back).reshape({steps * batch, dz});
