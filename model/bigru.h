@@ -54,6 +54,18 @@ class BiGru {
   // t2m::Error naming `source`.
   void run(const float* x, std::int64_t steps, float* sequence, float* last, const std::string& source) const;
 
+  // Several sequences of their own lengths at once, each `last` as run() gives it, bit for bit:
+  // each step's recurrent product reads W_hh once for all the sequences still running (the
+  // evaluator's motion encoder: 49 steps of a 12 MB W_hh per direction and motion, read from memory
+  // for each motion alone). Runs on the calling thread, or the two directions on two of the pool's
+  // threads. No sequence, steps < 1 or a null x or last: t2m::Error naming `source` and the sequence.
+  struct Sequence {
+    const float* x = nullptr;  // steps rows of input() floats
+    std::int64_t steps = 0;
+    float* last = nullptr;  // 2 hidden() floats
+  };
+  void run_many(const Sequence* sequences, std::size_t count, const std::string& source) const;
+
  private:
   struct Direction {
     gemv::PackedWeights ih, hh;  // with their biases
@@ -65,6 +77,9 @@ class BiGru {
   // `offset`, its final state into *final.
   void run_direction(const Direction& d, const float* x, std::int64_t steps, bool backward, float* sequence,
                      std::int64_t offset, float* final_state) const;
+  // run_many's one direction: every sequence's final state into its last + offset.
+  void run_direction_many(const Direction& d, const Sequence* sequences, std::size_t count, bool backward,
+                          std::int64_t offset) const;
 
   Direction fwd_, bwd_;
   std::int64_t input_ = 0, hidden_ = 0;

@@ -85,6 +85,8 @@ std::vector<std::int64_t> by_length_descending(const std::vector<std::int64_t>& 
 // evaluator modules once: one caption or motion a chunk over the runtime's pool. Each row's
 // numbers are its own, so neither the batch it came in nor the thread count changes them.
 class MatchingRuntime {
+  static constexpr std::int64_t kMotionGroup = 8;
+
  public:
   MatchingRuntime() = default;
   MatchingRuntime(const bundle::Bundle& b, const nets::NetConfig& config) {
@@ -127,9 +129,14 @@ class MatchingRuntime {
     const auto rows = i64(m_lens.size());
     torch::Tensor out = torch::empty({rows, motion_->outputs()});
     float* o = out.data_ptr<float>();
-    runtime::pool().run(rows, [&](std::int64_t r, int) {
-      motion_->run(motion + r * padded * dim, m_lens[static_cast<std::size_t>(r)], dim, padded,
-                   o + r * motion_->outputs(), "motion " + std::to_string(r));
+    // kMotionGroup motions a chunk, their GRUs reading each W_hh once a step for all of them (the
+    // official sizes' 12 MB a direction; one motion a chunk read it 98 times a motion).
+    const std::int64_t groups = (rows + kMotionGroup - 1) / kMotionGroup;
+    runtime::pool().run(groups, [&](std::int64_t g, int) {
+      std::vector<matching::MotionEncoder::Motion> batch;
+      for (std::int64_t r = g * kMotionGroup; r < std::min(rows, (g + 1) * kMotionGroup); ++r)
+        batch.push_back({motion + r * padded * dim, m_lens[static_cast<std::size_t>(r)], o + r * motion_->outputs()});
+      motion_->run_many(batch.data(), batch.size(), dim, padded, "motions from row " + std::to_string(g * kMotionGroup));
     });
     return out;
   }

@@ -60,4 +60,29 @@ void MotionEncoder::run(const float* features, std::int64_t frames, std::int64_t
   head_.run(last.data(), out);
 }
 
+void MotionEncoder::run_many(const Motion* motions, std::size_t count, std::int64_t stride, std::int64_t padded,
+                             const std::string& source) const {
+  if (count == 0 || motions == nullptr) fail(source, "motions", "none given");
+  const std::int64_t hidden = gru_.hidden();
+  std::vector<std::vector<float>> embedded(count);
+  std::vector<float> last(count * static_cast<std::size_t>(2 * hidden));
+  std::vector<bigru::BiGru::Sequence> sequences(count);
+  for (std::size_t b = 0; b < count; ++b) {
+    const Motion& m = motions[b];
+    const std::string which = source + " motion " + std::to_string(b);
+    if (m.out == nullptr) fail(which, "out", "no data");
+    const std::int64_t codes = m.frames / kFramesPerCode;
+    if (codes < 1)
+      fail(which, "frames", std::to_string(m.frames) + " frames: the evaluator needs at least " +
+                                std::to_string(kFramesPerCode));
+    std::vector<float> movements(static_cast<std::size_t>(codes * movement_.latent()));
+    movement_.run(m.features, m.frames, stride, padded, codes, movements.data(), which);
+    embedded[b].resize(static_cast<std::size_t>(codes * input_emb_.rows));
+    gemv::linear_rows(input_emb_, movements.data(), codes, embedded[b].data());
+    sequences[b] = {embedded[b].data(), codes, last.data() + b * static_cast<std::size_t>(2 * hidden)};
+  }
+  gru_.run_many(sequences.data(), count, source);
+  for (std::size_t b = 0; b < count; ++b) head_.run(sequences[b].last, motions[b].out);
+}
+
 }  // namespace t2m::matching

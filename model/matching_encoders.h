@@ -68,6 +68,16 @@ class MotionEncoder {
   void run(const float* features, std::int64_t frames, std::int64_t stride, std::int64_t padded, float* out,
            const std::string& source) const;
 
+  // Several motions at once, each out as run() gives it, bit for bit: their GRUs share each step's
+  // read of W_hh (bigru::BiGru::run_many). Bad input: t2m::Error naming `source` and the motion.
+  struct Motion {
+    const float* features = nullptr;  // frames rows `stride` floats apart
+    std::int64_t frames = 0;
+    float* out = nullptr;  // outputs() floats
+  };
+  void run_many(const Motion* motions, std::size_t count, std::int64_t stride, std::int64_t padded,
+                const std::string& source) const;
+
  private:
   snippet::Encoder movement_;
   gemv::PackedWeights input_emb_;

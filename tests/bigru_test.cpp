@@ -91,6 +91,16 @@ TEST(BiGru, InvalidParamsNameTheField) {
   std::vector<float> x(6 * 3, 0.1f), seq(3 * 8), last(8);
   expect_error_with([&] { g.run(x.data(), 0, seq.data(), last.data(), "caption 4"); }, {"caption 4", "steps"});
   expect_error_with([&] { g.run(nullptr, 3, seq.data(), last.data(), "caption 4"); }, {"caption 4", "no data"});
+  // run_many: no sequence, then each bad field of one sequence among good ones.
+  using Sequence = bigru::BiGru::Sequence;
+  expect_error_with([&] { g.run_many(nullptr, 0, "motions"); }, {"motions", "none given"});
+  const Sequence good{x.data(), 3, last.data()};
+  const Sequence bad[] = {{x.data(), 0, last.data()}, {nullptr, 3, last.data()}, {x.data(), 3, nullptr}};
+  const char* fields[] = {"sequence 1 steps", "sequence 1 inputs", "sequence 1 last"};
+  for (std::size_t k = 0; k < std::size(bad); ++k) {
+    const Sequence two[] = {good, bad[k]};
+    expect_error_with([&] { g.run_many(two, 2, "motions"); }, {"motions", fields[k]});
+  }
 }
 
 // ---- against torch ------------------------------------------------------------------------------------
@@ -129,6 +139,36 @@ TEST(BiGru, EqualsTorchsPackedGruAtTheEdgesOfTheLength) {
       std::vector<float> last_only(last.size());
       g.run(xb.data_ptr<float>(), len, nullptr, last_only.data(), "test");
       EXPECT_EQ(last_only, last);
+    }
+  }
+}
+
+// Several sequences at once (the evaluator's motions, a batch of them a chunk): each sequence's last
+// states equal run()'s of it alone, bit for bit, in any order of lengths and with ties, at the
+// motion encoder's size and a small odd one.
+TEST(BiGru, ManySequencesAtOnceEqualEachAloneBitForBit) {
+  struct Size {
+    std::int64_t input, hidden;
+  };
+  const Size sizes[] = {{512, 1024}, {13, 7}};
+  const std::vector<std::int64_t> lengths = {5, 1, 49, 3, 49, 2, 17, 5, 9};
+  for (const Size& s : sizes) {
+    SCOPED_TRACE(std::to_string(s.input) + "->" + std::to_string(s.hidden));
+    const Net n = make_net(s.input, s.hidden, 5);
+    const bigru::BiGru g(n.params, "gru");
+    torch::manual_seed(13);
+    std::vector<torch::Tensor> xs;
+    for (std::int64_t len : lengths) xs.push_back(torch::randn({len, s.input}));
+    for (std::size_t count : {std::size_t{1}, std::size_t{2}, lengths.size()}) {
+      std::vector<std::vector<float>> lasts(count, std::vector<float>(static_cast<std::size_t>(2 * s.hidden), NAN));
+      std::vector<bigru::BiGru::Sequence> seqs;
+      for (std::size_t b = 0; b < count; ++b) seqs.push_back({xs[b].data_ptr<float>(), lengths[b], lasts[b].data()});
+      g.run_many(seqs.data(), seqs.size(), "motions");
+      for (std::size_t b = 0; b < count; ++b) {
+        std::vector<float> alone(static_cast<std::size_t>(2 * s.hidden));
+        g.run(xs[b].data_ptr<float>(), lengths[b], nullptr, alone.data(), "alone");
+        EXPECT_EQ(lasts[b], alone) << count << " sequences, sequence " << b << " of length " << lengths[b];
+      }
     }
   }
 }

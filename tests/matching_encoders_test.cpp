@@ -129,6 +129,17 @@ TEST(MatchingEncoders, InvalidMotionParamsNameTheField) {
                     {"--motion", "padded"});
   expect_error_with([&] { e.run(x.data(), 8, 258, kPadded, out.data(), "--motion"); }, {"--motion", "frames"});
   expect_error_with([&] { e.run(x.data(), 8, kFeatures, kPadded, nullptr, "--motion"); }, {"--motion", "out"});
+  // run_many: no motion, then a bad one among good ones, named by its place.
+  using Motion = matching::MotionEncoder::Motion;
+  expect_error_with([&] { e.run_many(nullptr, 0, kFeatures, kPadded, "--motions"); }, {"--motions", "none given"});
+  std::vector<float> out2(kOut);
+  const Motion fine{x.data(), 8, out.data()};
+  const Motion bad[] = {{x.data(), 3, out2.data()}, {x.data(), 197, out2.data()}, {x.data(), 8, nullptr}};
+  const char* fields[] = {"frames", "padded", "out"};
+  for (std::size_t k = 0; k < std::size(bad); ++k) {
+    const Motion two[] = {fine, bad[k]};
+    expect_error_with([&] { e.run_many(two, 2, kFeatures, kPadded, "--motions"); }, {"--motions motion 1", fields[k]});
+  }
 }
 
 // ---- against the torch modules ----------------------------------------------------------------------------
@@ -185,6 +196,17 @@ TEST(MatchingEncoders, MotionEqualsTheTorchModules) {
     std::vector<float> got(kOut);
     e.run(motion[b].data_ptr<float>(), len, kFeatures, kPadded, got.data(), "test");
     EXPECT_LT(test::max_rel_diff(got.data(), want[b]), 1e-5);
+  }
+  // All of them at once (as t2m eval runs a group of motions a chunk): each the same bits as alone.
+  std::vector<std::vector<float>> many(lengths.size(), std::vector<float>(kOut, NAN));
+  std::vector<matching::MotionEncoder::Motion> group;
+  for (std::int64_t b = 0; b < batch; ++b)
+    group.push_back({motion[b].data_ptr<float>(), lengths[static_cast<std::size_t>(b)], many[static_cast<std::size_t>(b)].data()});
+  e.run_many(group.data(), group.size(), kFeatures, kPadded, "test");
+  for (std::int64_t b = 0; b < batch; ++b) {
+    std::vector<float> alone(kOut);
+    e.run(motion[b].data_ptr<float>(), lengths[static_cast<std::size_t>(b)], kFeatures, kPadded, alone.data(), "test");
+    EXPECT_EQ(many[static_cast<std::size_t>(b)], alone) << lengths[static_cast<std::size_t>(b)] << " frames";
   }
 }
 
