@@ -128,7 +128,8 @@ void BiGru::run_direction_many(const Direction& d, const Sequence* sequences, st
   // The input products of every sequence's steps in one call, so W_ih too is read once for all.
   std::vector<std::int64_t> first(count + 1, 0);  // sequence b's rows of x and gi start at first[b]
   for (std::size_t b = 0; b < count; ++b) first[b + 1] = first[b] + sequences[b].steps;
-  std::vector<float> x(static_cast<std::size_t>(first[count] * input_)), gi(static_cast<std::size_t>(first[count] * h3));
+  std::vector<float> x(static_cast<std::size_t>(first[count] * input_));
+  std::vector<float> gi(static_cast<std::size_t>(first[count] * h3));
   for (std::size_t b = 0; b < count; ++b)
     std::copy(sequences[b].x, sequences[b].x + sequences[b].steps * input_, x.begin() + first[b] * input_);
   gemv::linear_rows(d.ih, x.data(), first[count], gi.data());

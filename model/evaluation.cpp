@@ -82,7 +82,7 @@ std::vector<std::int64_t> by_length_descending(const std::vector<std::int64_t>& 
 }
 
 // The evaluator's encoders on the runtime (model/matching_encoders.h), read from the bundle's
-// evaluator modules once: one caption or motion a chunk over the runtime's pool. Each row's
+// evaluator modules once: one caption or a group of motions a chunk over the runtime's pool. Each row's
 // numbers are its own, so neither the batch it came in nor the thread count changes them.
 class MatchingRuntime {
   static constexpr std::int64_t kMotionGroup = 8;
@@ -129,14 +129,14 @@ class MatchingRuntime {
     const auto rows = i64(m_lens.size());
     torch::Tensor out = torch::empty({rows, motion_->outputs()});
     float* o = out.data_ptr<float>();
-    // kMotionGroup motions a chunk, their GRUs reading each W_hh once a step for all of them (the
-    // official sizes' 12 MB a direction; one motion a chunk read it 98 times a motion).
+    // kMotionGroup motions a chunk, their GRUs reading each step's W_hh once for all of them (the
+    // official sizes' 12 MB a direction, which one motion a chunk read 49 times a direction).
     const std::int64_t groups = (rows + kMotionGroup - 1) / kMotionGroup;
     runtime::pool().run(groups, [&](std::int64_t g, int) {
-      std::vector<matching::MotionEncoder::Motion> batch;
+      std::vector<matching::MotionEncoder::Motion> group;
       for (std::int64_t r = g * kMotionGroup; r < std::min(rows, (g + 1) * kMotionGroup); ++r)
-        batch.push_back({motion + r * padded * dim, m_lens[static_cast<std::size_t>(r)], o + r * motion_->outputs()});
-      motion_->run_many(batch.data(), batch.size(), dim, padded, "motions from row " + std::to_string(g * kMotionGroup));
+        group.push_back({motion + r * padded * dim, m_lens[static_cast<std::size_t>(r)], o + r * motion_->outputs()});
+      motion_->run_many(group.data(), group.size(), dim, padded, "motions from " + std::to_string(g * kMotionGroup));
     });
     return out;
   }

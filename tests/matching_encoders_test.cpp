@@ -200,8 +200,10 @@ TEST(MatchingEncoders, MotionEqualsTheTorchModules) {
   // All of them at once (as t2m eval runs a group of motions a chunk): each the same bits as alone.
   std::vector<std::vector<float>> many(lengths.size(), std::vector<float>(kOut, NAN));
   std::vector<matching::MotionEncoder::Motion> group;
-  for (std::int64_t b = 0; b < batch; ++b)
-    group.push_back({motion[b].data_ptr<float>(), lengths[static_cast<std::size_t>(b)], many[static_cast<std::size_t>(b)].data()});
+  for (std::int64_t b = 0; b < batch; ++b) {
+    const auto k = static_cast<std::size_t>(b);
+    group.push_back({motion[b].data_ptr<float>(), lengths[k], many[k].data()});
+  }
   e.run_many(group.data(), group.size(), kFeatures, kPadded, "test");
   for (std::int64_t b = 0; b < batch; ++b) {
     std::vector<float> alone(kOut);
