@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numeric>
 
 #include "model/linear_rows.h"
 #include "model/runtime/thread_pool.h"
@@ -112,27 +113,29 @@ void BiGru::run_many(const Sequence* sequences, std::size_t count, const std::st
     if (sequences[b].x == nullptr) fail(source, which + " inputs", "no data");
     if (sequences[b].last == nullptr) fail(source, which + " last", "no room for the final states");
   }
+  // Every sequence's steps as the rows of one matrix, for each direction's input products in one
+  // call (W_ih read once for all): sequence b's rows start at first[b].
+  std::vector<std::int64_t> first(count + 1, 0);
+  for (std::size_t b = 0; b < count; ++b) first[b + 1] = first[b] + sequences[b].steps;
+  std::vector<float> x(static_cast<std::size_t>(first[count] * input_));
+  for (std::size_t b = 0; b < count; ++b)
+    std::copy(sequences[b].x, sequences[b].x + sequences[b].steps * input_, x.begin() + first[b] * input_);
   runtime::pool().run(2, [&](std::int64_t direction, int) {
-    run_direction_many(direction == 0 ? fwd_ : bwd_, sequences, count, direction == 1, direction == 0 ? 0 : hidden_);
+    run_direction_many(direction == 0 ? fwd_ : bwd_, sequences, count, x.data(), first.data(), direction == 1,
+                       direction == 0 ? 0 : hidden_);
   });
 }
 
-void BiGru::run_direction_many(const Direction& d, const Sequence* sequences, std::size_t count, bool backward,
-                               std::int64_t offset) const {
+void BiGru::run_direction_many(const Direction& d, const Sequence* sequences, std::size_t count, const float* x,
+                               const std::int64_t* first, bool backward, std::int64_t offset) const {
   const std::int64_t h3 = kGates * hidden_;
   // Longest first: the sequences still running at step i are then the rows [0, active) of h and gh.
   std::vector<std::size_t> order(count);
-  for (std::size_t s = 0; s < count; ++s) order[s] = s;
+  std::iota(order.begin(), order.end(), std::size_t{0});
   std::stable_sort(order.begin(), order.end(),
                    [&](std::size_t a, std::size_t b) { return sequences[a].steps > sequences[b].steps; });
-  // The input products of every sequence's steps in one call, so W_ih too is read once for all.
-  std::vector<std::int64_t> first(count + 1, 0);  // sequence b's rows of x and gi start at first[b]
-  for (std::size_t b = 0; b < count; ++b) first[b + 1] = first[b] + sequences[b].steps;
-  std::vector<float> x(static_cast<std::size_t>(first[count] * input_));
   std::vector<float> gi(static_cast<std::size_t>(first[count] * h3));
-  for (std::size_t b = 0; b < count; ++b)
-    std::copy(sequences[b].x, sequences[b].x + sequences[b].steps * input_, x.begin() + first[b] * input_);
-  gemv::linear_rows(d.ih, x.data(), first[count], gi.data());
+  gemv::linear_rows(d.ih, x, first[count], gi.data());
   const auto rows = static_cast<std::int64_t>(count);
   std::vector<float> h(static_cast<std::size_t>(rows * hidden_)), gh(static_cast<std::size_t>(rows * h3));
   for (std::int64_t s = 0; s < rows; ++s) std::copy(d.h0.begin(), d.h0.end(), h.begin() + s * hidden_);

@@ -77,9 +77,10 @@ class BiGru {
   // `offset`, its final state into *final.
   void run_direction(const Direction& d, const float* x, std::int64_t steps, bool backward, float* sequence,
                      std::int64_t offset, float* final_state) const;
-  // run_many's one direction: every sequence's final state into its last + offset.
-  void run_direction_many(const Direction& d, const Sequence* sequences, std::size_t count, bool backward,
-                          std::int64_t offset) const;
+  // run_many's one direction over x (every sequence's steps, sequence b's from row first[b]): every
+  // sequence's final state into its last + offset.
+  void run_direction_many(const Direction& d, const Sequence* sequences, std::size_t count, const float* x,
+                          const std::int64_t* first, bool backward, std::int64_t offset) const;
 
   Direction fwd_, bwd_;
   std::int64_t input_ = 0, hidden_ = 0;

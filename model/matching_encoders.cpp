@@ -45,18 +45,25 @@ MotionEncoder::MotionEncoder(const MotionParams& params, const std::string& sour
       gru_(params.gru, source + " gru"),
       head_(params.head, 2 * params.gru.hidden, source) {}
 
-void MotionEncoder::run(const float* features, std::int64_t frames, std::int64_t stride, std::int64_t padded,
-                        float* out, const std::string& source) const {
+std::vector<float> MotionEncoder::gru_inputs(const float* features, std::int64_t frames, std::int64_t stride,
+                                             std::int64_t padded, const float* out, const std::string& source) const {
   if (out == nullptr) fail(source, "out", "no data");
   const std::int64_t codes = frames / kFramesPerCode;
   if (codes < 1)
     fail(source, "frames", std::to_string(frames) + " frames: the evaluator needs at least " +
                                std::to_string(kFramesPerCode));
   std::vector<float> movements(static_cast<std::size_t>(codes * movement_.latent())),
-      embedded(static_cast<std::size_t>(codes * input_emb_.rows)), last(static_cast<std::size_t>(2 * gru_.hidden()));
+      embedded(static_cast<std::size_t>(codes * input_emb_.rows));
   movement_.run(features, frames, stride, padded, codes, movements.data(), source);
   gemv::linear_rows(input_emb_, movements.data(), codes, embedded.data());
-  gru_.run(embedded.data(), codes, nullptr, last.data(), source);
+  return embedded;
+}
+
+void MotionEncoder::run(const float* features, std::int64_t frames, std::int64_t stride, std::int64_t padded,
+                        float* out, const std::string& source) const {
+  const std::vector<float> embedded = gru_inputs(features, frames, stride, padded, out, source);
+  std::vector<float> last(static_cast<std::size_t>(2 * gru_.hidden()));
+  gru_.run(embedded.data(), frames / kFramesPerCode, nullptr, last.data(), source);
   head_.run(last.data(), out);
 }
 
@@ -69,17 +76,9 @@ void MotionEncoder::run_many(const Motion* motions, std::size_t count, std::int6
   std::vector<bigru::BiGru::Sequence> sequences(count);
   for (std::size_t b = 0; b < count; ++b) {
     const Motion& m = motions[b];
-    const std::string which = source + " motion " + std::to_string(b);
-    if (m.out == nullptr) fail(which, "out", "no data");
-    const std::int64_t codes = m.frames / kFramesPerCode;
-    if (codes < 1)
-      fail(which, "frames", std::to_string(m.frames) + " frames: the evaluator needs at least " +
-                                std::to_string(kFramesPerCode));
-    std::vector<float> movements(static_cast<std::size_t>(codes * movement_.latent()));
-    movement_.run(m.features, m.frames, stride, padded, codes, movements.data(), which);
-    embedded[b].resize(static_cast<std::size_t>(codes * input_emb_.rows));
-    gemv::linear_rows(input_emb_, movements.data(), codes, embedded[b].data());
-    sequences[b] = {embedded[b].data(), codes, last.data() + b * static_cast<std::size_t>(2 * hidden)};
+    embedded[b] = gru_inputs(m.features, m.frames, stride, padded, m.out, source + " motion " + std::to_string(b));
+    float* final_states = last.data() + b * static_cast<std::size_t>(2 * hidden);
+    sequences[b] = {embedded[b].data(), m.frames / kFramesPerCode, final_states};
   }
   gru_.run_many(sequences.data(), count, source);
   for (std::size_t b = 0; b < count; ++b) head_.run(sequences[b].last, motions[b].out);

@@ -15,6 +15,7 @@
 
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include "model/bigru.h"
 #include "model/mlp_head.h"
@@ -79,6 +80,11 @@ class MotionEncoder {
                 const std::string& source) const;
 
  private:
+  // One motion's GRU inputs (frames / 4 rows): the movement encoder, then input_emb. Checks the
+  // motion (out, frames) as run() promises.
+  std::vector<float> gru_inputs(const float* features, std::int64_t frames, std::int64_t stride, std::int64_t padded,
+                                const float* out, const std::string& source) const;
+
   snippet::Encoder movement_;
   gemv::PackedWeights input_emb_;
   bigru::BiGru gru_;
