@@ -1,10 +1,11 @@
-// `t2m eval`: the official evaluation protocol (final_evaluations.py + motion_loaders, digest §7) on a
+// `t2m eval`: the official evaluation protocol (final_evaluations.py + motion_loaders, docs/official_t2m.md §7) on a
 // HumanML3D-layout folder's test split with a model bundle. Torch-free header: the networks live
 // behind pimpls in evaluation.cpp.
 //
 // One replication:
 //   1. The test items in a seeded random order, cut into batches of 32; each item gets a random caption
-//      and the eval-style crop (§5.7), zero-padded to 196 frames (train::text_batch, CropKind::Evaluator).
+//      and the eval-style crop (docs/official_t2m.md §5.7), zero-padded to 196 frames
+//      (train::text_batch, CropKind::Evaluator).
 //      Full batches are the "Real motions" set (drop_last).
 //   2. Every motion source makes one motion per item of a full batch, plus, for mm_samples random items,
 //      mm_repeats motions each (repeat 0 is the item's regular motion). The generated set has the same
@@ -117,7 +118,7 @@ struct GeneratorOptions {
   generation::Precision precision = generation::Precision::kAuto;  // as `t2m sample --precision`
 };
 
-// The bundle's text2length + temporal VAE (digest §3) through the one generation pipeline
+// The bundle's text2length + temporal VAE (docs/official_t2m.md §3) through the one generation pipeline
 // (model/generation.h), the same as `t2m sample`: per request sample `repeat` of its seed for its
 // caption, each caption encoded alone, the length drawn from the length estimator (redrawn at most
 // twice while below min_sample_codes; class 0, kept by the third draw, becomes one code) or the

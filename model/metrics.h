@@ -1,5 +1,5 @@
 // The evaluation metrics of Guo et al. 2022 (official utils/metrics.py and final_evaluations.py,
-// digest §7): R-precision, matching score (MM-Dist), FID, Diversity, MultiModality and the
+// docs/official_t2m.md §7): R-precision, matching score (MM-Dist), FID, Diversity, MultiModality and the
 // mean ± 95% interval over replications. Everything is float64, as numpy computes it.
 // Torch-free header: embeddings travel as plain row-major matrices; libtorch is used only inside
 // metrics.cpp. Bad input (mismatched sizes, NaN, too few samples) throws t2m::Error naming the

@@ -1,4 +1,4 @@
-// Sampling motions from text with a model bundle (digest §3): N samples of one text, through the one
+// Sampling motions from text with a model bundle (docs/official_t2m.md §3): N samples of one text, through the one
 // generation pipeline (model/generation.h), which `t2m eval`, the timelines and the benchmarks use too:
 //   text -> tokens (model/text front end) -> length distribution (50 classes) -> a length, sampled or
 //   given -> the step loop (prior, generator, attention) -> the snippet decoder -> de-normalised

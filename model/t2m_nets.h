@@ -104,7 +104,7 @@ class T2MGeneratorImpl : public torch::nn::Module {
   // c0 = mov_enc(zeros(B, unit_length, dim_pose - 4)).squeeze(1): constant given the weights.
   torch::Tensor initial_code(std::int64_t batch);
 
-  // The whole step loop of CompTrainerV6.generate (digest §3.4), batched. word_embs (B, L, 300),
+  // The whole step loop of CompTrainerV6.generate (docs/official_t2m.md §3.4), batched. word_embs (B, L, 300),
   // pos_ohot (B, L, 15), cap_lens (B,), m_lens (B,) in frames. Runs `steps` codes (default
   // max(m_lens) / unit_length). tta = m_len/unit_length - i counts down per sample; for a sample
   // shorter than `steps` it is held at 0 past its end (those codes are not meaningful: crop them).

@@ -1,4 +1,4 @@
-// The training recipe as a plain struct with the official defaults (digest §4), overridable from a
+// The training recipe as a plain struct with the official defaults (docs/official_t2m.md §4), overridable from a
 // JSON file. Torch-free.
 //
 // JSON: every key optional, unknown keys and wrong types are errors naming the key:

@@ -1,4 +1,4 @@
-// The official training data handling (digest §4, §5), torch-free: a HumanML3D-layout folder
+// The official training data handling (docs/official_t2m.md §4, §5), torch-free: a HumanML3D-layout folder
 // (new_joint_vecs/, texts/, <split>.txt, Mean.npy, Std.npy) -> normalised clips and caption items
 // -> the crops of each stage -> batches of flat float arrays that the trainer wraps as tensors.
 //
@@ -32,7 +32,8 @@ inline constexpr int kT2MMinLength = 40;        // min_motion_len, HumanML3D
 inline constexpr int kKitMinLength = 24;        // min_motion_len, KIT-ML
 inline constexpr double kTextFps = 20.0;        // caption times -> frames (hard-coded officially)
 inline constexpr double kFeatBias = 5.0;        // feat_bias
-inline constexpr int kFeatBiasApplications = 2;  // train + val datasets share one std array (§5.6)
+// The train and val datasets share one std array (docs/official_t2m.md §5.6).
+inline constexpr int kFeatBiasApplications = 2;
 
 // Joints of a feature layout dim = 4 + 9(J-1) + 3J + 4 = 12J - 1; throws t2m::Error otherwise.
 int joints_of_dim(int dim_pose);
@@ -98,7 +99,7 @@ DataSplit load_split(const std::filesystem::path& dir, const std::string& split,
 // Items of `split` (indices into split.items) at least `min_frames` long (the curriculum's pointer).
 std::vector<int> items_at_least(const DataSplit& split, int min_frames);
 
-// ---- crops (digest §4.1, §4.2, §4.3, §5.7) ---------------------------------------------------
+// ---- crops (docs/official_t2m.md §4.1, §4.2, §4.3, §5.7) ---------------------------------------------------
 
 using Rng = std::mt19937_64;
 

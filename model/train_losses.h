@@ -1,4 +1,4 @@
-// The official training losses (digest §1.10, §4) on tensors. Includes <torch/torch.h>: only
+// The official training losses (docs/official_t2m.md §1.10, §4) on tensors. Includes <torch/torch.h>: only
 // model/*.cpp files and model tests include it.
 #pragma once
 

@@ -577,7 +577,7 @@ int plan_size(std::size_t pool, int batch_size, bool drop_last) {
 
 std::vector<int> all_items(const DataSplit& s) { return items_at_least(s, 0); }
 
-constexpr int kLengthCrop = 20;  // the length estimator's dataset keeps max_length 20 (§4.2)
+constexpr int kLengthCrop = 20;  // the length estimator's dataset keeps max_length 20 (docs/official_t2m.md §4.2)
 
 class LengthRunner : public Runner {
  public:
@@ -762,7 +762,7 @@ class GeneratorRunner : public Runner {
                            .total.item<double>();
                      });
   }
-  // The curriculum (§4.3): up to max_sub_epochs passes per schedule length, early stop after
+  // The curriculum (docs/official_t2m.md §4.3): up to max_sub_epochs passes per schedule length, early stop after
   // `patience` validations without improvement or a rise of max_rise; then the next length.
   bool end_epoch(Progress& p, double val) override {
     ++p.epoch;

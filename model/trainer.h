@@ -1,4 +1,4 @@
-// `t2m train <stage>`: the official training recipe (digest §4) on the CPU. Torch-free header.
+// `t2m train <stage>`: the official training recipe (docs/official_t2m.md §4) on the CPU. Torch-free header.
 //
 // Stages, in the order `all` runs them (each needs the ones before it where noted):
 //   autoencoder  snippet encoder/decoder: L1 + 0.001 sparsity + 0.001 smoothness on 24-frame windows

@@ -1,5 +1,5 @@
 // Foot contacts for the markers on the floor: read from the 4 contact features when the motion came
-// as features, else computed from joint velocities exactly as process_file does (digest §6.3 step 5).
+// as features, else computed from joint velocities exactly as process_file does (docs/official_t2m.md §6.3 step 5).
 #pragma once
 
 #include <array>

@@ -1,4 +1,4 @@
-// The HumanML3D motion representation (digest §6), number-for-number with the official
+// The HumanML3D motion representation (docs/official_t2m.md §6), number-for-number with the official
 // scripts/motion_process.py: joints -> features (process_file), features -> joints (recover_from_ric,
 // recover_from_rot), foot contacts, and left/right mirroring of joints and of features.
 //

@@ -42,7 +42,7 @@ const SkeletonDef& skeleton_by_name(const std::string& name);  // throws t2m::Er
 const SkeletonDef& skeleton_for_feature_dim(int dim);
 const SkeletonDef& skeleton_for_joint_count(int joints);
 
-// Feature layout (digest §6.4) as offsets into one feature row.
+// Feature layout (docs/official_t2m.md §6.4) as offsets into one feature row.
 struct FeatureLayout {
   int root_rot_vel = 0;  // 1
   int root_lin_vel = 1;  // 2 (x, z)

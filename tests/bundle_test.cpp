@@ -350,7 +350,7 @@ TEST(Bundle, ExpectedWeightsOfTheOfficialConfig) {
       if (e.name == name) return e.shape;
     return std::vector<std::int64_t>{};
   };
-  // Digest §1 tables.
+  // docs/official_t2m.md §1 tables.
   EXPECT_EQ(shape_of("text_enc.input_emb.weight"), (std::vector<std::int64_t>{512, 300}));
   EXPECT_EQ(shape_of("seq_pri.gru.0.weight_ih"), (std::vector<std::int64_t>{3072, 1024}));
   EXPECT_EQ(shape_of("seq_post.emb.0.weight"), (std::vector<std::int64_t>{1024, 1536}));

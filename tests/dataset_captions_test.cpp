@@ -560,7 +560,7 @@ TEST(DatasetStatistics, OfficialGroupedStd) {
 }
 
 TEST(DatasetStatistics, HumanML3DStdHasThisGroupStructure) {
-  // The official Std.npy is constant within exactly these groups (digest §5.5).
+  // The official Std.npy is constant within exactly these groups (docs/official_t2m.md §5.5).
   T2M_REQUIRE_SHARED("data/humanml3d/Std.npy");
   std::ifstream in(t2m::test::shared_path("data/humanml3d/Std.npy"), std::ios::binary);
   std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());

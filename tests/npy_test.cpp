@@ -295,7 +295,7 @@ TEST(NpyShared, HumanML3DJointsAndFeatures) {
   const t2m::JointMotion j = t2m::read_joints_npy(t2m::test::shared_path("data/humanml3d/new_joints/012314.npy"));
   EXPECT_EQ(j.num_frames, 170);
   EXPECT_EQ(j.num_joints, 22);
-  // digest §6.7: frame-0 root (0, 0.837, 0); last root (-0.02696, 0.90452, -0.05326).
+  // docs/official_t2m.md §6.7: frame-0 root (0, 0.837, 0); last root (-0.02696, 0.90452, -0.05326).
   EXPECT_NEAR(j.at(0, 0).x, 0.0f, 1e-6f);
   EXPECT_NEAR(j.at(0, 0).y, 0.837f, 1e-5f);
   EXPECT_NEAR(j.at(0, 0).z, 0.0f, 1e-6f);

@@ -259,10 +259,10 @@ TEST(TokenizerRealData, HumanML3DText000000) {
             << a.lines << "\n";
 }
 
-TEST(TokenizerRealData, DigestExampleAndPublicQuotes) {
+TEST(TokenizerRealData, OfficialExampleAndPublicQuotes) {
   REQUIRE_WORDNET();
   Agreement a;
-  // The line-format example of the official-code digest (§5.2; = texts/000000.txt line 1).
+  // The line-format example of docs/official_t2m.md §5.2 (= texts/000000.txt line 1).
   compare("a man kicks something or someone with his left leg.",
           "a/DET man/NOUN kick/VERB something/PRON or/CCONJ someone/PRON with/ADP his/DET left/ADJ leg/NOUN", a);
   // Real HumanML3D lines as quoted in public documentation of the dataset (texts/012314.txt in a
@@ -281,7 +281,7 @@ TEST(TokenizerRealData, DigestExampleAndPublicQuotes) {
       {"a person jump hop to the right", "a/DET person/NOUN jump/NOUN hop/NOUN to/ADP the/DET right/NOUN"},
   };
   for (const auto& [caption, expected] : quoted) compare(caption, expected, a);
-  std::cout << "[ real digest + quoted ] tokens " << a.agree << "/" << a.tokens << " lines " << a.exact << "/"
+  std::cout << "[ real example + quoted ] tokens " << a.agree << "/" << a.tokens << " lines " << a.exact << "/"
             << a.lines << "\n";
 }
 

@@ -1,4 +1,4 @@
-// model/train_data.h: the official data handling of the training scripts (digest §4, §5).
+// model/train_data.h: the official data handling of the training scripts (docs/official_t2m.md §4, §5).
 #include "model/train_data.h"
 
 #include <gtest/gtest.h>
@@ -124,7 +124,7 @@ TEST(TrainData, FeatureScaledStdIsDividedBy25OnRootAndContacts) {
     EXPECT_NEAR(raw.std[d] / meta.std[d], scaled ? 25.0 : 1.0, 1e-4) << d;
     EXPECT_EQ(raw.mean[d], meta.mean[d]);
   }
-  // The digest's values (§5.6): 0.000513, 0.000677, 0.006151, feet 0.014237.
+  // The values of docs/official_t2m.md §5.6: 0.000513, 0.000677, 0.006151, feet 0.014237.
   EXPECT_NEAR(meta.std[0], 0.000513, 1e-6);
   EXPECT_NEAR(meta.std[1], 0.000677, 1e-6);
   EXPECT_NEAR(meta.std[3], 0.006151, 1e-6);
@@ -133,7 +133,7 @@ TEST(TrainData, FeatureScaledStdIsDividedBy25OnRootAndContacts) {
   EXPECT_NEAR(raw.std[0] / feature_scaled(raw, 5.0, 1).std[0], 5.0, 1e-4);
 }
 
-// ---- crops against the digest's rules ---------------------------------------------------------
+// ---- crops against the official rules (docs/official_t2m.md §4.3, §5.7) -------------------------
 
 TEST(TrainData, TrainCropEdges) {
   struct Case {

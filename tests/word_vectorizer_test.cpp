@@ -138,7 +138,7 @@ TEST(WordVectorizer, SosEosPaddingAndTwentyTokenLimit) {
 
 // ---------------------------------------------------------------- real data
 
-TEST(WordVectorizerRealData, DigestExampleOnT2MVocabulary) {
+TEST(WordVectorizerRealData, OfficialExampleOnT2MVocabulary) {
   T2M_REQUIRE_SHARED("data/t2m-vocab/words.txt");
   constexpr std::size_t kRows = 4199, kDim = 2;
   std::vector<float> m(kRows * kDim);
@@ -147,7 +147,8 @@ TEST(WordVectorizerRealData, DigestExampleOnT2MVocabulary) {
   t2m::write_npy(npy, m.data(), {kRows, kDim});
   const WordVectors v = t2m::text::read_vocab_npy(t2m::test::shared_path("data/t2m-vocab/words.txt"), npy);
   const t2m::text::WordVectorizer w(v);
-  // §5.2 example: a/DET man/NOUN kick/VERB something/PRON or/CCONJ someone/PRON with/ADP his/DET left/ADJ leg/NOUN
+  // The example of docs/official_t2m.md §5.2:
+  // a/DET man/NOUN kick/VERB something/PRON or/CCONJ someone/PRON with/ADP his/DET left/ADJ leg/NOUN
   const std::vector<std::string> tokens = {"a/DET", "man/NOUN", "kick/VERB", "something/PRON", "or/CCONJ",
                                            "someone/PRON", "with/ADP", "his/DET", "left/ADJ", "leg/NOUN"};
   const auto e = t2m::text::encode_tokens(w, tokens);

@@ -137,7 +137,7 @@ TEST(VocabNpy, RealT2MVocabularyIndexIsLineNumber) {
     EXPECT_FLOAT_EQ(v.find(head[i])[0], float(i));
   }
   EXPECT_FLOAT_EQ(v.find("kick")[3], 5.75f);
-  EXPECT_FALSE(v.contains("feet"));  // the digest notes 'feet' is not in the vocabulary
+  EXPECT_FALSE(v.contains("feet"));  // 'feet' is not in the vocabulary (docs/official_t2m.md §5.3)
 }
 
 }  // namespace

@@ -3,7 +3,7 @@
 
 Reads, under --checkpoints (e.g. ./checkpoints/t2m):
   Comp_v6_KLD01/model/latest.tar   keys text_enc seq_pri seq_post seq_dec att_layer mov_enc mov_dec (generator)
-  Comp_v6_KLD01/meta/mean.npy, std.npy (the normalisation actually used, std feature-scaled; digest 5.6)
+  Comp_v6_KLD01/meta/mean.npy, std.npy (the normalisation actually used, std feature-scaled; docs/official_t2m.md §5.6)
   Comp_v6_KLD01/opt.txt            (optional: cross-checked against the shapes, kept in the provenance)
   length_est_bigru/model/latest.tar  key estimator
   text_mot_match/model/finest.tar    keys text_encoder motion_encoder movement_encoder (evaluator)
@@ -40,7 +40,7 @@ GENERATOR_KEYS = ["text_enc", "seq_pri", "seq_post", "seq_dec", "att_layer", "mo
 ESTIMATOR_KEYS = ["estimator"]
 EVALUATOR_KEYS = ["text_encoder", "motion_encoder", "movement_encoder"]
 
-# Per skeleton: joints, feature size, fps, unit length, minimum sampled length in codes (digest section 0).
+# Per skeleton: joints, feature size, fps, unit length, minimum sampled length in codes (docs/official_t2m.md §0).
 SKELETONS = {
     "t2m": {"joints": 22, "feature_dim": 263, "fps": 20.0, "unit_length": 4, "min_sample_codes": 10,
             "comp_name": "Comp_v6_KLD01", "data": "HumanML3D"},

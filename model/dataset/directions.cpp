@@ -11,7 +11,7 @@
 namespace t2m::dataset {
 namespace {
 
-// SMPL joint ids (digest §6.2).
+// SMPL joint ids (docs/official_t2m.md §6.2).
 constexpr int kPelvis = 0, kLeftHip = 1, kRightHip = 2, kLeftShoulder = 16, kRightShoulder = 17;
 constexpr int kLeftWrist = 20, kRightWrist = 21;
 constexpr float kPi = 3.14159265358979f;

@@ -1,4 +1,4 @@
-// Mean.npy / Std.npy as HumanML3D's cal_mean_variance computes them (digest §5.5): the per-dim
+// Mean.npy / Std.npy as HumanML3D's cal_mean_variance computes them (docs/official_t2m.md §5.5): the per-dim
 // mean and (population) standard deviation over every frame of every feature file, then the
 // std replaced by its average within each of the 7 feature groups (root rotation velocity, root
 // linear velocity, root height, ric positions, 6D rotations, local velocities, foot contacts).

@@ -1,4 +1,4 @@
-// One line of a HumanML3D texts/<id>.txt file: `caption#tokens#from#to` (digest §5.2), tokens
+// One line of a HumanML3D texts/<id>.txt file: `caption#tokens#from#to` (docs/official_t2m.md §5.2), tokens
 // being space-separated `word/UPOS`, from/to seconds (both 0: the caption describes the whole
 // clip, which is what this builder writes: long takes become separate ids instead of timed
 // sub-segments).
