@@ -85,9 +85,15 @@ void Decoder::prepare(Work& w, const float* codes, std::int64_t steps, float* ou
   w.out = out;
   w.steps = steps;
   // One taps buffer serves both layers (the first's is gathered before the second's is made).
-  w.taps.resize(static_cast<std::size_t>(std::max(steps * l1_.taps.rows, steps * kStride * l2_.taps.rows)));
-  w.hidden.resize(static_cast<std::size_t>(steps * kStride * hidden_));
-  w.pose.resize(static_cast<std::size_t>(steps * kFramesPerCode * pose_));
+  // The buffers only grow: every value a stage reads was written by the one before it, so a Work
+  // used again keeps its pages (fresh ones cost a page fault and a zeroing each: at 196 frames,
+  // 1.2 MB a sample, about as long as the sample's products).
+  auto at_least = [](std::vector<float>& v, std::int64_t n) {
+    if (v.size() < static_cast<std::size_t>(n)) v.resize(static_cast<std::size_t>(n));
+  };
+  at_least(w.taps, std::max(steps * l1_.taps.rows, steps * kStride * l2_.taps.rows));
+  at_least(w.hidden, steps * kStride * hidden_);
+  at_least(w.pose, steps * kFramesPerCode * pose_);
 }
 
 std::int64_t Decoder::chunks(int stage) const {

@@ -72,7 +72,8 @@ class Decoder {
     std::int64_t steps = 0;
     std::vector<float> taps, hidden, pose;
   };
-  // Checks the inputs as run() does and sizes the buffers.
+  // Checks the inputs as run() does and sizes the buffers, growing them only: a Work kept and
+  // used again (for any steps, by any Decoder) allocates and zeroes no new pages once grown.
   void prepare(Work& w, const float* codes, std::int64_t steps, float* out, const std::string& source) const;
   std::int64_t chunks(int stage) const;  // row blocks of the stage
   void run_chunk(int stage, std::int64_t chunk, Work& w) const;

@@ -693,22 +693,27 @@ std::vector<torch::Tensor> T2MGeneratorImpl::decode_each(const torch::Tensor& co
   // threads. With at least one sample a thread, each sample on one thread (one stage, no
   // hand-offs); with fewer (1 motion on 2 threads), every block a chunk, so that one sample's
   // decoding takes all the threads (one 196-frame sample: 3.2 ms on one thread, 2.2 on two).
-  std::vector<snippet::Decoder::Work> work(lengths.size());
-  auto prepare = [&](std::int64_t k) {
+  // The buffers (1.2 MB a 196-frame sample at the official sizes) are each thread's own, kept
+  // from call to call: fresh pages cost a fault and a zeroing each, about as long as the products.
+  auto prepare = [&](snippet::Decoder::Work& w, std::int64_t k) {
     const auto i = static_cast<std::size_t>(k);
-    dec.prepare(work[i], c.data_ptr<float>() + k * c.size(1) * c.size(2), lengths[i], out[i].data_ptr<float>(),
+    dec.prepare(w, c.data_ptr<float>() + k * c.size(1) * c.size(2), lengths[i], out[i].data_ptr<float>(),
                 "decode_each sample " + std::to_string(k));
   };
   runtime::ThreadPool& pool = runtime::pool();
   if (n >= pool.threads()) {
-    // Each sample's buffers (0.8 MB at the official sizes, zeroed) sized by the thread that decodes it.
     pool.run(n, [&](std::int64_t k, int) {
-      prepare(k);
-      dec.run(work[static_cast<std::size_t>(k)]);
+      thread_local snippet::Decoder::Work mine;
+      prepare(mine, k);
+      dec.run(mine);
     });
     return out;
   }
-  for (std::int64_t k = 0; k < n; ++k) prepare(k);
+  // Fewer samples than threads: every sample's buffers live through all the stages.
+  thread_local std::vector<snippet::Decoder::Work> kept;
+  if (kept.size() < lengths.size()) kept.resize(lengths.size());
+  std::vector<snippet::Decoder::Work>& work = kept;
+  for (std::int64_t k = 0; k < n; ++k) prepare(work[static_cast<std::size_t>(k)], k);
   for (int stage = 0; stage < snippet::Decoder::kStages; ++stage) {
     const std::int64_t blocks = dec.chunks(stage);
     pool.run(n * blocks, [&](std::int64_t chunk, int) {

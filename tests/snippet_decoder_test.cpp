@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <string>
@@ -146,6 +147,31 @@ TEST(SnippetDecoder, StagesInAnyOrderEqualRunBitForBit) {
   std::vector<float> out(4);
   expect_error_with([&] { d.prepare(w, nullptr, 1, out.data(), "sample 3"); }, {"sample 3", "no data"});
   expect_error_with([&] { d.prepare(w, out.data(), 0, out.data(), "sample 3"); }, {"sample 3", "at least one"});
+}
+
+// A Work kept and used again (what decode_each does, one per thread) for other lengths and another
+// decoder gives run()'s numbers bit for bit, and reads no value a stage has not written: its
+// buffers are filled with NaN before each use.
+TEST(SnippetDecoder, AWorkUsedAgainReadsOnlyWhatItsStagesWrote) {
+  Net big = make_net(512, 512, 263, 13), small = make_net(13, 7, 5, 17);
+  const snippet::Decoder db(big.params, "mov_dec"), ds(small.params, "small");
+  struct Use {
+    const snippet::Decoder* d;
+    std::int64_t steps;
+  };
+  const Use uses[] = {{&db, 49}, {&db, 1}, {&ds, 9}, {&db, 9}, {&ds, 49}, {&db, 49}};
+  snippet::Decoder::Work w;
+  for (const Use& u : uses) {
+    SCOPED_TRACE(std::to_string(u.d->pose()) + " features, " + std::to_string(u.steps) + " codes");
+    torch::manual_seed(300 + u.steps);
+    const torch::Tensor codes = torch::randn({u.steps, u.d->latent()});
+    std::vector<float> want(static_cast<std::size_t>(4 * u.steps * u.d->pose())), got(want.size(), -1.0f);
+    u.d->run(codes.data_ptr<float>(), u.steps, want.data(), "test");
+    u.d->prepare(w, codes.data_ptr<float>(), u.steps, got.data(), "test");
+    for (std::vector<float>* v : {&w.taps, &w.hidden, &w.pose}) std::fill(v->begin(), v->end(), std::nanf(""));
+    u.d->run(w);
+    EXPECT_EQ(got, want);
+  }
 }
 
 }  // namespace
