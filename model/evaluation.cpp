@@ -169,6 +169,7 @@ void EvalSettings::validate() const {
   at_least(mm_samples, 1, "--mm-samples");
   at_least(mm_times, 1, "--mm-times");
   at_least(threads, 1, "--threads");
+  at_least(chunk_requests, 1, "chunk_requests");
   if (mm_repeats <= mm_times)
     fail("", "--mm-repeats", std::to_string(mm_repeats) + " must exceed --mm-times " + std::to_string(mm_times) +
                                  " (pairs are drawn without replacement)");
@@ -533,7 +534,9 @@ EvalResult Evaluator::run(const std::vector<NamedSource>& sources, const std::st
       std::vector<MotionRequest> requests;
       std::vector<std::int64_t> regular(static_cast<std::size_t>((w1 - w0) * bs), -1);  // slot -> request
       std::vector<std::pair<int, std::size_t>> mm_first;  // (mm index, first request)
+      std::vector<std::size_t> batch_first;               // per batch of the window: its first request
       for (int b = w0; b < w1; ++b) {
+        batch_first.push_back(requests.size());
         const train::Batch& batch = batches[static_cast<std::size_t>(b - w0)];
         const bool full = b < m.full_batches;
         for (int row = 0; row < batch.size; ++row) {
@@ -577,43 +580,62 @@ EvalResult Evaluator::run(const std::vector<NamedSource>& sources, const std::st
                          {"sample", q.repeat},
                          {"real_frames", q.real_frames},
                          {"frames", nlohmann::json::array()}});
+      batch_first.push_back(requests.size());
+      // Each source makes the window's motions a few batches at a time, which are embedded and let go
+      // before the next are made: the motions of a whole window (up to ~3,600 with the MultiModality
+      // repeats, 0.15 MB each) are never held at once. A motion depends on its request only, so the
+      // cut changes no number.
       for (std::size_t si = 0; si < sources.size(); ++si) {
-        const std::vector<Motion> motions = sources[si].source->make(requests);
-        m.check_motions(motions, requests.size(), sources[si].name);
-        if (!s.motions_log.empty())
-          for (std::size_t q = 0; q < motions.size(); ++q) log[logged + q]["frames"].push_back(motions[q].frames);
-        for (int b = w0; b < std::min(w1, m.full_batches); ++b) {
-          const train::Batch& batch = batches[static_cast<std::size_t>(b - w0)];
-          std::vector<const Motion*> set;
-          std::vector<std::int64_t> m_lens;
-          for (int row = 0; row < batch.size; ++row) {
-            const Motion& mo = motions[static_cast<std::size_t>(regular[static_cast<std::size_t>(b * bs + row - w0 * bs)])];
-            set.push_back(&mo);
-            m_lens.push_back(mo.frames);
+        for (int c0 = w0; c0 < w1;) {
+          int c1 = c0 + 1;  // the chunk: batches [c0, c1), requests [q0, q1)
+          while (c1 < w1 && batch_first[static_cast<std::size_t>(c1 - w0)] -
+                                    batch_first[static_cast<std::size_t>(c0 - w0)] < static_cast<std::size_t>(s.chunk_requests))
+            ++c1;
+          const std::size_t q0 = batch_first[static_cast<std::size_t>(c0 - w0)];
+          const std::size_t q1 = batch_first[static_cast<std::size_t>(c1 - w0)];
+          const std::vector<MotionRequest> part(requests.begin() + static_cast<std::ptrdiff_t>(q0),
+                                                requests.begin() + static_cast<std::ptrdiff_t>(q1));
+          const std::vector<Motion> motions = part.empty() ? std::vector<Motion>() : sources[si].source->make(part);
+          m.check_motions(motions, part.size(), sources[si].name);
+          if (!s.motions_log.empty())
+            for (std::size_t q = 0; q < motions.size(); ++q)
+              log[logged + q0 + q]["frames"].push_back(motions[q].frames);
+          for (int b = c0; b < std::min(c1, m.full_batches); ++b) {
+            const train::Batch& batch = batches[static_cast<std::size_t>(b - w0)];
+            std::vector<const Motion*> set;
+            std::vector<std::int64_t> m_lens;
+            for (int row = 0; row < batch.size; ++row) {
+              const auto q = static_cast<std::size_t>(regular[static_cast<std::size_t>(b * bs + row - w0 * bs)]);
+              const Motion& mo = motions[q - q0];
+              set.push_back(&mo);
+              m_lens.push_back(mo.frames);
+            }
+            const std::vector<float> buf = m.padded(set);
+            const torch::Tensor motion_emb = m.motion_embeddings(buf.data(), m_lens);
+            const std::vector<std::int64_t> perm = by_length_descending(m_lens);
+            append_rows(gen_text[si].data, text_emb[static_cast<std::size_t>(b - w0)], perm);
+            append_rows(gen_motion[si].data, motion_emb, perm);
+            gen_text[si].cols = gen_motion[si].cols = motion_emb.size(1);
           }
-          const std::vector<float> buf = m.padded(set);
-          const torch::Tensor motion_emb = m.motion_embeddings(buf.data(), m_lens);
-          const std::vector<std::int64_t> perm = by_length_descending(m_lens);
-          append_rows(gen_text[si].data, text_emb[static_cast<std::size_t>(b - w0)], perm);
-          append_rows(gen_motion[si].data, motion_emb, perm);
-          gen_text[si].cols = gen_motion[si].cols = motion_emb.size(1);
-        }
-        for (const auto& [index, first] : mm_first) {
-          std::vector<const Motion*> set;
-          std::vector<std::int64_t> m_lens;
-          for (int k = 0; k < s.mm_repeats; ++k) {
-            set.push_back(&motions[first + static_cast<std::size_t>(k)]);
-            m_lens.push_back(set.back()->frames);
+          for (const auto& [index, first] : mm_first) {
+            if (first < q0 || first >= q1) continue;  // its repeats are its batch's: all in one chunk
+            std::vector<const Motion*> set;
+            std::vector<std::int64_t> m_lens;
+            for (int k = 0; k < s.mm_repeats; ++k) {
+              set.push_back(&motions[first - q0 + static_cast<std::size_t>(k)]);
+              m_lens.push_back(set.back()->frames);
+            }
+            const std::vector<float> buf = m.padded(set);
+            const torch::Tensor emb = m.motion_embeddings(buf.data(), m_lens);
+            EmbeddingBuffer e;
+            append_rows(e.data, emb, by_length_descending(m_lens));  // get_motion_embeddings' order
+            e.cols = emb.size(1);
+            mm[si][static_cast<std::size_t>(index)] = e.take();
           }
-          const std::vector<float> buf = m.padded(set);
-          const torch::Tensor emb = m.motion_embeddings(buf.data(), m_lens);
-          EmbeddingBuffer e;
-          append_rows(e.data, emb, by_length_descending(m_lens));  // get_motion_embeddings' order
-          e.cols = emb.size(1);
-          mm[si][static_cast<std::size_t>(index)] = e.take();
+          done += i64(part.size());
+          if (bar) bar->update(static_cast<int>(done), status);
+          c0 = c1;
         }
-        done += i64(requests.size());
-        if (bar) bar->update(static_cast<int>(done), status);
       }
     }
 

@@ -52,7 +52,8 @@ namespace t2m::eval {
 inline constexpr const char* kTestSplit = "test";
 inline constexpr const char* kRealRowName = "Real motions";
 inline constexpr int kDefaultGenerationBatch = 64;  // motions per generator call
-inline constexpr int kWindowBatches = 32;           // evaluation batches generated together (bounds memory)
+inline constexpr int kWindowBatches = 32;           // evaluation batches loaded together (bounds memory)
+inline constexpr int kChunkRequests = 256;          // EvalSettings::chunk_requests
 
 struct EvalSettings {
   int replications = metrics::kReplications;
@@ -62,6 +63,10 @@ struct EvalSettings {
   int mm_repeats = metrics::kMultimodalityRepeats;   // motions per such text
   int mm_times = metrics::kMultimodalityTimes;       // pairs per text
   int threads = 1;          // intra-op threads of every network call (explicit: results depend on it)
+  // Requests a source is asked for at once, at least: whole evaluation batches with their items'
+  // MultiModality repeats, whose motions are embedded and freed before the next are made (no
+  // result depends on it; it bounds the motions held).
+  int chunk_requests = kChunkRequests;
   std::uint64_t seed = 0;
   bool progress = true;     // a progress bar on `progress_out`
   // When set: a JSON file of every generated motion's replication, slot, item key, caption, seed,

@@ -13,6 +13,7 @@
 #include <functional>
 #include <iterator>
 #include <random>
+#include <set>
 
 #include <nlohmann/json.hpp>
 
@@ -157,6 +158,7 @@ TEST_F(EvaluationTest, BadSettings) {
       {[](EvalSettings& s) { s.diversity_times = 0; }, "--diversity-times"},
       {[](EvalSettings& s) { s.mm_samples = 0; }, "--mm-samples"},
       {[](EvalSettings& s) { s.mm_repeats = s.mm_times; }, "--mm-repeats"},
+      {[](EvalSettings& s) { s.chunk_requests = 0; }, "chunk_requests"},
   };
   for (const auto& [change, field] : cases) {
     EvalSettings s = small_settings();
@@ -392,6 +394,54 @@ TEST_F(EvaluationTest, GeneratorSourceIndependentOfBatching) {
     // Different seeds give different motions.
     EXPECT_NE(a[0].features, a[2].features);
   }
+}
+
+// A source that records the slots of each call it gets.
+class RecordingSource : public eval::MotionSource {
+ public:
+  explicit RecordingSource(eval::MotionSource& inner) : inner_(inner) {}
+  std::vector<eval::Motion> make(const std::vector<eval::MotionRequest>& requests) override {
+    calls.emplace_back();
+    for (const eval::MotionRequest& q : requests) calls.back().push_back(q.slot);
+    return inner_.make(requests);
+  }
+  std::vector<std::vector<int>> calls;
+
+ private:
+  eval::MotionSource& inner_;
+};
+
+// The sources are asked a few batches at a time (EvalSettings::chunk_requests): each call holds
+// whole evaluation batches with their items' MultiModality repeats, every batch is in one call,
+// and the table is the same however the requests are cut.
+TEST_F(EvaluationTest, SourcesAreAskedAFewBatchesAtATime) {
+  EvalSettings s = small_settings();
+  s.replications = 1;
+  auto run = [&](int chunk, std::vector<std::vector<int>>* calls) {
+    s.chunk_requests = chunk;
+    Evaluator ev(*bundle_, data_->dir, s);
+    eval::RealMotionSource real;
+    RecordingSource rec(real);
+    const eval::EvalResult r = ev.run({{"real", &rec}}, "tiny test");
+    *calls = rec.calls;
+    return r;
+  };
+  std::vector<std::vector<int>> one_batch, all;
+  const eval::EvalResult a = run(1, &one_batch), b = run(eval::kChunkRequests, &all);
+  ASSERT_EQ(one_batch.size(), static_cast<std::size_t>(kTestItems / s.batch_size));  // one call a batch
+  ASSERT_EQ(all.size(), 1u);                                                          // 94 requests < 256
+  std::vector<int> slots;
+  for (std::size_t c = 0; c < one_batch.size(); ++c) {
+    std::set<int> batches;
+    for (int slot : one_batch[c]) batches.insert(slot / s.batch_size);
+    EXPECT_EQ(batches, std::set<int>{static_cast<int>(c)}) << "call " << c;
+    slots.insert(slots.end(), one_batch[c].begin(), one_batch[c].end());
+  }
+  EXPECT_EQ(slots, all[0]);  // the same requests, in the same order
+  EXPECT_EQ(slots.size(), static_cast<std::size_t>(kTestItems + s.mm_samples * (s.mm_repeats - 1)));
+  ASSERT_EQ(a.runs.size(), 2u);
+  EXPECT_TRUE(rows_equal(a.runs[1][0], b.runs[1][0]));
+  EXPECT_EQ(*a.runs[1][0].multimodality, *b.runs[1][0].multimodality);
 }
 
 // Every motion eval measures is `t2m sample`'s for the caption and seed it logs: a source that keeps
