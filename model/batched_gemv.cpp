@@ -607,6 +607,8 @@ T2M_AVX512 void run_avx512_typed(const Job& j) {
   std::int64_t x_stride = 0;
   const float* xs = float_inputs(j, x_stride);
   std::int64_t s = 0;
+  if (T == WeightType::kF32 && j.cached)
+    for (; s + 4 <= j.batch; s += 4) rows_of512<T, 4, 4>(j, xs, x_stride, s);
   for (; s + 4 <= j.batch; s += 4) rows_of512<T, kRowsFor4<T>, 4>(j, xs, x_stride, s);
   switch (j.batch - s) {
     case 3: rows_of512<T, 2, 3>(j, xs, x_stride, s); break;

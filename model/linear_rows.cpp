@@ -26,6 +26,7 @@ void linear_rows(const PackedWeights& w, const float* x, std::int64_t rows, floa
       job.x_stride = w.cols;
       job.y = y + r0 * w.rows;
       job.y_stride = w.rows;
+      job.cached = r0 > 0;  // the block was read by the chunk before
       job.run();
     }
   };

@@ -22,7 +22,7 @@ if grep -qw avx512_vnni /proc/cpuinfo 2>/dev/null && grep -qw avx512bw /proc/cpu
   isas+=(avx2)
 fi
 for isa in "${isas[@]}"; do
-  for t in batched_gemv_test panel_gemm_test snippet_decoder_test snippet_encoder_test bigru_test text_gru_encoder_test length_estimator_test matching_encoders_test nets_test sampler_test; do
+  for t in batched_gemv_test panel_gemm_test linear_rows_test snippet_decoder_test snippet_encoder_test bigru_test text_gru_encoder_test length_estimator_test matching_encoders_test nets_test sampler_test; do
     echo "T2M_ISA=$isa $t"
     T2M_ISA=$isa "$T2M_BUILD_DIR/tests/$t" --gtest_brief=1
   done

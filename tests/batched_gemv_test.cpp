@@ -312,19 +312,25 @@ TEST(BatchedGemvRun, SampleAndRowResultsDoNotDependOnTheBatchOrTheRowRange) {
 }
 
 // Every kernel path the CPU has computes the portable code's bits, for every weight type, around
-// the edges of every path's tiling (16 and 32 columns, int8's 2048-column chunks, 1 to 4 samples).
+// the edges of every path's tiling (16 and 32 columns, int8's 2048-column chunks, 1 to 4 samples,
+// the rows past the last whole tile), with the weights streamed or read from the cache (Job::cached:
+// AVX-512's float32 tile of four rows).
 void expect_path_equals_portable(Isa isa) {
   if (!t2m::gemv::supports(isa)) GTEST_SKIP() << "this CPU lacks what the " << isa_name(isa) << " path needs";
   for (WeightType type : kTypes)
     for (std::int64_t cols : {5, 16, 32, 48, 1152, 2064, 4111})
-      for (std::int64_t batch : {1, 2, 3, 4, 6, 9}) {
-        const Case c(cols < 100 ? 37 : 13, cols, batch, type, static_cast<std::uint32_t>(cols + batch));
-        std::vector<float> y_path, y_portable;
-        c.job(y_path).run(isa);
-        c.job(y_portable).run(Isa::kPortable);
-        EXPECT_EQ(std::memcmp(y_path.data(), y_portable.data(), y_path.size() * sizeof(float)), 0)
-            << isa_name(isa) << " " << t2m::gemv::weight_type_name(type) << " cols " << cols << " batch " << batch;
-      }
+      for (std::int64_t batch : {1, 2, 3, 4, 6, 9})
+        for (bool cached : {false, true}) {
+          const Case c(cols < 100 ? 37 : 13, cols, batch, type, static_cast<std::uint32_t>(cols + batch));
+          std::vector<float> y_path, y_portable;
+          Job on_path = c.job(y_path);
+          on_path.cached = cached;
+          on_path.run(isa);
+          c.job(y_portable).run(Isa::kPortable);
+          EXPECT_EQ(std::memcmp(y_path.data(), y_portable.data(), y_path.size() * sizeof(float)), 0)
+              << isa_name(isa) << " " << t2m::gemv::weight_type_name(type) << " cols " << cols << " batch " << batch
+              << (cached ? " cached" : " streamed");
+        }
 }
 TEST(BatchedGemvRun, Avx2EqualsPortableBitForBit) { expect_path_equals_portable(Isa::kAvx2); }
 TEST(BatchedGemvRun, Avx512EqualsPortableBitForBit) { expect_path_equals_portable(Isa::kAvx512); }

@@ -2,6 +2,7 @@
 t2m_add_test(safetensors_test SOURCES safetensors_test.cpp LIBS safetensors)
 t2m_add_test(batched_gemv_test SOURCES batched_gemv_test.cpp LIBS t2m_gemv safetensors)
 t2m_add_test(panel_gemm_test SOURCES panel_gemm_test.cpp LIBS t2m_gemv)
+t2m_add_test(linear_rows_test SOURCES linear_rows_test.cpp LIBS t2m_gemv)
 # The inference runtime's thread pool, linked without libtorch (model/runtime is torch-free).
 t2m_add_test(thread_pool_test SOURCES thread_pool_test.cpp LIBS t2m_runtime)
 # The runtime's header-only exp, sigmoid and tanh (model/vector_math.h; t2m_gemv for the include path).
