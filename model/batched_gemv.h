@@ -165,8 +165,9 @@ struct Job {
   std::int64_t y_stride = 0;
   QuantizedInput xq;  // kI8 only, optional: x already rounded by quantize_input (x is then not read)
   const float* xr = nullptr;  // kBF16 only, optional: x rounded by round_bf16_input (row s at xr + s * cols)
-  // The weights are read from the cache many times over (linear_rows over many rows): the float32
-  // tile then takes four weight rows an input load rather than one weight stream. The same sums.
+  // The weights are read from the cache many times over (linear_rows over many rows): AVX-512's
+  // float32 tile then takes four weight rows an input load rather than one weight stream (as it
+  // does anyway for a job's samples after the first four when its rows fit L2). The same sums.
   bool cached = false;
 
   // Throws t2m::Error naming `source` and the field at fault. run() does not check (the hot path).
