@@ -586,12 +586,11 @@ EvalResult Evaluator::run(const std::vector<NamedSource>& sources, const std::st
       // repeats, 0.15 MB each) are never held at once. A motion depends on its request only, so the
       // cut changes no number.
       for (std::size_t si = 0; si < sources.size(); ++si) {
+        const auto chunk = static_cast<std::size_t>(s.chunk_requests);
         for (int c0 = w0; c0 < w1;) {
-          int c1 = c0 + 1;  // the chunk: batches [c0, c1), requests [q0, q1)
-          while (c1 < w1 && batch_first[static_cast<std::size_t>(c1 - w0)] -
-                                    batch_first[static_cast<std::size_t>(c0 - w0)] < static_cast<std::size_t>(s.chunk_requests))
-            ++c1;
           const std::size_t q0 = batch_first[static_cast<std::size_t>(c0 - w0)];
+          int c1 = c0 + 1;  // the chunk: batches [c0, c1), requests [q0, q1)
+          while (c1 < w1 && batch_first[static_cast<std::size_t>(c1 - w0)] - q0 < chunk) ++c1;
           const std::size_t q1 = batch_first[static_cast<std::size_t>(c1 - w0)];
           const std::vector<MotionRequest> part(requests.begin() + static_cast<std::ptrdiff_t>(q0),
                                                 requests.begin() + static_cast<std::ptrdiff_t>(q1));
