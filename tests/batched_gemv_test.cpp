@@ -16,9 +16,12 @@
 #include <vector>
 
 #include "expect_error.h"
+#include "random_values.h"
 #include "model/safetensors.h"
 
 namespace {
+
+using t2m::test::random_values;
 
 using t2m::gemv::Isa;
 using t2m::gemv::isa_name;
@@ -29,14 +32,6 @@ using t2m::test::expect_error_with;
 
 constexpr WeightType kTypes[] = {WeightType::kF32, WeightType::kF16, WeightType::kI8, WeightType::kBF16};
 constexpr Isa kIsas[] = {Isa::kPortable, Isa::kAvx2, Isa::kAvx512};
-
-std::vector<float> random_values(std::size_t n, std::uint32_t seed, float scale = 1.0f) {
-  std::mt19937 rng(seed);
-  std::normal_distribution<float> normal(0.0f, scale);
-  std::vector<float> v(n);
-  for (float& x : v) x = normal(rng);
-  return v;
-}
 
 // Every row of `p` for `batch` inputs x (x_stride apart) into y (y_stride apart).
 Job whole_job(const PackedWeights& p, std::int64_t batch, const float* x, std::int64_t x_stride, float* y,

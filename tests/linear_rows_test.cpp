@@ -14,20 +14,15 @@
 #include <vector>
 
 #include "model/runtime/thread_pool.h"
+#include "random_values.h"
 
 namespace {
+
+using t2m::test::random_values;
 
 using t2m::gemv::Job;
 using t2m::gemv::PackedWeights;
 using t2m::gemv::WeightType;
-
-std::vector<float> random_values(std::size_t n, std::uint32_t seed) {
-  std::mt19937 rng(seed);
-  std::normal_distribution<float> normal(0.0f, 1.0f);
-  std::vector<float> v(n);
-  for (float& x : v) x = normal(rng);
-  return v;
-}
 
 // Row r of x alone through the batched product: the reference every row must equal bit for bit.
 std::vector<float> alone(const PackedWeights& p, const float* x) {

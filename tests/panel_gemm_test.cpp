@@ -15,8 +15,11 @@
 #include <vector>
 
 #include "expect_error.h"
+#include "random_values.h"
 
 namespace {
+
+using t2m::test::random_values;
 
 using t2m::gemm::Job;
 using t2m::gemm::PanelWeights;
@@ -25,14 +28,6 @@ using t2m::test::expect_error_with;
 
 constexpr Isa kIsas[] = {Isa::kPortable, Isa::kAvx2, Isa::kAvx512};
 constexpr float kUnwritten = -12345.0f;
-
-std::vector<float> random_values(std::size_t n, std::uint32_t seed) {
-  std::mt19937 rng(seed);
-  std::normal_distribution<float> normal(0.0f, 1.0f);
-  std::vector<float> v(n);
-  for (float& x : v) x = normal(rng);
-  return v;
-}
 
 // Weights (rows, cols), `count` input rows with padded strides, an output buffer marked unwritten.
 struct Case {
