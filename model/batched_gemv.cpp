@@ -569,7 +569,7 @@ T2M_AVX512 inline float reduce512(__m512 acc) {
 // 61-64 -> 44-45 on Zen 5.
 template <WeightType T>
 constexpr int kRowsFor4 = T == WeightType::kF32 ? 1 : 4;
-constexpr std::int64_t kL2Rows = 512 << 10;  // bytes of a job's weights that stay in L2 for a second pass
+constexpr std::int64_t kL2Bytes = 512 << 10;  // a job's weights that stay in L2 for a second pass
 
 template <WeightType T, int R, int S>
 T2M_AVX512 void tile512(const Weights& w, std::int64_t r0, const float* x, std::int64_t x_stride, float* y,
@@ -610,7 +610,7 @@ T2M_AVX512 void run_avx512_typed(const Job& j) {
   std::int64_t s = 0;
   // After a job's first four samples its weight rows are in the L2 cache if they fit (a 128-row
   // block of up to 1024 columns): the float32 tile then takes four rows an input load.
-  const bool fits = (j.row_end - j.row_begin) * j.weights.cols * 4 <= kL2Rows;
+  const bool fits = (j.row_end - j.row_begin) * j.weights.cols * kWeightBytes<T> <= kL2Bytes;
   for (; s + 4 <= j.batch; s += 4) {
     if (T == WeightType::kF32 && (j.cached || (s > 0 && fits)))
       rows_of512<T, 4, 4>(j, xs, x_stride, s);
