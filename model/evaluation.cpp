@@ -129,14 +129,23 @@ class MatchingRuntime {
     const auto rows = i64(m_lens.size());
     torch::Tensor out = torch::empty({rows, motion_->outputs()});
     float* o = out.data_ptr<float>();
-    // kMotionGroup motions a chunk, their GRUs reading each step's W_hh once for all of them (the
-    // official sizes' 12 MB a direction, which one motion a chunk read 49 times a direction).
-    const std::int64_t groups = (rows + kMotionGroup - 1) / kMotionGroup;
+    // Groups of up to kMotionGroup motions a chunk, their GRUs reading each step's W_hh once for all
+    // of them (the official sizes' 12 MB a direction, which one motion a chunk read 49 times a
+    // direction). Grouped by length, longest first: a group's W_hh is read for as many steps as its
+    // longest motion has codes, so like lengths together read it fewest times, and the longest
+    // groups start first. Smaller groups where the pool has more threads than groups of 8 would
+    // fill. A motion's numbers are its own whatever its group (BiGru::run_many).
+    const std::vector<std::int64_t> order = by_length_descending(m_lens);
+    const std::int64_t threads = runtime::pool().threads();
+    const std::int64_t size = std::clamp<std::int64_t>((rows + threads - 1) / threads, 1, kMotionGroup);
+    const std::int64_t groups = (rows + size - 1) / size;
     runtime::pool().run(groups, [&](std::int64_t g, int) {
       std::vector<matching::MotionEncoder::Motion> group;
-      for (std::int64_t r = g * kMotionGroup; r < std::min(rows, (g + 1) * kMotionGroup); ++r)
+      for (std::int64_t k = g * size; k < std::min(rows, (g + 1) * size); ++k) {
+        const std::int64_t r = order[static_cast<std::size_t>(k)];
         group.push_back({motion + r * padded * dim, m_lens[static_cast<std::size_t>(r)], o + r * motion_->outputs()});
-      motion_->run_many(group.data(), group.size(), dim, padded, "motions from " + std::to_string(g * kMotionGroup));
+      }
+      motion_->run_many(group.data(), group.size(), dim, padded, "motion group " + std::to_string(g));
     });
     return out;
   }

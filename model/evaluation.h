@@ -62,7 +62,7 @@ struct EvalSettings {
   int mm_samples = metrics::kMultimodalitySamples;   // texts with repeated generations
   int mm_repeats = metrics::kMultimodalityRepeats;   // motions per such text
   int mm_times = metrics::kMultimodalityTimes;       // pairs per text
-  int threads = 1;          // intra-op threads of every network call (explicit: results depend on it)
+  int threads = 1;          // threads of every network call (no number depends on it)
   // Requests a source is asked for at once, at least: whole evaluation batches with their items'
   // MultiModality repeats, whose motions are embedded and freed before the next are made (no
   // result depends on it; it bounds the motions held).

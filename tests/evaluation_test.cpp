@@ -319,6 +319,35 @@ TEST_F(EvaluationTest, ReproducibleForASeed) {
   EXPECT_NEAR(a[1][0].diversity, d[1][0].diversity, 1e-5);
 }
 
+// The evaluator's motions are embedded in groups by length whose size follows the thread count
+// (8 a group for a batch of 32 on 1 to 4 threads, fewer on more); a motion's embedding is its own
+// whatever its group, so the table is the same on any number of threads, to the last bit.
+TEST_F(EvaluationTest, TheTableIsTheSameOnAnyNumberOfThreads) {
+  EvalSettings s = small_settings();
+  s.replications = 1;
+  eval::GeneratorOptions go;
+  auto run = [&](int threads) {
+    s.threads = threads;
+    go.threads = threads;
+    Evaluator ev(*bundle_, data_->dir, s);
+    eval::GeneratorSource g(*bundle_, go);
+    return ev.run({{"Generated", &g}}, "tiny").runs;
+  };
+  const auto one = run(1);
+  for (int threads : {2, 5, 8}) {
+    SCOPED_TRACE(std::to_string(threads) + " threads");
+    const auto other = run(threads);
+    for (std::size_t row = 0; row < one.size(); ++row) {
+      EXPECT_TRUE(rows_equal(one[row][0], other[row][0])) << "row " << row;
+      EXPECT_EQ(one[row][0].multimodality.has_value(), other[row][0].multimodality.has_value());
+      if (one[row][0].multimodality && other[row][0].multimodality) {
+        EXPECT_EQ(*one[row][0].multimodality, *other[row][0].multimodality) << "row " << row;
+      }
+    }
+  }
+  s.threads = 1;
+}
+
 // ---- the generator source ----------------------------------------------------------------------
 
 struct RequestTexts {
