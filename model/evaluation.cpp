@@ -85,7 +85,7 @@ std::vector<std::int64_t> by_length_descending(const std::vector<std::int64_t>& 
 // evaluator modules once: one caption or a group of motions a chunk over the runtime's pool. Each row's
 // numbers are its own, so neither the batch it came in nor the thread count changes them.
 class MatchingRuntime {
-  static constexpr std::int64_t kMotionGroup = 8;
+  static constexpr std::int64_t kMotionGroup = 32;
 
  public:
   MatchingRuntime() = default;
@@ -119,22 +119,39 @@ class MatchingRuntime {
     return out;
   }
 
+  // One motion for the evaluator: `frames` rows of `dim` normalised features, taken as padded with
+  // zero frames to `padded` (the official batches' 196).
+  struct MotionRef {
+    const float* features;
+    std::int64_t frames;
+  };
+
   // Rows of motions, each `padded` frames of `dim` normalised features (zero beyond its length).
   torch::Tensor motions(const float* motion, std::int64_t padded, std::int64_t dim,
                         const std::vector<std::int64_t>& m_lens) const {
+    std::vector<MotionRef> refs;
+    for (std::size_t r = 0; r < m_lens.size(); ++r) refs.push_back({motion + i64(r) * padded * dim, m_lens[r]});
+    return motions(refs, padded, dim);
+  }
+
+  // A row for each motion, in the order given.
+  torch::Tensor motions(const std::vector<MotionRef>& refs, std::int64_t padded, std::int64_t dim) const {
     // The movement encoder reads each frame's features without the 4 foot contacts (official).
     if (dim - 4 != motion_->input())
       fail("", "matching", "motions of " + std::to_string(dim) + " features, the evaluator reads " +
                                std::to_string(motion_->input()) + " + 4 foot contacts");
-    const auto rows = i64(m_lens.size());
+    const auto rows = i64(refs.size());
     torch::Tensor out = torch::empty({rows, motion_->outputs()});
+    if (rows == 0) return out;
     float* o = out.data_ptr<float>();
     // Groups of up to kMotionGroup motions a chunk, their GRUs reading each step's W_hh once for all
     // of them (the official sizes' 12 MB a direction, which one motion a chunk read 49 times a
     // direction). Grouped by length, longest first: a group's W_hh is read for as many steps as its
     // longest motion has codes, so like lengths together read it fewest times, and the longest
-    // groups start first. Smaller groups where the pool has more threads than groups of 8 would
+    // groups start first. Smaller groups where the pool has more threads than full groups would
     // fill. A motion's numbers are its own whatever its group (BiGru::run_many).
+    std::vector<std::int64_t> m_lens;
+    for (const MotionRef& r : refs) m_lens.push_back(r.frames);
     const std::vector<std::int64_t> order = by_length_descending(m_lens);
     const std::int64_t threads = runtime::pool().threads();
     const std::int64_t size = std::clamp<std::int64_t>((rows + threads - 1) / threads, 1, kMotionGroup);
@@ -143,7 +160,8 @@ class MatchingRuntime {
       std::vector<matching::MotionEncoder::Motion> group;
       for (std::int64_t k = g * size; k < std::min(rows, (g + 1) * size); ++k) {
         const std::int64_t r = order[static_cast<std::size_t>(k)];
-        group.push_back({motion + r * padded * dim, m_lens[static_cast<std::size_t>(r)], o + r * motion_->outputs()});
+        group.push_back({refs[static_cast<std::size_t>(r)].features, m_lens[static_cast<std::size_t>(r)],
+                         o + r * motion_->outputs()});
       }
       motion_->run_many(group.data(), group.size(), dim, padded, "motion group " + std::to_string(g));
     });
@@ -383,23 +401,15 @@ struct Evaluator::Impl {
                              train::kMaxMotionLength, *vectorizer, rng);
   }
 
-  // Evaluator embeddings in the batch's row order. motion: B x 196 x dim, normalised, zero-padded.
-  torch::Tensor motion_embeddings(const float* motion, const std::vector<std::int64_t>& m_lens) const {
-    return encoders.motions(motion, train::kMaxMotionLength, dim, m_lens);
-  }
-
   torch::Tensor text_embeddings(const train::Batch& b) const {
     return encoders.texts(b.word_emb.data(), b.pos_ohot.data(), b.text_length, b.word_dim, b.cap_lens);
   }
 
-  // Motions of a source padded into one B x 196 x dim buffer.
-  std::vector<float> padded(const std::vector<const Motion*>& motions) const {
-    const std::size_t frame = static_cast<std::size_t>(dim);
-    std::vector<float> out(motions.size() * train::kMaxMotionLength * frame, 0.0f);
-    for (std::size_t k = 0; k < motions.size(); ++k)
-      std::copy(motions[k]->features.begin(), motions[k]->features.end(),
-                out.begin() + static_cast<std::ptrdiff_t>(k * train::kMaxMotionLength * frame));
-    return out;
+  // Evaluator embeddings of a source's motions, a row each in their order.
+  torch::Tensor motion_embeddings(const std::vector<Motion>& motions) const {
+    std::vector<MatchingRuntime::MotionRef> refs;
+    for (const Motion& mo : motions) refs.push_back({mo.features.data(), mo.frames});
+    return encoders.motions(refs, train::kMaxMotionLength, dim);
   }
 
   void check_motions(const std::vector<Motion>& motions, std::size_t expected, const std::string& name) const {
@@ -522,6 +532,9 @@ EvalResult Evaluator::run(const std::vector<NamedSource>& sources, const std::st
       const int w1 = std::min(n_batches, w0 + kWindowBatches);
       std::vector<train::Batch> batches;
       std::vector<torch::Tensor> text_emb;
+      // The window's real motions embedded in one call, text by text for the captions.
+      std::vector<MatchingRuntime::MotionRef> real;
+      std::vector<std::int64_t> real_first;  // per full batch: its first row in `real`
       for (int b = w0; b < w1; ++b) {
         batches.push_back(m.real_batch(rep, p, b, kRealBatchStream));
         if (b >= m.full_batches) {
@@ -530,11 +543,19 @@ EvalResult Evaluator::run(const std::vector<NamedSource>& sources, const std::st
         }
         const train::Batch& batch = batches.back();
         text_emb.push_back(m.text_embeddings(batch));
-        const torch::Tensor motion_emb = m.motion_embeddings(batch.motion.data(), batch.m_lens);
-        const std::vector<std::int64_t> perm = by_length_descending(batch.m_lens);
-        append_rows(real_text.data, text_emb.back(), perm);
-        append_rows(real_motion.data, motion_emb, perm);
-        real_text.cols = real_motion.cols = text_emb.back().size(1);
+        real_first.push_back(i64(real.size()));
+        for (int row = 0; row < batch.size; ++row)
+          real.push_back({batch.motion.data() + i64(row) * train::kMaxMotionLength * m.dim,
+                          batch.m_lens[static_cast<std::size_t>(row)]});
+      }
+      const torch::Tensor real_emb = m.encoders.motions(real, train::kMaxMotionLength, m.dim).to(torch::kFloat64);
+      for (std::size_t k = 0; k < real_first.size(); ++k) {
+        const train::Batch& batch = batches[k];
+        std::vector<std::int64_t> perm = by_length_descending(batch.m_lens);
+        append_rows(real_text.data, text_emb[k], perm);
+        for (std::int64_t& r : perm) r += real_first[k];
+        append_rows(real_motion.data, real_emb, perm);
+        real_text.cols = real_motion.cols = text_emb[k].size(1);
       }
       if (!count_motions && bar) bar->update(static_cast<int>(done += w1 - w0), status);
       if (sources.empty()) continue;
@@ -608,35 +629,31 @@ EvalResult Evaluator::run(const std::vector<NamedSource>& sources, const std::st
           if (!s.motions_log.empty())
             for (std::size_t q = 0; q < motions.size(); ++q)
               log[logged + q0 + q]["frames"].push_back(motions[q].frames);
+          // Every motion of the chunk embedded in one call (the pool's groups then span its batches),
+          // once each: a MultiModality item's first repeat is also its batch's row.
+          const torch::Tensor emb = m.motion_embeddings(motions).to(torch::kFloat64);
           for (int b = c0; b < std::min(c1, m.full_batches); ++b) {
             const train::Batch& batch = batches[static_cast<std::size_t>(b - w0)];
-            std::vector<const Motion*> set;
-            std::vector<std::int64_t> m_lens;
+            std::vector<std::int64_t> rows, m_lens;
             for (int row = 0; row < batch.size; ++row) {
               const auto q = static_cast<std::size_t>(regular[static_cast<std::size_t>(b * bs + row - w0 * bs)]);
-              const Motion& mo = motions[q - q0];
-              set.push_back(&mo);
-              m_lens.push_back(mo.frames);
+              rows.push_back(i64(q - q0));
+              m_lens.push_back(motions[q - q0].frames);
             }
-            const std::vector<float> buf = m.padded(set);
-            const torch::Tensor motion_emb = m.motion_embeddings(buf.data(), m_lens);
-            const std::vector<std::int64_t> perm = by_length_descending(m_lens);
+            std::vector<std::int64_t> perm = by_length_descending(m_lens);
             append_rows(gen_text[si].data, text_emb[static_cast<std::size_t>(b - w0)], perm);
-            append_rows(gen_motion[si].data, motion_emb, perm);
-            gen_text[si].cols = gen_motion[si].cols = motion_emb.size(1);
+            for (std::int64_t& r : perm) r = rows[static_cast<std::size_t>(r)];
+            append_rows(gen_motion[si].data, emb, perm);
+            gen_text[si].cols = gen_motion[si].cols = emb.size(1);
           }
           for (const auto& [index, first] : mm_first) {
             if (first < q0 || first >= q1) continue;  // its repeats are its batch's: all in one chunk
-            std::vector<const Motion*> set;
             std::vector<std::int64_t> m_lens;
-            for (int k = 0; k < s.mm_repeats; ++k) {
-              set.push_back(&motions[first - q0 + static_cast<std::size_t>(k)]);
-              m_lens.push_back(set.back()->frames);
-            }
-            const std::vector<float> buf = m.padded(set);
-            const torch::Tensor emb = m.motion_embeddings(buf.data(), m_lens);
+            for (int k = 0; k < s.mm_repeats; ++k) m_lens.push_back(motions[first - q0 + static_cast<std::size_t>(k)].frames);
+            std::vector<std::int64_t> perm = by_length_descending(m_lens);  // get_motion_embeddings' order
+            for (std::int64_t& r : perm) r += i64(first - q0);
             EmbeddingBuffer e;
-            append_rows(e.data, emb, by_length_descending(m_lens));  // get_motion_embeddings' order
+            append_rows(e.data, emb, perm);
             e.cols = emb.size(1);
             mm[si][static_cast<std::size_t>(index)] = e.take();
           }
@@ -652,10 +669,26 @@ EvalResult Evaluator::run(const std::vector<NamedSource>& sources, const std::st
     Impl::Plan ref_plan;
     for (const auto& b : train::epoch_batches(m.items, bs, m.stream(rep, kReferenceOrderStream), true))
       ref_plan.batches.emplace_back(b.begin(), b.end());
-    for (int b = 0; b < static_cast<int>(ref_plan.batches.size()); ++b) {
-      const train::Batch batch = m.real_batch(rep, ref_plan, b, kReferenceBatchStream);
-      const torch::Tensor emb = m.motion_embeddings(batch.motion.data(), batch.m_lens);
-      append_rows(reference.data, emb, by_length_descending(batch.m_lens));
+    // A window of batches' motions embedded in one call.
+    const int ref_batches = static_cast<int>(ref_plan.batches.size());
+    for (int w0 = 0; w0 < ref_batches; w0 += kWindowBatches) {
+      std::vector<train::Batch> window;
+      std::vector<MatchingRuntime::MotionRef> refs;
+      for (int b = w0; b < std::min(ref_batches, w0 + kWindowBatches); ++b) {
+        window.push_back(m.real_batch(rep, ref_plan, b, kReferenceBatchStream));
+        const train::Batch& batch = window.back();
+        for (int row = 0; row < batch.size; ++row)
+          refs.push_back({batch.motion.data() + i64(row) * train::kMaxMotionLength * m.dim,
+                          batch.m_lens[static_cast<std::size_t>(row)]});
+      }
+      const torch::Tensor emb = m.encoders.motions(refs, train::kMaxMotionLength, m.dim).to(torch::kFloat64);
+      std::int64_t first = 0;
+      for (const train::Batch& batch : window) {
+        std::vector<std::int64_t> perm = by_length_descending(batch.m_lens);
+        for (std::int64_t& r : perm) r += first;
+        append_rows(reference.data, emb, perm);
+        first += batch.size;
+      }
       reference.cols = emb.size(1);
     }
     if (!count_motions && bar) bar->update(static_cast<int>(++done), status);
