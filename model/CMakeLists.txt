@@ -29,7 +29,7 @@ add_subdirectory(runtime)
 # evaluator's encoders built on them (snippet_decoder.h, snippet_encoder.h, bigru.h,
 # text_gru_encoder.h, mlp_head.h, length_estimator.h, matching_encoders.h), torch-free. No
 # contraction of a*b+c into FMA: the AVX2, AVX-512 and portable code must round the same way.
-add_library(t2m_gemv STATIC batched_gemv.cpp gru_gates.cpp panel_gemm.cpp linear_rows.cpp snippet_decoder.cpp snippet_encoder.cpp bigru.cpp text_gru_encoder.cpp
+add_library(t2m_gemv STATIC batched_gemv.cpp gru_gates.cpp row_norm.cpp panel_gemm.cpp linear_rows.cpp snippet_decoder.cpp snippet_encoder.cpp bigru.cpp text_gru_encoder.cpp
             mlp_head.cpp length_estimator.cpp matching_encoders.cpp)
 target_include_directories(t2m_gemv PUBLIC ${PROJECT_SOURCE_DIR})
 # The snippet decoder's and encoder's products are the runtime's own (panel_gemm.h): no BLAS.

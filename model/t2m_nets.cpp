@@ -6,7 +6,6 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
-#include <cstring>
 #include <exception>
 #include <limits>
 #include <numeric>
@@ -14,8 +13,8 @@
 
 #include "model/batched_gemv.h"
 #include "model/gru_gates.h"
-#include "model/leaky_relu.h"
 #include "model/linear_rows.h"
+#include "model/row_norm.h"
 #include "model/runtime/system_info.h"
 #include "model/runtime/thread_pool.h"
 #include "skeleton/error.h"
@@ -416,49 +415,15 @@ class StepLinears {
   std::vector<LinearCall> stage_;  // run_aligned's calls
 };
 
-// A LayerNorm's affine parameters and eps, read as plain rows.
-struct RowNorm {
-  const float* gamma;
-  const float* beta;
-  double eps;
-};
-RowNorm row_norm(const nn::LayerNormImpl& ln) {
-  return {ln.weight.data_ptr<float>(), ln.bias.data_ptr<float>(), ln.options.eps()};
-}
-
-// LayerNorm then LeakyReLU of one sample's row, as the emb / output Sequentials apply them, then
-// the positional row pe if given (the official emb(x) + pe[tta]). Torch's arithmetic: biased
-// variance, eps inside the root, y = (x * rstd - mean * rstd) * gamma + beta. Sum and sum of
-// squares in double (no cancellation to fear at float inputs), four lanes in one fixed order so
-// the compiler can vectorise them.
-void norm_leaky(const float* x, std::int64_t n, const RowNorm& ln, const float* pe, float* y) {
-  // The four lanes as one vector of doubles (GCC/Clang vector extensions: each lane's arithmetic
-  // is the scalar one, so the same sums), which the compiler does not find in an array of four.
-  typedef double Lanes __attribute__((vector_size(4 * sizeof(double))));
-  typedef float Floats __attribute__((vector_size(4 * sizeof(float))));
-  Lanes sum = {0.0, 0.0, 0.0, 0.0}, squares = {0.0, 0.0, 0.0, 0.0};
-  std::int64_t k = 0;
-  for (; k + 4 <= n; k += 4) {
-    Floats f;
-    std::memcpy(&f, x + k, sizeof f);
-    const Lanes v = __builtin_convertvector(f, Lanes);
-    sum += v;
-    squares += v * v;
-  }
-  for (; k < n; ++k) {
-    sum[0] += x[k];
-    squares[0] += static_cast<double>(x[k]) * x[k];
-  }
-  const double count = static_cast<double>(n);
-  const double mean = ((sum[0] + sum[1]) + (sum[2] + sum[3])) / count;
-  const double variance = ((squares[0] + squares[1]) + (squares[2] + squares[3])) / count - mean * mean;
-  const double rstd = 1.0 / std::sqrt(std::max(variance, 0.0) + ln.eps);
-  const float scale = static_cast<float>(rstd), shift = static_cast<float>(-mean * rstd);
-  const float slope = static_cast<float>(kLeakySlope);
-  for (k = 0; k < n; ++k) y[k] = (x[k] * scale + shift) * ln.gamma[k] + ln.beta[k];
-  leaky_relu(y, n, slope);
-  if (pe != nullptr)
-    for (k = 0; k < n; ++k) y[k] += pe[k];
+// A LayerNorm's affine parameters and eps as plain rows, with the LeakyReLU after it in the emb /
+// output Sequentials (model/row_norm.h).
+rownorm::Norm row_norm(const nn::LayerNormImpl& ln) {
+  rownorm::Norm n;
+  n.gamma = ln.weight.data_ptr<float>();
+  n.beta = ln.bias.data_ptr<float>();
+  n.eps = ln.options.eps();
+  n.slope = static_cast<float>(kLeakySlope);
+  return n;
 }
 
 // z = eps * exp(logvar / 2) + mu for one sample (the reparameterisation of TextDecoder::forward).
@@ -869,7 +834,7 @@ Generation T2MGeneratorImpl::run_steps(const Prologue& p, const NoiseFn& noise, 
   runtime::ThreadPool& pool = runtime::pool();
   const int threads = pool.threads();
   StepLinears linears(precision_, batch, pool);
-  const gemv::Isa isa = gemv::chosen_isa();  // the GRU updates' path, as the products'
+  const gemv::Isa isa = gemv::chosen_isa();  // the GRU updates' and norms' path, as the products'
 
   // With drop_finished the samples run longest first, so that those still running are always the
   // rows [0, active): a step computes only them (a sample's numbers never depend on the others in
@@ -913,9 +878,9 @@ Generation T2MGeneratorImpl::run_steps(const Prologue& p, const NoiseFn& noise, 
   const torch::Tensor pe_dec = seq_dec->positional_encoder->pe.contiguous();
   if (most_codes >= std::min(pe_pri.size(0), pe_dec.size(0)))
     fail("", "PositionalEncoding", "position outside the table of " + std::to_string(pe_pri.size(0)) + " rows");
-  const RowNorm ln_pri = row_norm(*seq_pri->emb[1]->as<nn::LayerNorm>());
-  const RowNorm ln_dec = row_norm(*seq_dec->emb[1]->as<nn::LayerNorm>());
-  const RowNorm ln_out = row_norm(*seq_dec->output[1]->as<nn::LayerNorm>());
+  const rownorm::Norm ln_pri = row_norm(*seq_pri->emb[1]->as<nn::LayerNorm>());
+  const rownorm::Norm ln_dec = row_norm(*seq_dec->emb[1]->as<nn::LayerNorm>());
+  const rownorm::Norm ln_out = row_norm(*seq_dec->output[1]->as<nn::LayerNorm>());
 
   // Buffers reused by every step. `in` = [mov_in | att_vec | z]: the prior reads its first two parts,
   // the generator all three (the official torch.cat inputs, without the copies).
@@ -995,7 +960,7 @@ Generation T2MGeneratorImpl::run_steps(const Prologue& p, const NoiseFn& noise, 
     // Prior: every layer reads the same x (official).
     linears.run({{&w.pri_emb, in_pri, pri_e}});
     for (std::int64_t s = 0; s < active; ++s)
-      norm_leaky(pri_e.row(s), hid_pri, ln_pri, pe_pri_rows.row(tta(s, i)), mine.pri_x.row(s));
+      rownorm::norm_leaky(isa, pri_e.row(s), hid_pri, ln_pri, pe_pri_rows.row(tta(s, i)), mine.pri_x.row(s));
     for (std::int64_t l = 0; l < config.n_layers; ++l) {
       const Rows gh = pri_gh[l], h = hs_pri[l];
       linears.run_aligned({{&w.pri_ih[l], mine.pri_x, pri_gi}}, hid_pri, [&](std::int64_t a, std::int64_t b) {
@@ -1016,7 +981,7 @@ Generation T2MGeneratorImpl::run_steps(const Prologue& p, const NoiseFn& noise, 
     // Generator; its code goes straight into the next step's input.
     linears.run({{&w.dec_emb, in_dec, dec_e}});
     for (std::int64_t s = 0; s < active; ++s)
-      norm_leaky(dec_e.row(s), hid_dec, ln_dec, pe_dec_rows.row(tta(s, i)), mine.dec_x.row(s));
+      rownorm::norm_leaky(isa, dec_e.row(s), hid_dec, ln_dec, pe_dec_rows.row(tta(s, i)), mine.dec_x.row(s));
     Rows x = mine.dec_x;
     for (std::int64_t l = 0; l < config.n_layers; ++l) {
       const Rows gh = dec_gh[l], h = hs_dec[l];
@@ -1035,7 +1000,8 @@ Generation T2MGeneratorImpl::run_steps(const Prologue& p, const NoiseFn& noise, 
       calls.insert(calls.end(), dec_recurrent.begin(), dec_recurrent.end());
     }
     linears.run(calls.data(), calls.size());
-    for (std::int64_t s = 0; s < active; ++s) norm_leaky(dec_o0.row(s), hid_dec, ln_out, nullptr, mine.o.row(s));
+    for (std::int64_t s = 0; s < active; ++s)
+      rownorm::norm_leaky(isa, dec_o0.row(s), hid_dec, ln_out, nullptr, mine.o.row(s));
     linears.run({{&w.dec_out3, mine.o, in_mov}}, active_next,
                 [&](std::int64_t s, int worker) { attend(i + 1, s, worker); });
   };

@@ -9,6 +9,8 @@ t2m_add_test(thread_pool_test SOURCES thread_pool_test.cpp LIBS t2m_runtime)
 t2m_add_test(vector_math_test SOURCES vector_math_test.cpp LIBS t2m_gemv)
 # The step loop's GRU update on every kernel path (model/gru_gates.h).
 t2m_add_test(gru_gates_test SOURCES gru_gates_test.cpp LIBS t2m_gemv)
+# The step loop's LayerNorm + LeakyReLU on every kernel path (model/row_norm.h).
+t2m_add_test(row_norm_test SOURCES row_norm_test.cpp LIBS t2m_gemv)
 t2m_add_test(metrics_test SOURCES metrics_test.cpp LIBS model safetensors)
 t2m_add_test(eval_table_test SOURCES eval_table_test.cpp LIBS model)
 # The dataset builder (torch-free).
