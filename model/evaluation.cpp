@@ -649,7 +649,8 @@ EvalResult Evaluator::run(const std::vector<NamedSource>& sources, const std::st
           for (const auto& [index, first] : mm_first) {
             if (first < q0 || first >= q1) continue;  // its repeats are its batch's: all in one chunk
             std::vector<std::int64_t> m_lens;
-            for (int k = 0; k < s.mm_repeats; ++k) m_lens.push_back(motions[first - q0 + static_cast<std::size_t>(k)].frames);
+            for (int k = 0; k < s.mm_repeats; ++k)
+              m_lens.push_back(motions[first - q0 + static_cast<std::size_t>(k)].frames);
             std::vector<std::int64_t> perm = by_length_descending(m_lens);  // get_motion_embeddings' order
             for (std::int64_t& r : perm) r += i64(first - q0);
             EmbeddingBuffer e;

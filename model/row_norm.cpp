@@ -74,7 +74,8 @@ constexpr auto row_avx512 = row_portable;
 }  // namespace
 
 void norm_leaky(gemv::Isa isa, const float* x, std::int64_t n, const Norm& norm, const float* pe, float* y) {
-  if (!gemv::supports(isa)) fail("", "isa", std::string("the row norm has no ") + gemv::isa_name(isa) + " path on this CPU");
+  if (!gemv::supports(isa))
+    fail("", "isa", std::string("the row norm has no ") + gemv::isa_name(isa) + " path on this CPU");
   if (n < 1) fail("", "row norm", std::to_string(n) + " values: give at least one");
   if (x == nullptr || y == nullptr || norm.gamma == nullptr || norm.beta == nullptr) fail("", "row norm", "no data");
   if (!(norm.eps > 0.0)) fail("", "row norm eps", "must be above 0");
