@@ -366,6 +366,13 @@ T2M_AVX2 inline float reduce(__m256 acc0, __m256 acc1) {
 // both paths alike. fp32's tiles of several rows move no faster with it (measured), and int8's
 // prefetch each row 4 KB ahead (below).
 constexpr std::int64_t kPrefetchAhead = 4096;
+// AVX-512's one-row tile also asks for the line 16 KB ahead into L2, so that the 4 KB prefetch
+// finds it there: each core then keeps more of the stream in flight than its L1 misses allow.
+// fp32 x 4 motions 66-69 -> 60-61 ms on Zen 5 (8, 24 and 32 KB, or into L3, 60-63; into L2 alone
+// at 8 KB, without the 4 KB one, slower than either); 1 motion, already under its bound, and the
+// other precisions unchanged. The AVX2 tile (T2M_ISA=avx2 on the same machine) gained nothing in
+// fp32 and lost 5 % in fp16 x 4 (its one-row tile there), so it keeps the one prefetch.
+constexpr std::int64_t kPrefetchL2Ahead = 16384;
 template <WeightType T>
 constexpr std::int64_t kWeightBytes = T == WeightType::kF32 ? 4 : 2;
 
@@ -580,11 +587,13 @@ T2M_AVX512 void tile512(const Weights& w, std::int64_t r0, const float* x, std::
     for (int s = 0; s < S; ++s) acc[r][s] = _mm512_setzero_ps();
   for (std::int64_t k = 0; k < body; k += kStep) {
     for (int r = 0; r < R; ++r) {
-      if constexpr (R == 1)
-        _mm_prefetch(static_cast<const char*>(w.data) + ((r0 + r) * cols + k) * kWeightBytes<T> + kPrefetchAhead,
-                     _MM_HINT_T0);
-      else if constexpr (T != WeightType::kF32)
+      if constexpr (R == 1) {
+        const char* at = static_cast<const char*>(w.data) + ((r0 + r) * cols + k) * kWeightBytes<T>;
+        _mm_prefetch(at + kPrefetchAhead, _MM_HINT_T0);
+        _mm_prefetch(at + kPrefetchL2Ahead, _MM_HINT_T1);
+      } else if constexpr (T != WeightType::kF32) {
         _mm_prefetch(static_cast<const char*>(w.data) + ((r0 + R + r) * cols + k) * kWeightBytes<T>, _MM_HINT_T0);
+      }
       const __m512 wv = load16<T>(w.data, (r0 + r) * cols + k);
       for (int s = 0; s < S; ++s) acc[r][s] = _mm512_fmadd_ps(wv, _mm512_loadu_ps(x + s * x_stride + k), acc[r][s]);
     }
