@@ -73,11 +73,13 @@ void append_rows(std::vector<double>& out, const torch::Tensor& emb, const std::
   for (std::int64_t r : perm) out.insert(out.end(), p + r * cols, p + (r + 1) * cols);
 }
 
-// get_co_embeddings' align_idx: rows by m_len, descending (stable, so ties keep batch order).
-std::vector<std::int64_t> by_length_descending(const std::vector<std::int64_t>& m_lens) {
+// get_co_embeddings' align_idx: rows by m_len, descending (stable, so ties keep batch order), as
+// indices of an embedding whose rows for this batch start at `first`.
+std::vector<std::int64_t> by_length_descending(const std::vector<std::int64_t>& m_lens, std::int64_t first = 0) {
   std::vector<std::int64_t> perm(m_lens.size());
   std::iota(perm.begin(), perm.end(), 0);
   std::stable_sort(perm.begin(), perm.end(), [&](std::int64_t a, std::int64_t b) { return m_lens[a] > m_lens[b]; });
+  for (std::int64_t& r : perm) r += first;
   return perm;
 }
 
@@ -126,11 +128,18 @@ class MatchingRuntime {
     std::int64_t frames;
   };
 
-  // Rows of motions, each `padded` frames of `dim` normalised features (zero beyond its length).
+  // The rows of a padded batch (m_lens.size() motions, each `padded` frames of `dim` features,
+  // zero beyond its length) appended to refs.
+  static void add_rows(std::vector<MotionRef>& refs, const float* motion, std::int64_t padded, std::int64_t dim,
+                       const std::vector<std::int64_t>& m_lens) {
+    for (std::size_t r = 0; r < m_lens.size(); ++r) refs.push_back({motion + i64(r) * padded * dim, m_lens[r]});
+  }
+
+  // Rows of a padded batch's motions.
   torch::Tensor motions(const float* motion, std::int64_t padded, std::int64_t dim,
                         const std::vector<std::int64_t>& m_lens) const {
     std::vector<MotionRef> refs;
-    for (std::size_t r = 0; r < m_lens.size(); ++r) refs.push_back({motion + i64(r) * padded * dim, m_lens[r]});
+    add_rows(refs, motion, padded, dim, m_lens);
     return motions(refs, padded, dim);
   }
 
@@ -544,17 +553,13 @@ EvalResult Evaluator::run(const std::vector<NamedSource>& sources, const std::st
         const train::Batch& batch = batches.back();
         text_emb.push_back(m.text_embeddings(batch));
         real_first.push_back(i64(real.size()));
-        for (int row = 0; row < batch.size; ++row)
-          real.push_back({batch.motion.data() + i64(row) * train::kMaxMotionLength * m.dim,
-                          batch.m_lens[static_cast<std::size_t>(row)]});
+        MatchingRuntime::add_rows(real, batch.motion.data(), train::kMaxMotionLength, m.dim, batch.m_lens);
       }
       const torch::Tensor real_emb = m.encoders.motions(real, train::kMaxMotionLength, m.dim).to(torch::kFloat64);
       for (std::size_t k = 0; k < real_first.size(); ++k) {
         const train::Batch& batch = batches[k];
-        std::vector<std::int64_t> perm = by_length_descending(batch.m_lens);
-        append_rows(real_text.data, text_emb[k], perm);
-        for (std::int64_t& r : perm) r += real_first[k];
-        append_rows(real_motion.data, real_emb, perm);
+        append_rows(real_text.data, text_emb[k], by_length_descending(batch.m_lens));
+        append_rows(real_motion.data, real_emb, by_length_descending(batch.m_lens, real_first[k]));
         real_text.cols = real_motion.cols = text_emb[k].size(1);
       }
       if (!count_motions && bar) bar->update(static_cast<int>(done += w1 - w0), status);
@@ -651,10 +656,8 @@ EvalResult Evaluator::run(const std::vector<NamedSource>& sources, const std::st
             std::vector<std::int64_t> m_lens;
             for (int k = 0; k < s.mm_repeats; ++k)
               m_lens.push_back(motions[first - q0 + static_cast<std::size_t>(k)].frames);
-            std::vector<std::int64_t> perm = by_length_descending(m_lens);  // get_motion_embeddings' order
-            for (std::int64_t& r : perm) r += i64(first - q0);
-            EmbeddingBuffer e;
-            append_rows(e.data, emb, perm);
+            EmbeddingBuffer e;  // get_motion_embeddings' order
+            append_rows(e.data, emb, by_length_descending(m_lens, i64(first - q0)));
             e.cols = emb.size(1);
             mm[si][static_cast<std::size_t>(index)] = e.take();
           }
@@ -677,17 +680,13 @@ EvalResult Evaluator::run(const std::vector<NamedSource>& sources, const std::st
       std::vector<MatchingRuntime::MotionRef> refs;
       for (int b = w0; b < std::min(ref_batches, w0 + kWindowBatches); ++b) {
         window.push_back(m.real_batch(rep, ref_plan, b, kReferenceBatchStream));
-        const train::Batch& batch = window.back();
-        for (int row = 0; row < batch.size; ++row)
-          refs.push_back({batch.motion.data() + i64(row) * train::kMaxMotionLength * m.dim,
-                          batch.m_lens[static_cast<std::size_t>(row)]});
+        MatchingRuntime::add_rows(refs, window.back().motion.data(), train::kMaxMotionLength, m.dim,
+                                  window.back().m_lens);
       }
       const torch::Tensor emb = m.encoders.motions(refs, train::kMaxMotionLength, m.dim).to(torch::kFloat64);
       std::int64_t first = 0;
       for (const train::Batch& batch : window) {
-        std::vector<std::int64_t> perm = by_length_descending(batch.m_lens);
-        for (std::int64_t& r : perm) r += first;
-        append_rows(reference.data, emb, perm);
+        append_rows(reference.data, emb, by_length_descending(batch.m_lens, first));
         first += batch.size;
       }
       reference.cols = emb.size(1);

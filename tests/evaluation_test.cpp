@@ -320,8 +320,9 @@ TEST_F(EvaluationTest, ReproducibleForASeed) {
 }
 
 // The evaluator's motions are embedded in groups by length whose size follows the thread count
-// (8 a group for a batch of 32 on 1 to 4 threads, fewer on more); a motion's embedding is its own
-// whatever its group, so the table is the same on any number of threads, to the last bit.
+// (up to 32 a group: for 32 motions 32, 16, 7 and 4 on 1, 2, 5 and 8 threads); a motion's
+// embedding is its own whatever its group, so the table is the same on any number of threads, to
+// the last bit.
 TEST_F(EvaluationTest, TheTableIsTheSameOnAnyNumberOfThreads) {
   EvalSettings s = small_settings();
   s.replications = 1;
@@ -345,7 +346,6 @@ TEST_F(EvaluationTest, TheTableIsTheSameOnAnyNumberOfThreads) {
       }
     }
   }
-  s.threads = 1;
 }
 
 // ---- the generator source ----------------------------------------------------------------------
