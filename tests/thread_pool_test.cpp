@@ -1,6 +1,7 @@
 // model/runtime/thread_pool.h: invalid sizes first, then every chunk run exactly once on a worker in
-// range, whatever the thread count and the chunk count; exceptions come back to the caller; nested
-// and concurrent runs go inline; workers take part; resizing. This test links the runtime alone:
+// range, whatever the thread count and the chunk count; the caller at the front of a stage, the
+// workers at the back; exceptions come back to the caller; nested and concurrent runs go inline;
+// workers take part; resizing. This test links the runtime alone:
 // it is also the proof that model/runtime builds and links without libtorch.
 #include "model/runtime/thread_pool.h"
 
@@ -59,6 +60,43 @@ TEST(ThreadPool, WorkersTakePart) {
     });
   EXPECT_GT(on_worker.load(), 0);
   EXPECT_GT(p.stats().stages, 0u);
+}
+
+// The caller claims from the front and the workers from the back, so each keeps to its end of
+// every stage: the caller's chunks are a prefix, the workers' the rest, in any stage.
+TEST(ThreadPool, TheCallerTakesTheFrontAndTheWorkersTheBack) {
+  for (int threads : {2, 3}) {
+    ThreadPool p(threads);
+    p.set_adaptive(false);
+    bool shared = false;
+    for (int repeat = 0; repeat < 20; ++repeat) {
+      constexpr std::int64_t kChunks = 24;
+      std::vector<int> by(kChunks, -1);
+      p.run(kChunks, [&](std::int64_t c, int worker) {
+        std::this_thread::sleep_for(std::chrono::microseconds(200));
+        by[static_cast<std::size_t>(c)] = worker;
+      });
+      std::int64_t front = 0;
+      while (front < kChunks && by[static_cast<std::size_t>(front)] == 0) ++front;
+      for (std::int64_t c = front; c < kChunks; ++c)
+        ASSERT_GT(by[static_cast<std::size_t>(c)], 0) << threads << " threads: chunk " << c << " after the caller's "
+                                                     << front << " first";
+      shared = shared || front < kChunks;
+    }
+    EXPECT_TRUE(shared) << "no worker took a chunk in 20 stages";
+  }
+}
+
+// Past 65,535 chunks a stage is claimed from the front only: still every chunk once.
+TEST(ThreadPool, AStageOfMoreChunksThanBothEndsCountRunsEachOnce) {
+  ThreadPool p(2);
+  p.set_adaptive(false);
+  for (std::int64_t chunks : {65535, 65536, 70001}) {
+    std::vector<std::atomic<int>> count(static_cast<std::size_t>(chunks));
+    p.run(chunks, [&](std::int64_t c, int) { count[static_cast<std::size_t>(c)].fetch_add(1); });
+    for (std::int64_t c = 0; c < chunks; ++c)
+      ASSERT_EQ(count[static_cast<std::size_t>(c)].load(), 1) << "chunk " << c << "/" << chunks;
+  }
 }
 
 TEST(ThreadPool, TheFirstExceptionReachesTheCallerAndTheOtherChunksStillRun) {

@@ -53,6 +53,9 @@ constexpr int kProbeStages = 512;
 // caller's core, woken into it. (A fixed share of waiting was tried first: on an idle machine the
 // workers' wake-up alone passed a fifth of the short stages' time and sent 2 threads solo.)
 constexpr int kWindowStages = 64;
+// A stage of at most this many chunks is claimed from both ends (the caller from the front, the
+// workers from the back: see `claim`); a larger one from the front by every thread.
+constexpr std::int64_t kTwoEndedChunks = 0xffff;
 
 inline void cpu_relax() {
 #if defined(__x86_64__) || defined(__i386__)
@@ -102,10 +105,16 @@ struct ThreadPool::State {
   std::vector<std::thread> workers;
   std::mutex run_mutex;  // one run at a time; others (and nested ones) go inline
 
-  // The stage: `claim` = epoch << 32 | next chunk. A chunk is claimed by a compare-exchange on the
-  // whole word, so a worker that read the stage late can never claim a chunk of a newer one. The
-  // stage's function and size sit in one of two slots (epoch & 1): slot e & 1 is rewritten only for
-  // epoch e + 2, after every chunk of e + 1 is done.
+  // The stage: `claim` = epoch << 32 | back << 16 | front, the chunks claimed from each end (a stage
+  // of more than kTwoEndedChunks: epoch << 32 | next chunk, from the front only). The caller takes
+  // chunks from the front, the workers from the back, so each thread keeps to its end of every
+  // stage: where consecutive stages cut the same rows alike (the step loop's GRU gates and the
+  // states they update), the rows a thread writes in one stage are mostly those it reads in the
+  // next, from its own cache rather than the other core's (a line another core wrote takes ~190 ns
+  // to come over on the project's Zen 5 VM; 4 motions 8-10 % faster in every precision). A chunk
+  // is claimed by a compare-exchange on the whole word, so a worker that read the stage late can
+  // never claim a chunk of a newer one. The stage's function and size sit in one of two slots
+  // (epoch & 1): slot e & 1 is rewritten only for epoch e + 2, after every chunk of e + 1 is done.
   std::atomic<std::uint64_t> claim{0};
   struct Slot {
     std::atomic<const ChunkFn*> fn{nullptr};
@@ -148,11 +157,23 @@ struct ThreadPool::State {
     const std::int64_t chunks = slot.chunks.load();
     std::int64_t ran = 0;
     std::uint64_t s = claim.load();
+    const bool two_ended = chunks <= kTwoEndedChunks;
+    const bool from_back = two_ended && worker > 0;
     for (;;) {
       if (static_cast<std::uint32_t>(s >> 32) != e) return ran;
-      const auto next = static_cast<std::int64_t>(s & 0xffffffffu);
-      if (next >= chunks) return ran;
-      if (!claim.compare_exchange_weak(s, s + 1)) continue;  // s reloaded
+      std::int64_t next;
+      std::uint64_t claimed;
+      if (two_ended) {
+        const auto front = static_cast<std::int64_t>(s & 0xffffu), back = static_cast<std::int64_t>((s >> 16) & 0xffffu);
+        if (front + back >= chunks) return ran;
+        next = from_back ? chunks - 1 - back : front;
+        claimed = s + (from_back ? std::uint64_t{1} << 16 : 1);
+      } else {
+        next = static_cast<std::int64_t>(s & 0xffffffffu);
+        if (next >= chunks) return ran;
+        claimed = s + 1;
+      }
+      if (!claim.compare_exchange_weak(s, claimed)) continue;  // s reloaded
       t_in_chunk = true;
       try {
         (*fn)(next, worker);

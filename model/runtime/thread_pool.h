@@ -6,7 +6,9 @@
 // times as long as on one thread. Here:
 //   - the calling thread takes part (worker 0) and a stage's work is cut into small chunks taken
 //     one at a time from an atomic counter, so the caller never waits for a chunk nobody claimed:
-//     a worker that is asleep or descheduled simply gets none;
+//     a worker that is asleep or descheduled simply gets none. The caller claims from the front,
+//     the workers from the back, so a thread keeps to the same end of every stage and finds in
+//     its own cache what it wrote where the stage before cut the rows alike;
 //   - waiting workers spin briefly (a stage follows the previous one within microseconds), then
 //     sleep on a futex, so they do not take a core another thread needs; a caller that has to wait
 //     for a chunk a worker holds sleeps as well, freeing its core for that worker;
