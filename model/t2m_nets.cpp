@@ -329,8 +329,11 @@ class StepLinears {
   // thread descheduled while it holds one delays the stage little, large enough to amortise the
   // claim; the rows stay in a core's cache while each group of samples reads them.
   static constexpr std::int64_t kRowBlock = 128;
-  // Aligned blocks take these rows from each of several parts (3 gates: 96 rows).
-  static constexpr std::int64_t kAlignedBlock = 32;
+  // Aligned blocks take these rows from each of several parts (3 gates: 192 rows, 16 chunks of a
+  // 1024-unit GRU). 64 rather than 32 since each thread keeps to its end of a stage (the pool's
+  // two-ended claim): 1 motion 2-12 % and 4 motions 2-8 % faster at the official sizes; 16 was
+  // slower everywhere.
+  static constexpr std::int64_t kAlignedBlock = 64;
 
   static std::int64_t blocks_of(std::int64_t rows, std::int64_t block) { return (rows + block - 1) / block; }
 
