@@ -63,11 +63,20 @@ Xvfb "$display" -screen 0 1280x720x24 -nolisten tcp >/dev/null 2>&1 &
 xvfb_pid=$!
 for _ in $(seq 100); do [ -e /tmp/.X11-unix/X${display#:} ] && break; sleep 0.1; done
 
-# Waits until the state file satisfies the jq condition $1 (timeout $2 s, default 300).
+# Waits until the state file satisfies the jq condition $1 (timeout $2 s, default 300). With $3, jq
+# runs only once the file holds that text (read by the shell itself): a jq process takes ~20 ms of a
+# core here, as long as the generation it would wait for, and one started beside the networks took
+# a core from the pool (which then ran its stages solo); `t2m sample` has nothing beside it.
 until_state() {
-  local cond=$1 timeout=${2:-300} start=$SECONDS
+  local cond=$1 timeout=${2:-300} needs=${3:-} start=$SECONDS content
   while [ $((SECONDS - start)) -lt "$timeout" ]; do
-    if [ -s "$work/state.json" ] && jq -e "$cond" "$work/state.json" >/dev/null 2>&1; then return 0; fi
+    if [ -s "$work/state.json" ]; then
+      content=""
+      [ -z "$needs" ] || IFS= read -r content <"$work/state.json" || true
+      if [ -z "$needs" ] || [[ $content == *"$needs"* ]]; then
+        jq -e "$cond" "$work/state.json" >/dev/null 2>&1 && return 0
+      fi
+    fi
     sleep 0.1  # the timing is the viewer's own: polling slower costs the measured processes nothing
   done
   echo "viewer_generate_while_playing: error: timed out waiting for: $cond" >&2
@@ -106,7 +115,8 @@ run_viewer() {
       until_state '.playing == false and .idle == true' 30
     fi
     click generate
-    until_state "(.last_generation.id // 0) > $before and .busy == false and .playing == true"
+    sleep 0.1  # the click handled and the state rewritten (busy) before the first look at it
+    until_state "(.last_generation.id // 0) > $before and .busy == false and .playing == true" 300 '"busy":false'
     jq -c --argjson click "$c" --argjson pfps "$playing_fps" '{kind: "viewer", click: $click,
       playing_fps: $pfps, seconds: .last_generation.seconds,
       worker_seconds: .last_generation.worker_seconds, frames: .last_generation.frames_drawn,
