@@ -165,15 +165,17 @@ void run_view(const ViewArgs& a) {
     ImGui::NewFrame();
     viewer.build_ui(window.window_size());
     ImGui::Render();
-    viewer.draw_scene(window.framebuffer_size(), window.window_size());
-    ImGui_ImplOpenGL3_RenderDrawData(ImGui::GetDrawData());
     const bool last_frame = a.quit_after > 0 && frame + 1 >= a.quit_after;
-    if (last_frame && !a.screenshot.empty()) {
-      const render::Image shot = window.read_pixels();
-      render::write_png(a.screenshot, shot);
-      std::printf("screenshot: %s (%dx%d)\n", a.screenshot.c_str(), shot.width, shot.height);
+    if (viewer.frame_shown(last_frame)) {  // not the frame a generation starts in: the cores go to it
+      viewer.draw_scene(window.framebuffer_size(), window.window_size());
+      ImGui_ImplOpenGL3_RenderDrawData(ImGui::GetDrawData());
+      if (last_frame && !a.screenshot.empty()) {
+        const render::Image shot = window.read_pixels();
+        render::write_png(a.screenshot, shot);
+        std::printf("screenshot: %s (%dx%d)\n", a.screenshot.c_str(), shot.width, shot.height);
+      }
+      window.swap_buffers();
     }
-    window.swap_buffers();
     if (!state_file.empty()) {
       // For scripted users: the UI's state after each frame that changed it.
       std::string state = viewer.state_json();

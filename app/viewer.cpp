@@ -244,6 +244,7 @@ bool Viewer::generate() {
   generate_at_ = SteadyClock::now();
   frames_while_generating_ = 0;
   pending_id_ = worker_->submit(r);
+  generation_started_ = true;
   message_.clear();
   return true;
 }
@@ -285,6 +286,7 @@ bool Viewer::generate_timeline() {
   for (const auto& seg : tr.segments) r.text += (r.text.empty() ? "" : ", then ") + seg.text;  // a label
   worker_->cancel();
   pending_id_ = worker_->submit(r);
+  generation_started_ = true;
   message_.clear();
   return true;
 }
@@ -458,6 +460,14 @@ double frame_interval_for(double display_interval, bool generating, double fps_w
 bool scene_due(bool have_scene, bool generating, double seconds_since_scene, double fps_while_generating) {
   if (!have_scene || !generating || !(fps_while_generating > 0.0)) return true;
   return seconds_since_scene >= 0.5 / fps_while_generating;
+}
+
+bool frame_shown(bool generation_started, double fps_while_generating, bool must_show) {
+  return must_show || !generation_started || !(fps_while_generating > 0.0);
+}
+
+bool Viewer::frame_shown(bool must_show) const {
+  return app::frame_shown(generation_started_, fps_while_generating_, must_show || export_requested_);
 }
 
 double Viewer::frame_interval(double display_interval) const {
@@ -1362,6 +1372,7 @@ void Viewer::handle_input() {
 
 void Viewer::build_ui(glm::ivec2 window) {
   last_window_ = window;
+  generation_started_ = false;
   if (settle_frames_ > 0) --settle_frames_;
   rects_.clear();
   take_results(window);

@@ -108,6 +108,14 @@ double frame_interval_for(double display_interval, bool generating, double fps_w
 // lasts beyond that still move the scene, at fps_while_generating. No scene yet: always true.
 bool scene_due(bool have_scene, bool generating, double seconds_since_scene, double fps_while_generating);
 
+// Whether a frame is drawn and shown at all. The frame in which a generation starts is not
+// (fps_while_generating > 0; a frame that must reach the screen, as the last one of --quit-after
+// with its screenshot, always is): its changes (the pressed button, the progress bar) show in the
+// next frame, which comes with the result or 1 / fps_while_generating later. Drawn, it took both
+// cores for 6-13 ms on the project's 2 (llvmpipe renders a frame when it is shown) right as the
+// networks started, and the viewer's 8-sample Generate took 1.3-1.7x `t2m sample`'s time.
+bool frame_shown(bool generation_started, double fps_while_generating, bool must_show);
+
 // The viewer's Dear ImGui look (light, rounded); call after ImGui::CreateContext().
 void style_viewer();
 
@@ -120,6 +128,9 @@ class Viewer {
 
   // Between ImGui::NewFrame() and ImGui::Render(): takes finished results, panels, labels, keys, mouse.
   void build_ui(glm::ivec2 window);
+  // After build_ui: whether this frame is drawn and shown (frame_shown; a pending export always is).
+  // When not, skip draw_scene, ImGui's drawing and the buffer swap.
+  bool frame_shown(bool must_show = false) const;
   // Draws the scene into framebuffer 0 (resolved from the MSAA target) and runs a pending export;
   // then draw ImGui on top.
   void draw_scene(glm::ivec2 framebuffer, glm::ivec2 window);
@@ -310,6 +321,7 @@ class Viewer {
   bool export_glb_ = false;
   int export_fps_ = 20;  // of the joints, BVH and glTF files
   bool export_requested_ = false;
+  bool generation_started_ = false;  // by this frame's build_ui (frame_shown)
   std::string export_message_;
   std::unique_ptr<render::Font> font_;
 };

@@ -166,6 +166,24 @@ TEST(ViewerLogic, SceneIsDrawnAnewAtTheGeneratingRateOnly) {
         << c.have_scene << " " << c.generating << " " << c.since << " " << c.fps;
 }
 
+TEST(ViewerLogic, TheFrameAGenerationStartsInIsNotShown) {
+  struct Case {
+    bool started;
+    double fps;
+    bool must_show, want;
+  };
+  const Case cases[] = {
+      {false, 12.0, false, true},  // no generation started: every frame
+      {true, 12.0, false, false},  // the click's frame: the networks take the cores
+      {true, 12.0, true, true},    // a frame that must show (the last of --quit-after, an export)
+      {true, 0.0, false, true},    // --generating-fps 0: every frame, as before
+      {true, -1.0, false, true},   // negative: no limit either
+      {false, 0.0, true, true},
+  };
+  for (const Case& c : cases)
+    EXPECT_EQ(app::frame_shown(c.started, c.fps, c.must_show), c.want) << c.started << " " << c.fps << " " << c.must_show;
+}
+
 TEST(ViewerLogic, BarClickFixesItsLength) {
   EXPECT_FALSE(app::length_of_bar(0, 4));   // an empty motion
   EXPECT_FALSE(app::length_of_bar(-1, 4));
