@@ -105,7 +105,8 @@ double frame_interval_for(double display_interval, bool generating, double fps_w
 // (a screen frame after the last scene) leaves the cores to the networks: a software-rendered scene
 // frame takes both cores for ~13-18 ms on the project's 2, and with it the 8-sample generation took
 // 1.5-1.6x `t2m sample`'s time (bench/viewer_generate_while_playing.sh). The frames the generation
-// lasts beyond that still move the scene, at fps_while_generating. No scene yet: always true.
+// lasts beyond that still move the scene, at fps_while_generating. No scene yet: always true. (That
+// frame is now not drawn at all, frame_shown below, unless it must reach the screen.)
 bool scene_due(bool have_scene, bool generating, double seconds_since_scene, double fps_while_generating);
 
 // Whether a frame is drawn and shown at all. The frame in which a generation starts is not
