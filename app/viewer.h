@@ -101,12 +101,10 @@ double frame_interval_for(double display_interval, bool generating, double fps_w
 
 // Whether a frame draws the 3D scene anew (true) or shows the last one again under a fresh UI. While
 // a generation runs (and fps_while_generating > 0), the scene is drawn anew once at least half of
-// 1 / fps_while_generating has passed since the last one, so the frame in which Generate is clicked
-// (a screen frame after the last scene) leaves the cores to the networks: a software-rendered scene
-// frame takes both cores for ~13-18 ms on the project's 2, and with it the 8-sample generation took
-// 1.5-1.6x `t2m sample`'s time (bench/viewer_generate_while_playing.sh). The frames the generation
-// lasts beyond that still move the scene, at fps_while_generating. No scene yet: always true. (That
-// frame is now not drawn at all, frame_shown below, unless it must reach the screen.)
+// 1 / fps_while_generating has passed since the last one: a software-rendered scene frame takes both
+// cores for ~13-18 ms on the project's 2, so the frames of a long generation move the scene at
+// fps_while_generating only, and a frame that must show early (an export, the last of --quit-after)
+// shows the last scene again. No scene yet: always true.
 bool scene_due(bool have_scene, bool generating, double seconds_since_scene, double fps_while_generating);
 
 // Whether a frame is drawn and shown at all. The frame in which a generation starts is not

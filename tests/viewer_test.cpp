@@ -291,8 +291,11 @@ TEST_F(ViewerFrame, GeneratedSamplesArriveThroughTheWorker) {
   viewer.set_seed(42);
   viewer.set_fixed_length(40);
   ASSERT_TRUE(viewer.generate());
+  EXPECT_FALSE(viewer.frame_shown());     // the frame the generation starts in leaves the cores to it
+  EXPECT_TRUE(viewer.frame_shown(true));  // unless it must reach the screen
   // The UI keeps drawing while the worker runs; the result is taken by a frame after it is done.
   ui_frame(viewer, *context_, kSize, 0.0);
+  EXPECT_TRUE(viewer.frame_shown());  // the next frame is shown
   ASSERT_TRUE(worker.wait_idle(300.0));
   ui_frame(viewer, *context_, kSize, 0.0);
   const Image shot = ui_frame(viewer, *context_, kSize, 0.5);
