@@ -5,12 +5,15 @@ add_executable(t2m
   cmd_info.cpp
   cmd_motion.cpp
 )
+# t2m itself never links libtorch: train and eval are t2m-torch's (app/torch_commands.h). `t2m
+# info` prints libtorch's version from its header alone.
+set_source_files_properties(cmd_info.cpp PROPERTIES INCLUDE_DIRECTORIES "${T2M_TORCH_VERSION_DIR}")
 target_include_directories(t2m PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(t2m PRIVATE T2M_VERSION="${PROJECT_VERSION}"
                                        T2M_BUILD_TYPE="${CMAKE_BUILD_TYPE}")
 target_link_libraries(t2m PRIVATE skeleton CLI11::CLI11)
-if(TARGET model)
-  target_link_libraries(t2m PRIVATE model)
+if(TARGET t2m_infer)
+  target_link_libraries(t2m PRIVATE t2m_infer)
   # t2m bundle check / length / sample; the default bundle is the one shipped in the source tree.
   target_sources(t2m PRIVATE cmd_bundle.cpp cmd_sample.cpp)
   target_compile_definitions(t2m PRIVATE T2M_HAVE_BUNDLE=1
@@ -20,7 +23,7 @@ if(TARGET model)
   find_package(Threads REQUIRED)
   add_library(t2m_generation STATIC generation_worker.cpp generation_soak.cpp sample_export.cpp timeline_export.cpp timeline_panel.cpp)
   target_include_directories(t2m_generation PUBLIC ${PROJECT_SOURCE_DIR})
-  target_link_libraries(t2m_generation PUBLIC model Threads::Threads PRIVATE nlohmann_json::nlohmann_json)
+  target_link_libraries(t2m_generation PUBLIC t2m_infer Threads::Threads PRIVATE nlohmann_json::nlohmann_json)
   target_link_libraries(t2m PRIVATE t2m_generation)
 endif()
 if(TARGET render)
@@ -59,15 +62,25 @@ if(TARGET t2m_dataset)
   target_link_libraries(t2m PRIVATE t2m_dataset)
   target_compile_definitions(t2m PRIVATE T2M_HAVE_DATASET=1)
 endif()
+# t2m-torch: `t2m train <stage>|all` (model/trainer.h) and `t2m eval` (model/evaluation.h), on
+# libtorch; t2m hands those two commands over to it (exec), so it is built beside t2m.
+if(TARGET t2m_trainer OR TARGET t2m_evaluation)
+  add_executable(t2m-torch main.cpp)
+  target_include_directories(t2m-torch PRIVATE ${PROJECT_SOURCE_DIR})
+  target_compile_definitions(t2m-torch PRIVATE T2M_TORCH_PROGRAM=1 T2M_VERSION="${PROJECT_VERSION}"
+                                               T2M_DEFAULT_BUNDLE="${PROJECT_SOURCE_DIR}/assets/default")
+  target_link_libraries(t2m-torch PRIVATE skeleton CLI11::CLI11)
+  target_sources(t2m PRIVATE torch_commands.cpp)
+  target_compile_definitions(t2m PRIVATE T2M_TORCH_COMMANDS_ELSEWHERE=1)
+  add_dependencies(t2m t2m-torch)
+endif()
 if(TARGET t2m_trainer)
-  # t2m train <stage>|all (model/trainer.h).
-  target_sources(t2m PRIVATE cmd_train.cpp)
-  target_link_libraries(t2m PRIVATE t2m_trainer)
-  target_compile_definitions(t2m PRIVATE T2M_HAVE_TRAIN=1)
+  target_sources(t2m-torch PRIVATE cmd_train.cpp)
+  target_link_libraries(t2m-torch PRIVATE t2m_trainer)
+  target_compile_definitions(t2m-torch PRIVATE T2M_HAVE_TRAIN=1)
 endif()
 if(TARGET t2m_evaluation)
-  # t2m eval (model/evaluation.h).
-  target_sources(t2m PRIVATE cmd_eval.cpp)
-  target_link_libraries(t2m PRIVATE t2m_evaluation)
-  target_compile_definitions(t2m PRIVATE T2M_HAVE_EVAL=1)
+  target_sources(t2m-torch PRIVATE cmd_eval.cpp)
+  target_link_libraries(t2m-torch PRIVATE t2m_evaluation)
+  target_compile_definitions(t2m-torch PRIVATE T2M_HAVE_EVAL=1)
 endif()

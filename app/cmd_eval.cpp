@@ -11,6 +11,7 @@
 
 #include "app/bundle_option.h"
 #include "app/commands.h"
+#include "app/torch_commands.h"
 #include "model/bundle.h"
 #include "model/bundle_metrics.h"
 #include "model/eval_table.h"
@@ -95,8 +96,7 @@ void run_eval(const EvalOptions& o) {
 void add_eval_command(CLI::App& root) {
   auto o = std::make_shared<EvalOptions>();
   o->settings.threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  CLI::App* cmd = root.add_subcommand(
-      "eval", "The paper's metrics of a model on a dataset's test split (official protocol, mean ± 95% interval)");
+  CLI::App* cmd = root.add_subcommand("eval", kEvalSummary);
   cmd->add_option("--data", o->data, "Dataset folder in the HumanML3D layout (test.txt, new_joint_vecs/, texts/)")
       ->required();
   add_bundle_option(cmd, o->bundle);

@@ -12,11 +12,12 @@
 #include <zlib.h>
 
 #include "app/commands.h"
+#include "app/torch_commands.h"
 #include "skeleton/error.h"
 
 #ifdef T2M_HAVE_BUNDLE
 #include "model/batched_gemv.h"
-#include "model/library_info.h"
+#include <torch/version.h>  // header only: TORCH_VERSION, without linking libtorch
 #include "model/runtime/system_info.h"
 #include "model/runtime/thread_pool.h"
 #endif
@@ -54,11 +55,11 @@ void add_info_command(CLI::App& root) {
     }
     std::printf("kernel path: %s\n", isa.c_str());
     std::printf("runtime threads: %d (step loop, attention, decoding)\n", runtime::threads());
-    std::printf("libtorch %s, %d intra-op threads (training, the metrics; 1 while generating)\n", nets::libtorch_version().c_str(),
-                nets::torch_threads());
+    std::printf("libtorch %s (t2m train and t2m eval, in %s; not loaded by the other commands)\n", TORCH_VERSION,
+                kTorchProgram);
     const std::string blas = runtime::blas_config();
     if (blas.empty()) {
-      std::printf("BLAS: no OpenBLAS in this process (the BLAS libtorch links)\n");
+      std::printf("BLAS: none in this process (the runtime has its own kernels; libtorch links its BLAS in %s)\n", kTorchProgram);
     } else {
       std::printf("BLAS: %s, %d threads\n", blas.c_str(), runtime::blas_threads());
     }

@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "app/commands.h"
+#include "app/torch_commands.h"
 #include "model/trainer.h"
 #include "skeleton/error.h"
 
@@ -19,8 +20,7 @@ void add_train_commands(CLI::App& root, int argc, char** argv) {
   };
   auto a = std::make_shared<Args>();
   std::vector<std::string> command(argv, argv + argc);
-  auto* cmd = root.add_subcommand(
-      "train", "Train the T2M networks on a HumanML3D-layout dataset: autoencoder, length, generator, evaluator, or all");
+  auto* cmd = root.add_subcommand("train", kTrainSummary);
   cmd->add_option("STAGE", a->stage, "autoencoder | length | generator | evaluator | all")
       ->required()
       ->check(CLI::IsMember({"autoencoder", "length", "generator", "evaluator", "all"}));

@@ -7,17 +7,24 @@
 #include <CLI/CLI.hpp>
 
 #include "app/commands.h"
+#include "app/torch_commands.h"
 #include "skeleton/error.h"
 
 int main(int argc, char** argv) {
   // A file-size limit (ulimit -f, quotas) then fails the write with EFBIG, which AtomicFile turns
   // into an error naming the file and a removed temporary, instead of killing the process.
   std::signal(SIGXFSZ, SIG_IGN);
+#ifdef T2M_TORCH_COMMANDS_ELSEWHERE
+  // train and eval are t2m-torch's (app/torch_commands.h): handed over before anything is parsed.
+  if (argc > 1 && t2m::app::is_torch_command(argv[1])) return t2m::app::run_torch_command(argc, argv);
+#endif
   CLI::App root{"T2M Studio: text-to-motion (Guo et al., CVPR 2022) in C++", "t2m"};
   root.require_subcommand(1);
   root.set_version_flag("--version", T2M_VERSION);
+#ifndef T2M_TORCH_PROGRAM
   t2m::app::add_info_command(root);
   t2m::app::add_motion_commands(root);
+#endif
 #ifdef T2M_HAVE_DATASET
   t2m::app::add_dataset_commands(root);
 #endif
@@ -36,6 +43,9 @@ int main(int argc, char** argv) {
 #endif
 #ifdef T2M_HAVE_EVAL
   t2m::app::add_eval_command(root);
+#endif
+#ifdef T2M_TORCH_COMMANDS_ELSEWHERE
+  t2m::app::add_torch_command_entries(root);
 #endif
   // With no arguments the viewer is the default where there is a display to show it on.
   char view_arg[] = "view";

@@ -19,11 +19,12 @@ if(NOT TARGET safetensors)
   target_include_directories(safetensors PUBLIC ${PROJECT_SOURCE_DIR})
   target_link_libraries(safetensors PUBLIC skeleton PRIVATE nlohmann_json::nlohmann_json)
 endif()
-# bundle.json's parser lives in model/bundle.cpp, which is torch-free (its torch half is
-# bundle_weights.cpp); built here on its own for the bundle_json target.
+# bundle.json's parser lives in model/bundle.cpp, which is torch-free, and so is the table of the
+# weights it checks (model/weight_names.cpp); built here on their own for the bundle_json target.
 find_package(OpenSSL REQUIRED)
 add_library(t2m_fuzz_bundle STATIC ${PROJECT_SOURCE_DIR}/model/bundle.cpp ${PROJECT_SOURCE_DIR}/model/net_config.cpp
-                                     ${PROJECT_SOURCE_DIR}/model/caption_words.cpp)
+                                     ${PROJECT_SOURCE_DIR}/model/caption_words.cpp
+                                     ${PROJECT_SOURCE_DIR}/model/weight_names.cpp)
 target_include_directories(t2m_fuzz_bundle PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(t2m_fuzz_bundle PUBLIC safetensors skeleton nlohmann_json::nlohmann_json OpenSSL::Crypto)
 
@@ -46,7 +47,6 @@ t2m_add_fuzzer(bvh_gzip LIBS skeleton ZLIB::ZLIB)
 t2m_add_fuzzer(gltf LIBS skeleton)
 t2m_add_fuzzer(safetensors LIBS safetensors)
 t2m_add_fuzzer(bundle_json LIBS t2m_fuzz_bundle)
-target_compile_definitions(fuzz_bundle_json PRIVATE T2M_FUZZ_BUNDLE_SHIM=1)
 t2m_add_fuzzer(text_line LIBS t2m_dataset)
 t2m_add_fuzzer(tokenizer LIBS t2m_text)
 t2m_add_fuzzer(glove LIBS t2m_text)

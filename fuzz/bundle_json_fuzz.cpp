@@ -8,18 +8,6 @@
 #include "model/bundle.h"
 #include "skeleton/error.h"
 
-// bundle.cpp's check_bundle also compares the weights against the torch modules
-// (bundle_weights.cpp, libtorch). The fuzz build stays torch-free and never calls check_bundle,
-// so the symbol is satisfied here by a definition that refuses. (The regression test links the
-// real model library instead.)
-#ifdef T2M_FUZZ_BUNDLE_SHIM
-namespace t2m::bundle {
-std::vector<ExpectedTensor> expected_weights(const nets::NetConfig&, const std::vector<Component>&) {
-  fail("", "expected_weights", "not available in the torch-free fuzz build");
-}
-}  // namespace t2m::bundle
-#endif
-
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string text(t2m::fuzz::as_text(data, size));
   try {

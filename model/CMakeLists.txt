@@ -30,30 +30,36 @@ add_subdirectory(runtime)
 # text_gru_encoder.h, mlp_head.h, length_estimator.h, matching_encoders.h), torch-free. No
 # contraction of a*b+c into FMA: the AVX2, AVX-512 and portable code must round the same way.
 add_library(t2m_gemv STATIC batched_gemv.cpp gru_gates.cpp row_norm.cpp panel_gemm.cpp linear_rows.cpp snippet_decoder.cpp snippet_encoder.cpp bigru.cpp text_gru_encoder.cpp
-            mlp_head.cpp length_estimator.cpp matching_encoders.cpp)
+            mlp_head.cpp length_estimator.cpp matching_encoders.cpp named_params.cpp generator_runtime.cpp)
 target_include_directories(t2m_gemv PUBLIC ${PROJECT_SOURCE_DIR})
 # The snippet decoder's and encoder's products are the runtime's own (panel_gemm.h): no BLAS.
 target_link_libraries(t2m_gemv PUBLIC skeleton t2m_runtime PRIVATE safetensors)
 target_compile_options(t2m_gemv PRIVATE -ffp-contract=off)
 
+# The generation pipeline (generation.h, sampler.h, timeline.h) and the model bundle (bundle.h),
+# torch-free on the runtime: `t2m sample`, the viewer and `t2m eval`'s motions come from here, and
+# a process that only generates never loads libtorch. No FMA contraction (as t2m_gemv).
+find_package(OpenSSL REQUIRED)
+add_library(t2m_infer STATIC net_config.cpp weight_names.cpp bundle.cpp caption_words.cpp generation.cpp sampler.cpp
+            timeline.cpp)
+target_include_directories(t2m_infer PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(t2m_infer PUBLIC skeleton safetensors t2m_runtime t2m_gemv t2m_text nlohmann_json::nlohmann_json
+                      PRIVATE OpenSSL::Crypto)  # SHA-256 of bundle files (model/bundle.cpp)
+target_compile_options(t2m_infer PRIVATE -ffp-contract=off)
+
 find_package(Torch REQUIRED)
+# torch/version.h alone, for the version `t2m info` prints without linking libtorch.
+find_path(T2M_TORCH_VERSION_DIR torch/version.h PATHS ${TORCH_INCLUDE_DIRS} NO_DEFAULT_PATH)
 
 # Sources of the torch library; each unit adds its own line.
 set(T2M_MODEL_SOURCES
   safetensors_torch.cpp
-  net_config.cpp
   nets.cpp
   t2m_nets.cpp
   metrics.cpp
   eval_table.cpp
-  bundle.cpp
-  caption_words.cpp
   bundle_metrics.cpp
   bundle_weights.cpp
-  generation.cpp
-  sampler.cpp
-  library_info.cpp
-  timeline.cpp
 )
 
 if(T2M_MODEL_SOURCES)
@@ -63,19 +69,9 @@ if(T2M_MODEL_SOURCES)
   target_link_libraries(model PUBLIC skeleton nlohmann_json::nlohmann_json PRIVATE ${TORCH_LIBRARIES})
   target_precompile_headers(model PRIVATE <torch/torch.h>)
   # The torch-free units of the library skip the torch header: it would triple their compile time.
-  set_source_files_properties(bundle.cpp caption_words.cpp bundle_metrics.cpp eval_table.cpp net_config.cpp library_info.cpp timeline.cpp PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
-  target_link_libraries(model PUBLIC safetensors t2m_runtime t2m_gemv)
-  # SHA-256 of bundle files (model/bundle.cpp).
-  find_package(OpenSSL REQUIRED)
-  target_link_libraries(model PRIVATE OpenSSL::Crypto)
-  # decode_each (model/t2m_nets.cpp) holds libtorch's OpenMP loops (AT_PARALLEL_OPENMP) to the pool
-  # thread decoding a sample: omp_set_num_threads. Its own flags, so the shared torch header is left
-  # out for this file.
-  find_package(OpenMP REQUIRED)
-  set_source_files_properties(t2m_nets.cpp PROPERTIES COMPILE_OPTIONS "${OpenMP_CXX_FLAGS}" SKIP_PRECOMPILE_HEADERS ON)
-  target_link_libraries(model PRIVATE ${OpenMP_CXX_LIBRARIES})
-  # The sampler's text front end (torch-free).
-  target_link_libraries(model PUBLIC t2m_text)
+  set_source_files_properties(bundle_metrics.cpp eval_table.cpp PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
+  # The torch modules (the reference and training) over the torch-free pipeline and runtime.
+  target_link_libraries(model PUBLIC t2m_infer safetensors t2m_runtime t2m_gemv t2m_text)
 endif()
 
 # `t2m train`: the four training stages (trainer.h) on the torch-free data handling. Its own library,

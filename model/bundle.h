@@ -115,14 +115,18 @@ CheckReport check_bundle(const std::filesystem::path& dir, const LoadOptions& op
 // check_bundle, throwing one t2m::Error listing every problem (one per line) when there are any.
 Bundle load_bundle(const std::filesystem::path& dir, const LoadOptions& options = {});
 
-// The names and shapes the weights of `components` must have for `network` (from the modules of
-// model/nets.h, built on the fly). Throws t2m::Error for a network config that cannot build them.
+// The names and shapes the weights of `components` must have for `network`, in the order of
+// nets::T2MNets::entries() (generator, estimator, evaluator), computed from the config alone
+// (model/weight_names.cpp, torch-free). Throws t2m::Error for a network config that cannot build them.
 struct ExpectedTensor {
   std::string name;
   std::vector<std::int64_t> shape;
 };
 std::vector<ExpectedTensor> expected_weights(const nets::NetConfig& network,
                                              const std::vector<Component>& components);
+// The same read off the libtorch modules, built on the fly (bundle_weights.cpp): what the table is tested against.
+std::vector<ExpectedTensor> expected_weights_from_modules(const nets::NetConfig& network,
+                                                          const std::vector<Component>& components);
 
 // What write_bundle writes. `weights` holds every tensor (already in info.weights_dtype storage).
 struct BundleContents {

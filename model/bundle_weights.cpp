@@ -1,11 +1,13 @@
 // The torch half of the bundle: which tensors a bundle must hold, read off the official modules of
-// model/t2m_nets.h so the names and shapes can never drift from the networks that load them.
+// model/t2m_nets.h. Bundles are checked against the torch-free table (model/weight_names.cpp); this
+// is what that table is tested against, so it cannot drift from the networks that load the weights.
 #include "model/bundle.h"
 #include "model/t2m_nets.h"
 
 namespace t2m::bundle {
 
-std::vector<ExpectedTensor> expected_weights(const nets::NetConfig& network, const std::vector<Component>& components) {
+std::vector<ExpectedTensor> expected_weights_from_modules(const nets::NetConfig& network,
+                                                          const std::vector<Component>& components) {
   network.validate("network");
   unsigned parts = 0;
   for (Component c : components) {

@@ -1,7 +1,5 @@
 #include "model/generation.h"
 
-#include <ATen/CPUGeneratorImpl.h>
-
 #include <algorithm>
 #include <cctype>
 #include <cmath>
@@ -12,8 +10,13 @@
 #include <thread>
 #include <utility>
 
-#include "model/safetensors_torch.h"
-#include "model/t2m_nets.h"
+#include "model/generator_runtime.h"
+#include "model/length_estimator.h"
+#include "model/named_params.h"
+#include "model/runtime/system_info.h"
+#include "model/runtime/thread_pool.h"
+#include "model/runtime/torch_random.h"
+#include "model/safetensors.h"
 #include "model/text/caption_tokenizer.h"
 #include "model/text/prompt_file.h"
 #include "model/text/word_vectorizer.h"
@@ -84,23 +87,12 @@ int resolve_length_frames(const LengthSpec& spec, double fps, int unit_length, c
 
 namespace {
 
-using torch::indexing::Slice;
-
-// A tensor over a float32 view's bytes in the mapped file, without copying; other dtypes are
-// copied (float16 decoded to float32). Valid while the file is mapped. The bytes need no alignment:
-// the copy into the parameters reads them with unaligned loads.
-torch::Tensor mapped_tensor(const safetensors::TensorView& view) {
-  if (view.dtype != safetensors::Dtype::F32) return safetensors::to_tensor(view);  // F16: decoded to float32
-  // from_blob wants a mutable pointer; the tensor is only ever read (copied from).
-  return torch::from_blob(const_cast<std::byte*>(view.data), view.shape, torch::kFloat32);
-}
-
-nets::StepPrecision step_precision(Precision p) {
+infer::StepPrecision step_precision(Precision p) {
   switch (p) {
-    case Precision::kFp16: return nets::StepPrecision::kFp16;
-    case Precision::kInt8: return nets::StepPrecision::kInt8;
-    case Precision::kBf16: return nets::StepPrecision::kBf16;
-    default: return nets::StepPrecision::kFp32;
+    case Precision::kFp16: return infer::StepPrecision::kFp16;
+    case Precision::kInt8: return infer::StepPrecision::kInt8;
+    case Precision::kBf16: return infer::StepPrecision::kBf16;
+    default: return infer::StepPrecision::kFp32;
   }
 }
 
@@ -172,7 +164,7 @@ void smooth_start(float* m, int at, int own, int dim, int frames) {
 }
 
 // normalised * std + mean per channel, rounded after the product and after the sum as torch's
-// v * std + mean is (this file has no FMA contraction: no -march). A plain loop because a torch
+// v * std + mean is (this file is built with -ffp-contract=off). A plain loop because a torch
 // op of a motion's size (196 x 263 values) opens a parallel region of libtorch's OpenMP team,
 // whose threads then spin on the cores the runtime's pool needs (perf: libgomp's spin was 12.6 %
 // of a 1-motion int8 run without OMP_WAIT_POLICY=PASSIVE, 8.3 % after this loop).
@@ -213,15 +205,16 @@ void smooth_segment(float* m, int at, int own, int dim, double sigma) {
 
 constexpr auto kRows = static_cast<std::int64_t>(text::kTextSequence);
 constexpr auto kPos = static_cast<std::int64_t>(text::kPosCategories);
-// torch's CPU normal (ATen's normal_fill) draws a tensor's uniforms in order and maps them 16 at a
-// time (nets_test: TorchNormal.ADrawOfRowsIsItsRowsDrawnOneAfterTheOther).
+// torch's CPU normal (ATen's normal_fill_AVX2, which runtime::TorchCpuGenerator reproduces) draws a
+// tensor's uniforms in order and maps them 16 at a time (nets_test:
+// TorchNormal.ADrawOfRowsIsItsRowsDrawnOneAfterTheOther).
 constexpr std::int64_t kNormalBlock = 16;
 
 }  // namespace
 
 struct Pipeline::Impl {
   // First member, so it ends last: once no pipeline is left, their threads are let go.
-  nets::ThreadsLease threads_lease;
+  runtime::ThreadsLease threads_lease;
   bundle::Bundle bundle;
   PipelineOptions options;
   int threads = 1;
@@ -230,11 +223,15 @@ struct Pipeline::Impl {
   std::unique_ptr<text::WordVectorizer> vectorizer;
   mutable std::once_flag tokenizer_once;
   mutable std::unique_ptr<text::CaptionTokenizer> tokenizer;
-  std::unique_ptr<nets::T2MNets> nets;
+  std::unique_ptr<infer::GeneratorRuntime> generator;
   std::unique_ptr<lengthest::Estimator> estimator;  // the runtime's, when the bundle has one
 
-  // OpenBLAS and libtorch on one thread (the runtime's pool does the work): see nets::set_num_threads.
-  void use_threads() const { nets::set_num_threads(threads, 1, 1); }
+  // The runtime's pool at the pipeline's count, OpenBLAS (where a process has loaded it) on one
+  // thread: the pool does the work.
+  void use_threads() const {
+    runtime::set_threads(threads);
+    runtime::set_blas_threads(1);
+  }
 
 
   void check_text(const TextInput& in, const std::string& where) const {
@@ -296,34 +293,18 @@ Pipeline::Pipeline(bundle::Bundle b, const PipelineOptions& options) : impl_(std
   m.vectorizer = std::make_unique<text::WordVectorizer>(m.vectors);
 
   m.use_threads();
-  torch::NoGradGuard no_grad;
-  unsigned parts = nets::kGenerator;
-  if (m.bundle.info.has(bundle::Component::LengthEstimator)) parts |= nets::kEstimator;
-  // Only the parts generation needs are built; the evaluator's tensors stay in the mapped file.
-  m.nets = std::make_unique<nets::T2MNets>(m.bundle.info.network, parts);
-  // float32 tensors as views of the mapped file: load_state copies them once, into the parameters
-  // (float16 storage is decoded to float32 first).
-  nets::TensorMap tensors;
-  for (const auto& view : m.bundle.weights->tensors()) {
-    const std::string prefix = view.name.substr(0, view.name.find('.'));
-    auto in = [&](bundle::Component c) {
-      const auto& prefixes = bundle::component_prefixes(c);
-      return std::find(prefixes.begin(), prefixes.end(), prefix) != prefixes.end();
-    };
-    const bool wanted =
-        in(bundle::Component::Generator) || ((parts & nets::kEstimator) && in(bundle::Component::LengthEstimator));
-    if (wanted) tensors.emplace(view.name, mapped_tensor(view));
-  }
-  m.nets->load(tensors, (m.bundle.dir / bundle::kWeightsFile).string(), parts);
-  m.nets->eval();
+  // The runtime reads the generator's and the estimator's tensors by their official names, straight
+  // from the mapped file (float16 storage decoded to float32 once); each network packs its own copy.
+  const params::FileSource tensors(*m.bundle.weights);
+  const nets::NetConfig& net = m.bundle.info.network;
   if (m.options.precision == Precision::kAuto)
-    m.options.precision = m.nets->generator->step_weights_fit_half() ? Precision::kFp16 : Precision::kFp32;
-  m.nets->generator->set_step_precision(step_precision(m.options.precision));
-  if (parts & nets::kEstimator) {
-    std::vector<torch::Tensor> keep;
-    m.estimator = std::make_unique<lengthest::Estimator>(nets::estimator_params(*m.nets->estimator, keep),
-                                                         (m.bundle.dir / bundle::kWeightsFile).string() + " estimator");
-  }
+    m.options.precision =
+        infer::GeneratorRuntime::step_weights_fit_half(net, tensors) ? Precision::kFp16 : Precision::kFp32;
+  m.generator = std::make_unique<infer::GeneratorRuntime>(net, tensors, step_precision(m.options.precision));
+  if (m.bundle.info.has(bundle::Component::LengthEstimator))
+    m.estimator = std::make_unique<lengthest::Estimator>(
+        params::estimator(tensors, net.dim_word, net.dim_pos_ohot, net.dim_len_hidden, net.num_classes),
+        (m.bundle.dir / bundle::kWeightsFile).string() + " estimator");
 }
 
 Pipeline::~Pipeline() = default;
@@ -374,7 +355,6 @@ LengthDistribution Pipeline::length_distribution(const TextInput& in) {
          "the bundle has no length estimator; give the length (--length 64 or --length 3.2s)");
   m.check_text(in, in.text);
   m.use_threads();
-  torch::NoGradGuard no_grad;
   LengthDistribution d;
   d.probabilities = m.probabilities(in);
   d.unit_length = m.bundle.info.unit_length;
@@ -451,26 +431,26 @@ std::vector<ItemResult> Pipeline::Impl::generate(const std::vector<TextInput>& t
   }
 
   use_threads();
-  torch::NoGradGuard no_grad;
-  std::vector<at::Generator> gens;
+  // Each item's draws from its own generator: libtorch's CPU generator, reproduced (the seeds give
+  // the motions they gave when this pipeline ran on libtorch).
+  std::vector<runtime::TorchCpuGenerator> gens;
   gens.reserve(items.size());
-  for (const Item& item : items) gens.push_back(at::make_generator<at::CPUGeneratorImpl>(sample_seed(item.seed, item.sample)));
+  for (const Item& item : items) gens.emplace_back(sample_seed(item.seed, item.sample));
 
-  std::map<int, torch::Tensor> probs;  // per text: the length estimator's softmax, float64
-  auto probabilities_of = [&](int text) -> const torch::Tensor& {
+  std::map<int, std::vector<double>> probs;  // per text: the length estimator's softmax, float64
+  auto probabilities_of = [&](int text) -> const std::vector<double>& {
     auto it = probs.find(text);
-    if (it == probs.end()) it = probs.emplace(text, torch::tensor(probabilities(texts[static_cast<std::size_t>(text)]), torch::kFloat64)).first;
+    if (it == probs.end()) it = probs.emplace(text, probabilities(texts[static_cast<std::size_t>(text)])).first;
     return it->second;
   };
 
-  nets::T2MGenerator gnet = nets->generator;
+  const infer::GeneratorRuntime& gnet = *generator;
   const std::int64_t lat = info.network.dim_movement_latent, dz = info.network.dim_z;
-  const auto dim_word = info.network.dim_word;
   // Per item: each segment's generated codes (run x latent), attention, and the state it ends in.
   struct ItemState {
-    std::vector<torch::Tensor> codes;      // per segment: (run, latent)
+    std::vector<std::vector<float>> codes;  // per segment: (run, latent)
     std::vector<std::vector<float>> attention;
-    nets::GenerationState end;             // rows (1, ·)
+    infer::StepState end;                   // rows (1, ·)
     int steps_done = 0;                    // noise steps drawn so far
   };
   std::vector<ItemState> state(items.size());
@@ -487,8 +467,8 @@ std::vector<ItemResult> Pipeline::Impl::generate(const std::vector<TextInput>& t
         p.sampled = true;
         int cls = 0;
         for (int draw = 0; draw <= kMaxRedraws; ++draw) {
-          cls = static_cast<int>(
-              torch::multinomial(probabilities_of(items[i].segments[j].text), 1, false, gens[i]).item<std::int64_t>());
+          const std::vector<double>& p_text = probabilities_of(items[i].segments[j].text);
+          cls = static_cast<int>(gens[i].multinomial_one(p_text.data(), static_cast<std::int64_t>(p_text.size())));
           p.draws = draw + 1;
           if (cls >= info.min_sample_codes) break;
         }
@@ -508,7 +488,7 @@ std::vector<ItemResult> Pipeline::Impl::generate(const std::vector<TextInput>& t
       const auto n = static_cast<std::int64_t>(rows.size());
       // The call's texts: each distinct one once.
       std::vector<int> used;
-      nets::Conditions c;
+      infer::Conditions c;
       for (std::size_t r : rows) {
         const int t = items[r].segments[j].text;
         auto at = std::find(used.begin(), used.end(), t);
@@ -516,48 +496,40 @@ std::vector<ItemResult> Pipeline::Impl::generate(const std::vector<TextInput>& t
         c.text_of.push_back(at - used.begin());
         c.codes.push_back(plan[r][j].run);
       }
-      c.word_embs = torch::empty({static_cast<std::int64_t>(used.size()), kRows, dim_word}, torch::kFloat32);
-      c.pos_ohot = torch::empty({static_cast<std::int64_t>(used.size()), kRows, kPos}, torch::kFloat32);
-      c.cap_lens = torch::empty({static_cast<std::int64_t>(used.size())}, torch::kInt64);
-      for (std::size_t u = 0; u < used.size(); ++u) {
-        const TextInput& in = texts[static_cast<std::size_t>(used[u])];
-        std::copy(in.word_emb.begin(), in.word_emb.end(), c.word_embs[static_cast<std::int64_t>(u)].data_ptr<float>());
-        std::copy(in.pos_ohot.begin(), in.pos_ohot.end(), c.pos_ohot[static_cast<std::int64_t>(u)].data_ptr<float>());
-        c.cap_lens[static_cast<std::int64_t>(u)] = in.cap_len;
+      for (int u : used) {
+        const TextInput& in = texts[static_cast<std::size_t>(u)];
+        c.texts.push_back({in.word_emb.data(), in.pos_ohot.data(), in.cap_len});
       }
-      nets::GenerationState start;
+      infer::StepState start;
       if (carry) {
         const std::size_t layers = state[rows.front()].end.h_pri.size();
-        for (std::size_t l = 0; l < layers; ++l) {
-          std::vector<torch::Tensor> p, d;
+        start.h_pri.resize(layers);
+        start.h_dec.resize(layers);
+        for (std::size_t l = 0; l < layers; ++l)
           for (std::size_t r : rows) {
-            p.push_back(state[r].end.h_pri[l]);
-            d.push_back(state[r].end.h_dec[l]);
+            start.h_pri[l].insert(start.h_pri[l].end(), state[r].end.h_pri[l].begin(), state[r].end.h_pri[l].end());
+            start.h_dec[l].insert(start.h_dec[l].end(), state[r].end.h_dec[l].begin(), state[r].end.h_dec[l].end());
           }
-          start.h_pri.push_back(torch::cat(p, 0));
-          start.h_dec.push_back(torch::cat(d, 0));
-        }
-        std::vector<torch::Tensor> codes;
-        for (std::size_t r : rows) codes.push_back(state[r].end.mov_in);
-        start.mov_in = torch::cat(codes, 0);
+        for (std::size_t r : rows)
+          start.mov_in.insert(start.mov_in.end(), state[r].end.mov_in.begin(), state[r].end.mov_in.end());
         c.start = &start;
         c.start_code_only = o.boundary == Boundary::kCarryCode;
       }
       // Each item's noise from its own generator, only for its own steps: what it draws next (a
       // later segment's length and noise) then never depends on the call's longest member.
       // For dz a multiple of kNormalBlock one draw of (run, dz) is `run` draws of (dz) in a row, number
-      // for number: each item's noise is drawn at once rather than one small torch call a step.
+      // for number: each item's noise is drawn at once rather than a small draw a step.
       const bool at_once = !o.noise && dz % kNormalBlock == 0;
-      std::vector<torch::Tensor> drawn(static_cast<std::size_t>(n));
+      std::vector<std::vector<float>> drawn(static_cast<std::size_t>(n));
       for (std::int64_t k = 0; at_once && k < n; ++k) {
         const std::size_t r = rows[static_cast<std::size_t>(k)];
-        drawn[static_cast<std::size_t>(k)] = torch::randn({plan[r][j].run, dz}, gens[r], torch::kFloat32);
+        drawn[static_cast<std::size_t>(k)].resize(static_cast<std::size_t>(plan[r][j].run * dz));
+        gens[r].randn(drawn[static_cast<std::size_t>(k)].data(), plan[r][j].run * dz);
       }
-      torch::Tensor eps = torch::zeros({n, dz}, torch::kFloat32);
-      auto noise = [&](std::int64_t step, torch::IntArrayRef) {
+      auto noise = [&](std::int64_t step, float* eps) {
         for (std::int64_t k = 0; k < n; ++k) {
           const std::size_t r = rows[static_cast<std::size_t>(k)];
-          float* e = eps.data_ptr<float>() + k * dz;
+          float* e = eps + k * dz;
           if (step >= plan[r][j].run) {
             std::fill(e, e + dz, 0.0f);
             continue;
@@ -566,30 +538,39 @@ std::vector<ItemResult> Pipeline::Impl::generate(const std::vector<TextInput>& t
           if (o.noise)
             o.noise(static_cast<int>(r), global, e, static_cast<int>(dz));
           else if (at_once)
-            std::copy_n(drawn[static_cast<std::size_t>(k)].data_ptr<float>() + step * dz, dz, e);
+            std::copy_n(drawn[static_cast<std::size_t>(k)].data() + step * dz, dz, e);
           else
-            eps[k].copy_(torch::randn({dz}, gens[r], torch::kFloat32));
+            gens[r].randn(e, dz);
         }
-        return eps;
       };
-      const nets::Generation g = gnet->generate(c, noise);
+      const infer::StepsOutput g = gnet.generate(c, noise);
       for (std::int64_t k = 0; k < n; ++k) {
         const std::size_t r = rows[static_cast<std::size_t>(k)];
         const SegmentPlan& p = plan[r][j];
         ItemState& st = state[r];
-        st.codes.push_back(g.codes[k].narrow(0, 0, p.run).clone());
+        const float* codes_k = g.codes.data() + k * g.steps * lat;
+        st.codes.emplace_back(codes_k, codes_k + p.run * lat);
         st.steps_done += p.run;
         st.end.h_pri.clear();
         st.end.h_dec.clear();
-        for (const auto& h : g.end.h_pri) st.end.h_pri.push_back(h.narrow(0, k, 1).clone());
-        for (const auto& h : g.end.h_dec) st.end.h_dec.push_back(h.narrow(0, k, 1).clone());
-        st.end.mov_in = g.end.mov_in.narrow(0, k, 1).clone();
+        for (const auto& h : g.end.h_pri) {
+          const std::size_t w = h.size() / static_cast<std::size_t>(n);
+          st.end.h_pri.emplace_back(h.begin() + k * w, h.begin() + (k + 1) * w);
+        }
+        for (const auto& h : g.end.h_dec) {
+          const std::size_t w = h.size() / static_cast<std::size_t>(n);
+          st.end.h_dec.emplace_back(h.begin() + k * w, h.begin() + (k + 1) * w);
+        }
+        st.end.mov_in.assign(g.end.mov_in.begin() + k * lat, g.end.mov_in.begin() + (k + 1) * lat);
         if (o.attention) {
           const int cap = texts[static_cast<std::size_t>(items[r].segments[j].text)].cap_len;
           const int lead = p.run - p.codes;  // a cross-fade's lead-in steps are not the segment's own
-          const torch::Tensor att =
-              g.att_weights[k].index({Slice(0, cap), Slice(lead, p.run)}).t().contiguous();
-          st.attention.emplace_back(att.data_ptr<float>(), att.data_ptr<float>() + att.numel());
+          // Weights (B, W, T): the segment's own steps, a row of its text's words each.
+          std::vector<float> att(static_cast<std::size_t>((p.run - lead) * cap));
+          const float* a_k = g.att_weights.data() + k * g.words * g.steps;
+          for (int t = lead; t < p.run; ++t)
+            for (int w = 0; w < cap; ++w) att[static_cast<std::size_t>((t - lead) * cap + w)] = a_k[w * g.steps + t];
+          st.attention.push_back(std::move(att));
         } else {
           st.attention.emplace_back();
         }
@@ -606,7 +587,7 @@ std::vector<ItemResult> Pipeline::Impl::generate(const std::vector<TextInput>& t
     const std::size_t b = std::min(items.size(), a + static_cast<std::size_t>(o.batch));
     struct Row {
       std::size_t item, segment;
-      torch::Tensor codes;  // (T, latent)
+      std::vector<float> codes;  // (T, latent)
     };
     std::vector<Row> decode_rows;
     for (std::size_t i = a; i < b; ++i) {
@@ -615,22 +596,32 @@ std::vector<ItemResult> Pipeline::Impl::generate(const std::vector<TextInput>& t
         if (o.boundary != Boundary::kRestart) {
           // Prefixes (or, decode_whole, the whole item once, taken apart below).
           if (o.decode_whole && j + 1 < st.codes.size()) continue;
-          std::vector<torch::Tensor> prefix(st.codes.begin(), st.codes.begin() + static_cast<std::ptrdiff_t>(j + 1));
-          decode_rows.push_back({i, j, prefix.size() == 1 ? prefix[0] : torch::cat(prefix, 0)});
+          std::vector<float> prefix;
+          for (std::size_t k = 0; k <= j; ++k) prefix.insert(prefix.end(), st.codes[k].begin(), st.codes[k].end());
+          decode_rows.push_back({i, j, std::move(prefix)});
         } else {
           decode_rows.push_back({i, j, st.codes[j]});
         }
       }
     }
-    std::int64_t longest = 0;
-    for (const Row& r : decode_rows) longest = std::max(longest, r.codes.size(0));
-    torch::Tensor codes = torch::zeros({static_cast<std::int64_t>(decode_rows.size()), longest, lat}, torch::kFloat32);
+    // Each row's codes in place, its frames into its own buffer.
     std::vector<std::int64_t> lengths;
+    std::vector<std::vector<float>> decoded(decode_rows.size());
+    std::vector<float*> to;
+    const std::int64_t pose = gnet.pose();
     for (std::size_t r = 0; r < decode_rows.size(); ++r) {
-      codes[static_cast<std::int64_t>(r)].narrow(0, 0, decode_rows[r].codes.size(0)).copy_(decode_rows[r].codes);
-      lengths.push_back(decode_rows[r].codes.size(0));
+      lengths.push_back(static_cast<std::int64_t>(decode_rows[r].codes.size()) / lat);
+      decoded[r].resize(static_cast<std::size_t>(lengths.back() * unit * pose));
+      to.push_back(decoded[r].data());
     }
-    const std::vector<torch::Tensor> decoded = gnet->decode_each(codes, lengths);
+    std::vector<float> codes;  // (rows, longest, latent), as decode_each reads them
+    std::int64_t longest = 0;
+    for (std::int64_t l : lengths) longest = std::max(longest, l);
+    codes.assign(static_cast<std::size_t>(static_cast<std::int64_t>(decode_rows.size()) * longest * lat), 0.0f);
+    for (std::size_t r = 0; r < decode_rows.size(); ++r)
+      std::copy(decode_rows[r].codes.begin(), decode_rows[r].codes.end(),
+                codes.begin() + static_cast<std::ptrdiff_t>(static_cast<std::int64_t>(r) * longest * lat));
+    if (!decode_rows.empty()) gnet.decode_each(codes.data(), longest * lat, lengths, to);
 
     for (std::size_t i = a; i < b; ++i) {
       ItemResult& res = out[i];
@@ -650,14 +641,15 @@ std::vector<ItemResult> Pipeline::Impl::generate(const std::vector<TextInput>& t
       }
       for (const auto& [r, j] : parts) {
         const SegmentPlan& p = plan[i][j];
-        const torch::Tensor& d = decoded[r];  // (frames, dim), contiguous
-        const float* src = d.data_ptr<float>();
+        const std::vector<float>& d = decoded[r];  // (frames, dim)
+        const float* src = d.data();
+        const auto d_frames = static_cast<int>(d.size() / static_cast<std::size_t>(dim));
         const int own = p.codes * unit;
         // Carried over: the prefix decoding's last `own` frames (decode_whole: the segment's own
         // frames of the whole decoding); restarted: the segment's frames after its cross-fade
         // lead-in, whose frames are blended into the previous segment's end.
         const bool whole = o.decode_whole && o.boundary != Boundary::kRestart;
-        const int first = whole ? at : static_cast<int>(d.size(0)) - own;
+        const int first = whole ? at : d_frames - own;
         std::copy(src + static_cast<std::size_t>(first) * dim, src + static_cast<std::size_t>(first + own) * dim,
                   normalised.begin() + static_cast<std::ptrdiff_t>(at) * dim);
         const int fade = o.boundary == Boundary::kRestart ? std::min({o.crossfade_frames, first, at, own}) : 0;

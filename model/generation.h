@@ -2,7 +2,7 @@
 // sampler::Sampler, `t2m eval`'s generated motions, the benchmarks, timelines):
 //
 //   text -> tokens -> 22 encoded rows (model/text) -> length distribution (the length estimator) ->
-//   a length per segment, given or drawn -> the step loop (prior, generator, attention; model/t2m_nets.h)
+//   a length per segment, given or drawn -> the step loop (prior, generator, attention; model/generator_runtime.h)
 //   -> the snippet decoder -> de-normalised features -> joints (recover_from_ric), with each step's
 //   attention over the words.
 //
@@ -43,7 +43,7 @@ inline constexpr int kMaxRedraws = 2;   // a sampled length below min_sample_cod
 inline constexpr int kMaxBatch = 64;    // samples per step-loop call by default
 inline constexpr int kMaxSegments = 64;  // per item (a timeline)
 
-// The arithmetic of the generator's per-step linear layers (model/t2m_nets.h StepPrecision).
+// The arithmetic of the generator's per-step linear layers (model/generator_runtime.h StepPrecision).
 //   auto: fp16 when the bundle's generator weights are float16 values (a float16 bundle, such as
 //         the bundled model): exactly the fp32 result, reading half the bytes; fp32 otherwise.
 //   fp32: the official float32 arithmetic.

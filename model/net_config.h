@@ -9,6 +9,9 @@
 
 namespace t2m::nets {
 
+inline constexpr double kLeakySlope = 0.2;  // every LeakyReLU of the official networks
+inline constexpr std::int64_t kLengthMlpWidth = 512;  // MotionLenEstimatorBiGRU's hard-coded nd
+
 struct NetConfig {
   std::int64_t dim_pose = 263;  // full feature size; the snippet encoder sees dim_pose - 4
   std::int64_t unit_length = 4;  // frames per snippet code

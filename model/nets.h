@@ -20,9 +20,7 @@
 
 namespace t2m::nets {
 
-inline constexpr double kLeakySlope = 0.2;  // every LeakyReLU of the official networks
 inline constexpr double kEncoderDropout = 0.2;  // the only dropout (MovementConvEncoder)
-inline constexpr std::int64_t kLengthMlpWidth = 512;  // MotionLenEstimatorBiGRU's hard-coded nd
 
 // ---- snippet autoencoder -------------------------------------------------------------------
 

@@ -9,7 +9,9 @@
 #include <memory>
 #include <string>
 
+#include "model/generator_runtime.h"
 #include "model/nets.h"
+#include "model/runtime/thread_pool.h"
 #include "model/snippet_decoder.h"
 #include "model/text_gru_encoder.h"
 
@@ -34,8 +36,8 @@ NoiseFn given_noise(torch::Tensor eps);
 //          product is exact in float32, and they are summed in float32 in the fixed order of the
 //          other precisions (model/batched_gemv.h); everything between the layers stays float32.
 // The copies are snapshots taken by set_step_precision: take them again after changing the weights.
-enum class StepPrecision { kFp32, kFp16, kInt8, kBf16 };
-const char* precision_name(StepPrecision precision);  // "fp32", "fp16", "int8", "bf16"
+using StepPrecision = infer::StepPrecision;  // model/generator_runtime.h
+using infer::precision_name;
 
 // The one setter of every thread count: the runtime's pool (model/runtime/thread_pool.h: the step
 // loop, the attention, decode_each), libtorch's intra-op threads (training, the metrics' linear algebra) and
@@ -53,15 +55,8 @@ int num_threads();  // the runtime's count
 // pthreadpool's workers (set_num_threads, called before any work, raises it again). So a process
 // that destroys its last pipeline, such as the viewer's worker, keeps no idle thread of theirs
 // (tests/generation_soak_test). OpenBLAS's own pool, started when the library loads, stays.
-class ThreadsLease {
- public:
-  ThreadsLease();
-  ~ThreadsLease();
-  ThreadsLease(const ThreadsLease&) = delete;
-  ThreadsLease& operator=(const ThreadsLease&) = delete;
-};
+using ThreadsLease = runtime::ThreadsLease;  // model/runtime/thread_pool.h
 
-struct StepWeights;  // the reduced-precision snapshot
 
 // What a generation carries from one call into the next (a timeline's segment boundary): the
 // prior's and the generator's GRU states and the last snippet code, per sample.
@@ -153,32 +148,16 @@ class T2MGeneratorImpl : public torch::nn::Module {
   MovementConvDecoder mov_dec{nullptr};
 
  private:
-  struct Prologue;  // what generate() computes before its steps
-  Generation run_steps(const Prologue& p, const NoiseFn& noise, std::int64_t steps);
 
   StepPrecision precision_ = StepPrecision::kFp32;
-  std::shared_ptr<const StepWeights> reduced_;
-  // The runtime's torch-free snapshots of mov_dec (decode_each), text_enc and the prologue's
-  // projections (generate), taken by set_step_precision or the first call that needs them.
-  std::shared_ptr<const snippet::Decoder> decoder_;
-  std::shared_ptr<const textenc::Encoder> text_encoder_;
-  // initial_code(1) computed by the runtime's snippet encoder (model/snippet_encoder.h) from the
-  // same weights: torch's Conv1d sums through the BLAS, whose order depends on the CPU it finds.
-  torch::Tensor initial_code_;
-  const torch::Tensor& runtime_initial_code();  // initial_code_, the snapshot taken first if need be
-  // The prologue's linear layers (att_layer's W_k, W_v; seq_pri's and seq_dec's z2init), packed for
-  // the runtime's products: a caption's keys, values and initial states from its own rows only.
-  struct PrologueWeights;
-  std::shared_ptr<const PrologueWeights> prologue_;
+  // The inference runtime built from this module's parameters (the same code a bundle's pipeline
+  // runs), taken again when a parameter changed (its version or storage) since it was built.
+  std::shared_ptr<const infer::GeneratorRuntime> runtime_;
+  std::int64_t runtime_signature_ = 0;
+  std::int64_t parameter_signature();
+  const infer::GeneratorRuntime& runtime();
   void snapshot_runtime();
-  // W_k, W_v of word states (rows, words, 2 hidden) -> (rows, words, value_dim) each.
-  std::pair<torch::Tensor, torch::Tensor> project_keys(const torch::Tensor& word_hids) const;
-  // seq_pri's (pri) or seq_dec's z2init of sentence states (rows, 2 hidden), split per layer.
-  std::vector<torch::Tensor> init_hidden(const torch::Tensor& sentence, bool pri) const;
-  // text_enc of one caption (1, T, ·) of `length` words, on text_encoder_: (1, length, 2 hidden)
-  // word states (the official backward flip) and (1, 2 hidden) sentence state.
-  std::pair<torch::Tensor, torch::Tensor> encode_text(const torch::Tensor& word_embs, const torch::Tensor& pos_ohot,
-                                                      std::int64_t length);
+  Generation from_steps(infer::StepsOutput&& steps, const torch::Tensor& mov_in0, bool snapshot) const;
 };
 TORCH_MODULE(T2MGenerator);
 

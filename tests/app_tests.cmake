@@ -21,7 +21,7 @@ if(TARGET t2m AND TARGET t2m_generation)
 endif()
 # The one generation pipeline against Sampler, the worker and t2m eval's generator (model/generation.h).
 if(TARGET t2m_generation AND TARGET t2m_evaluation)
-  t2m_add_test(generation_test SOURCES generation_test.cpp LIBS t2m_generation t2m_evaluation model)
+  t2m_add_test(generation_test SOURCES generation_test.cpp LIBS t2m_generation t2m_evaluation model ${TORCH_LIBRARIES})
   # `t2m sample`'s files under other BLAS cores and kernel paths (skipped where t2m is not built).
   if(TARGET t2m)
     target_compile_definitions(generation_test PRIVATE T2M_CLI="$<TARGET_FILE:t2m>")

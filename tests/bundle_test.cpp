@@ -15,6 +15,7 @@
 #include <nlohmann/json.hpp>
 
 #include "bundle_fixture.h"
+#include "expect_error.h"
 #include "skeleton/error.h"
 #include "skeleton/npy.h"
 
@@ -367,6 +368,124 @@ TEST(Bundle, ExpectedWeightsOfTheOfficialConfig) {
     const auto& p = bundle::component_prefixes(bundle::Component::Generator);
     EXPECT_NE(std::find(p.begin(), p.end(), prefix), p.end()) << e.name;
   }
+}
+
+// The configs the torch-free table (model/weight_names.cpp) is checked on: the official sizes, the
+// bundled model's and edited ones that move every size the shapes derive from.
+struct WeightsCase {
+  std::string name;
+  nets::NetConfig network;
+};
+
+std::vector<WeightsCase> weights_cases() {
+  std::vector<WeightsCase> cases = {{"t2m", nets::NetConfig::t2m()}, {"kit", nets::NetConfig::kit()}};
+  // The bundled model (assets/default): its bundle.json, without loading (load_bundle checks the
+  // weights against the very function under test).
+  const fs::path bundled = test::source_path("assets/default/bundle.json");
+  if (fs::exists(bundled)) {
+    std::ifstream in(bundled);
+    std::stringstream text;
+    text << in.rdbuf();
+    std::vector<std::string> errors;
+    const bundle::BundleInfo info = bundle::info_from_json(text.str(), bundled.string(), errors);
+    EXPECT_TRUE(errors.empty()) << errors.front();
+    cases.push_back({"assets/default", info.network});
+  }
+  // Three GRU layers, odd and all-different sizes (dim_pos_hidden != dim_dec_hidden: the
+  // attention query is the decoder's), an odd positional table.
+  nets::NetConfig odd;
+  odd.n_layers = 3;
+  odd.dim_text_hidden = 17;
+  odd.dim_att_vec = 13;
+  odd.dim_z = 7;
+  odd.dim_movement_enc_hidden = 23;
+  odd.dim_movement_dec_hidden = 21;
+  odd.dim_movement_latent = 19;
+  odd.dim_pri_hidden = 27;
+  odd.dim_dec_hidden = 29;
+  odd.dim_pos_hidden = 31;
+  odd.dim_len_hidden = 11;
+  odd.dim_coemb_hidden = 9;
+  odd.dim_text_hidden_eval = 15;
+  odd.dim_motion_hidden_eval = 25;
+  odd.max_pe_len = 37;
+  cases.push_back({"n_layers 3, odd sizes", odd});
+  // Another vocabulary, tagger and pose: dim_word, dim_pos_ohot, num_classes, dim_pose.
+  nets::NetConfig text = odd;
+  text.n_layers = 1;
+  text.dim_word = 50;
+  text.dim_pos_ohot = 7;
+  text.num_classes = 13;
+  text.dim_pose = 67;
+  text.unit_length = 2;
+  cases.push_back({"n_layers 1, other text and pose sizes", text});
+  // Two layers, every size at its smallest valid value.
+  nets::NetConfig tiny;
+  for (std::int64_t* v : {&tiny.unit_length, &tiny.dim_word, &tiny.dim_pos_ohot, &tiny.dim_text_hidden,
+                          &tiny.dim_att_vec, &tiny.dim_z, &tiny.dim_movement_enc_hidden,
+                          &tiny.dim_movement_dec_hidden, &tiny.dim_movement_latent, &tiny.dim_pri_hidden,
+                          &tiny.dim_dec_hidden, &tiny.dim_pos_hidden, &tiny.dim_len_hidden, &tiny.num_classes,
+                          &tiny.dim_coemb_hidden, &tiny.dim_text_hidden_eval, &tiny.dim_motion_hidden_eval,
+                          &tiny.max_pe_len})
+    *v = 1;
+  tiny.n_layers = 2;
+  tiny.dim_pose = 5;
+  cases.push_back({"n_layers 2, smallest sizes", tiny});
+  return cases;
+}
+
+std::string components_text(const std::vector<bundle::Component>& components) {
+  std::string s;
+  for (bundle::Component c : components) s += (s.empty() ? "" : ",") + std::string(bundle::component_name(c));
+  return "{" + s + "}";
+}
+
+TEST(Bundle, ExpectedWeightsTableEqualsTheModules) {
+  using bundle::Component;
+  // Each component alone, all three, and an unordered list with a repeat (the order is always
+  // generator, estimator, evaluator), and none.
+  const std::vector<std::vector<Component>> subsets = {
+      {Component::Generator},
+      {Component::LengthEstimator},
+      {Component::Evaluator},
+      {Component::Generator, Component::LengthEstimator, Component::Evaluator},
+      {Component::Evaluator, Component::Generator, Component::Evaluator},
+      {}};
+  for (const WeightsCase& c : weights_cases()) {
+    for (const auto& components : subsets) {
+      SCOPED_TRACE(c.name + " " + components_text(components));
+      const auto table = bundle::expected_weights(c.network, components);
+      const auto modules = bundle::expected_weights_from_modules(c.network, components);
+      EXPECT_EQ(table.size(), modules.size());
+      EXPECT_EQ(table.empty(), components.empty());
+      for (std::size_t i = 0; i < std::min(table.size(), modules.size()); ++i) {
+        EXPECT_EQ(table[i].name, modules[i].name) << "entry " << i;
+        EXPECT_EQ(table[i].shape, modules[i].shape) << modules[i].name;
+      }
+      for (std::size_t i = table.size(); i < modules.size(); ++i) ADD_FAILURE() << "table lacks " << modules[i].name;
+      for (std::size_t i = modules.size(); i < table.size(); ++i) ADD_FAILURE() << "table adds " << table[i].name;
+    }
+  }
+}
+
+TEST(Bundle, ExpectedWeightsRefuseAnInvalidNetwork) {
+  const std::vector<bundle::Component> all = {bundle::Component::Generator, bundle::Component::LengthEstimator,
+                                              bundle::Component::Evaluator};
+  nets::NetConfig no_layers = nets::NetConfig::t2m();
+  no_layers.n_layers = 0;
+  test::expect_error_with([&] { bundle::expected_weights(no_layers, all); }, {"network", "n_layers"});
+  nets::NetConfig no_pose = nets::NetConfig::t2m();
+  no_pose.dim_pose = 4;  // nothing left for the snippet encoder beside the foot contacts
+  test::expect_error_with([&] { bundle::expected_weights(no_pose, {bundle::Component::Evaluator}); },
+                          {"network", "dim_pose"});
+  nets::NetConfig negative = nets::NetConfig::t2m();
+  negative.dim_z = -3;
+  test::expect_error_with([&] { bundle::expected_weights(negative, {bundle::Component::Generator}); },
+                          {"network", "dim_z"});
+  // Refused before anything is built, whatever the components.
+  test::expect_error_with([&] { bundle::expected_weights(no_layers, {}); }, {"network", "n_layers"});
+  // As the modules' version refuses it.
+  EXPECT_THROW(bundle::expected_weights_from_modules(no_layers, all), Error);
 }
 
 }  // namespace

@@ -21,7 +21,8 @@
 #include "expect_error.h"
 #include "model/batched_gemv.h"
 #include "model/evaluation.h"
-#include "model/library_info.h"
+#include "model/safetensors_torch.h"
+#include "model/t2m_nets.h"
 #include "model/runtime/system_info.h"
 #include "model/sampler.h"
 #include "model/runtime/thread_pool.h"
@@ -229,17 +230,68 @@ TEST_F(GenerationTest, LengthDistributionsAskedAgainAreTheComputedOnes) {
   EXPECT_EQ(p_->length_distribution(again).probabilities, fresh[kTokensA.size() - 1]);
 }
 
-TEST_F(GenerationTest, GenerationKeepsLibtorchOnOneThread) {
-  // libtorch's OpenMP team, once any op above ATen's grain size wakes it, spins on the core the
-  // runtime pool's worker needs (12.6 % of a 1-motion int8 run's samples in libgomp, the pool
-  // driven solo): a pipeline holds libtorch to one thread while it generates.
-  const eval::MatchingScorer scorer(bundle::load_bundle(dir_), 2);  // which gives libtorch 2, as training does
-  EXPECT_EQ(nets::torch_threads(), 2);
-  const auto two = make(2, Precision::kAuto);
-  const std::vector<ItemResult> r = two->generate(texts_, {item(5, 0, {seg(0, LengthSpec{24, false})})});
-  ASSERT_EQ(r.size(), 1u);
-  EXPECT_EQ(nets::torch_threads(), 1);
-  EXPECT_EQ(runtime::threads(), 2);  // the runtime's own pool keeps the pipeline's count
+// The pipeline runs on the torch-free runtime and its own copy of libtorch's CPU generator; the
+// torch modules (nets::T2MGenerator, loaded from the same bundle, drawing from at::CPUGeneratorImpl)
+// are the reference: for a seed and a given length, the same codes' frames and attention bit for bit,
+// in fp32 and int8, alone and beside another text in one call.
+TEST_F(GenerationTest, PipelineEqualsTheTorchModules) {
+  // The fixture (dim_z 4: a small draw a step) and the bundled model (dim_z 128: a step's 128 at once).
+  for (const fs::path& dir : {dir_, fs::path(T2M_SOURCE_DIR) / "assets" / "default"}) {
+    SCOPED_TRACE(dir.string());
+    const bundle::Bundle b = bundle::load_bundle(dir);
+    nets::T2MNets reference(b.info.network, nets::kGenerator);
+    nets::TensorMap tensors;
+    for (const auto& view : b.weights->tensors()) {
+      const std::string prefix = view.name.substr(0, view.name.find('.'));
+      const auto& wanted = bundle::component_prefixes(bundle::Component::Generator);
+      if (std::find(wanted.begin(), wanted.end(), prefix) != wanted.end())
+        tensors.emplace(view.name, safetensors::to_tensor(view));
+    }
+    reference.load(tensors, dir.string(), nets::kGenerator);
+    reference.eval();
+    const std::int64_t dz = b.info.network.dim_z, unit = b.info.unit_length;
+    for (Precision precision : {Precision::kFp32, Precision::kInt8}) {
+      SCOPED_TRACE(generation::precision_name(precision));
+      reference.generator->set_step_precision(precision == Precision::kFp32 ? nets::StepPrecision::kFp32
+                                                                           : nets::StepPrecision::kInt8);
+      generation::PipelineOptions po;
+      po.threads = 2;
+      po.precision = precision;
+      Pipeline pipeline(bundle::load_bundle(dir), po);
+      const std::vector<TextInput> texts = {pipeline.encode_tokens(kText, kTokensA),
+                                            pipeline.encode_tokens("a man kicks", kTokensB)};
+      GenerateOptions o;
+      o.normalised = true;
+      for (const auto& [frames, seed] : {std::pair{24, 3ull}, std::pair{64, 11ull}, std::pair{196, 5ull}}) {
+        SCOPED_TRACE("frames " + std::to_string(frames));
+        const std::vector<ItemResult> made = pipeline.generate(
+            texts, {item(seed, 1, {seg(0, LengthSpec{frames, false})}), item(seed, 2, {seg(1, LengthSpec{40, false})})}, o);
+        torch::NoGradGuard no_grad;
+        at::Generator gen = at::make_generator<at::CPUGeneratorImpl>(generation::sample_seed(seed, 1));
+        const std::int64_t codes = frames / unit;
+        // The pipeline's draws: a (codes, dz) tensor at once when dz is a multiple of 16 (the same
+        // numbers as a row at a time), else one (dz) draw a step.
+        std::vector<torch::Tensor> rows;
+        if (dz % 16 == 0) rows.push_back(torch::randn({codes, dz}, gen, torch::kFloat32));
+        for (std::int64_t i = 0; dz % 16 != 0 && i < codes; ++i) rows.push_back(torch::randn({1, dz}, gen, torch::kFloat32));
+        const torch::Tensor eps = torch::cat(rows, 0);
+        const TextInput& t = texts[0];
+        nets::Conditions c;
+        c.word_embs = torch::from_blob(const_cast<float*>(t.word_emb.data()), {1, 22, b.info.network.dim_word}).clone();
+        c.pos_ohot = torch::from_blob(const_cast<float*>(t.pos_ohot.data()), {1, 22, b.info.network.dim_pos_ohot}).clone();
+        c.cap_lens = torch::tensor({static_cast<std::int64_t>(t.cap_len)});
+        c.text_of = {0};
+        c.codes = {codes};
+        const nets::Generation g = reference.generator->generate(
+            c, [&](std::int64_t step, torch::IntArrayRef) { return eps[step].view({1, dz}); });
+        const torch::Tensor motion = reference.generator->decode_each(g.codes, {codes})[0].contiguous();
+        EXPECT_EQ(made[0].normalised, std::vector<float>(motion.data_ptr<float>(), motion.data_ptr<float>() + motion.numel()));
+        const torch::Tensor att = g.att_weights[0].narrow(0, 0, t.cap_len).t().contiguous();
+        EXPECT_EQ(made[0].segments[0].attention,
+                  std::vector<float>(att.data_ptr<float>(), att.data_ptr<float>() + att.numel()));
+      }
+    }
+  }
 }
 
 // ---- the same motions for sample, the worker and eval ---------------------------------------------------

@@ -3,6 +3,8 @@ t2m_add_test(safetensors_test SOURCES safetensors_test.cpp LIBS safetensors)
 t2m_add_test(batched_gemv_test SOURCES batched_gemv_test.cpp LIBS t2m_gemv safetensors)
 t2m_add_test(panel_gemm_test SOURCES panel_gemm_test.cpp LIBS t2m_gemv)
 t2m_add_test(linear_rows_test SOURCES linear_rows_test.cpp LIBS t2m_gemv)
+# The generation pipeline linked without libtorch (t2m_infer: what t2m sample and the viewer run).
+t2m_add_test(generation_torch_free_test SOURCES generation_torch_free_test.cpp LIBS t2m_infer)
 # The inference runtime's thread pool, linked without libtorch (model/runtime is torch-free).
 t2m_add_test(thread_pool_test SOURCES thread_pool_test.cpp LIBS t2m_runtime)
 # The runtime's header-only exp, sigmoid and tanh (model/vector_math.h; t2m_gemv for the include path).
@@ -30,6 +32,8 @@ t2m_add_test(text_gru_encoder_test SOURCES text_gru_encoder_test.cpp LIBS model 
 t2m_add_test(length_estimator_test SOURCES length_estimator_test.cpp LIBS model ${TORCH_LIBRARIES})
 t2m_add_test(snippet_encoder_test SOURCES snippet_encoder_test.cpp LIBS model ${TORCH_LIBRARIES})
 t2m_add_test(matching_encoders_test SOURCES matching_encoders_test.cpp LIBS model ${TORCH_LIBRARIES})
+# The torch-free reproduction of libtorch's CPU generator (randn, multinomial) against libtorch itself.
+t2m_add_test(torch_random_test SOURCES torch_random_test.cpp LIBS t2m_runtime ${TORCH_LIBRARIES})
 # Training: the torch-free data handling, and the stages (libtorch).
 if(TARGET t2m_train_data)
   t2m_add_test(train_data_test SOURCES train_data_test.cpp LIBS t2m_train_data)

@@ -380,4 +380,19 @@ int threads() {
   return n > 0 ? n : hardware_threads();
 }
 
+namespace {
+std::atomic<int> g_thread_users{0};
+std::atomic<void (*)()> g_last_lease_hook{nullptr};
+}  // namespace
+
+ThreadsLease::ThreadsLease() { g_thread_users.fetch_add(1); }
+
+ThreadsLease::~ThreadsLease() {
+  if (g_thread_users.fetch_sub(1) != 1) return;
+  pool().park();
+  if (void (*hook)() = g_last_lease_hook.load()) hook();
+}
+
+void set_last_lease_hook(void (*hook)()) { g_last_lease_hook.store(hook); }
+
 }  // namespace t2m::runtime

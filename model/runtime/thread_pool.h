@@ -76,4 +76,16 @@ void set_threads(int threads);
 int threads();
 int hardware_threads();
 
+// Held by whatever keeps the pool busy from call to call (a generation pipeline, a benchmark): when
+// the last lease ends the pool's workers are let go (park) and the hook set last runs (libtorch's
+// own pool, when the process links it: model/t2m_nets.cpp), so an idle process keeps no thread.
+class ThreadsLease {
+ public:
+  ThreadsLease();
+  ~ThreadsLease();
+  ThreadsLease(const ThreadsLease&) = delete;
+  ThreadsLease& operator=(const ThreadsLease&) = delete;
+};
+void set_last_lease_hook(void (*hook)());
+
 }  // namespace t2m::runtime
