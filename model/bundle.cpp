@@ -565,9 +565,8 @@ void check_weights(const safetensors::File& file, const BundleInfo& info, const 
       p.add(e.name, "dtype " + std::string(safetensors::dtype_name(v->dtype)) + ", bundle.json says weights_dtype " +
                         std::string(safetensors::dtype_name(info.weights_dtype)));
     } else if (options.check_finite) {
-      const std::vector<float> values = safetensors::decode_f32(*v);
-      std::size_t bad = 0;
-      if (!all_finite(values, &bad)) p.add(e.name, "element " + std::to_string(bad) + " is not finite");
+      const std::int64_t bad = safetensors::first_non_finite(*v);
+      if (bad >= 0) p.add(e.name, "element " + std::to_string(bad) + " is not finite");
     }
   }
   for (const safetensors::TensorView& v : file.tensors())

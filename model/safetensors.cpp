@@ -106,12 +106,15 @@ std::vector<Out> decode(const TensorView& v) {
     }
     case Dtype::F16:
     case Dtype::BF16: {
-      std::vector<std::uint16_t> raw;
-      decode_as<std::uint16_t, std::uint16_t>(v, raw);
-      out.resize(raw.size());
-      for (std::size_t i = 0; i < raw.size(); ++i)
-        out[i] = static_cast<Out>(v.dtype == Dtype::F16 ? half_to_float(raw[i])
-                                                        : bf16_to_float(raw[i]));
+      // One pass from the mapped bytes (a bundle's weights are float16: every load decodes them).
+      const std::size_t n = v.size / sizeof(std::uint16_t);
+      out.resize(n);
+      const bool half = v.dtype == Dtype::F16;
+      for (std::size_t i = 0; i < n; ++i) {
+        std::uint16_t raw;
+        std::memcpy(&raw, v.data + i * sizeof raw, sizeof raw);
+        out[i] = static_cast<Out>(half ? half_to_float(raw) : bf16_to_float(raw));
+      }
       break;
     }
   }
@@ -135,6 +138,27 @@ std::int64_t TensorView::numel() const {
 }
 
 std::vector<float> decode_f32(const TensorView& view) { return decode<float>(view); }
+
+std::int64_t first_non_finite(const TensorView& v) {
+  // On the stored bits: an all-ones exponent is an infinity or a NaN, in every float format.
+  auto scan = [&](auto word, auto exponent) -> std::int64_t {
+    using W = decltype(word);
+    const std::size_t n = v.size / sizeof(W);
+    for (std::size_t i = 0; i < n; ++i) {
+      W x;
+      std::memcpy(&x, v.data + i * sizeof x, sizeof x);
+      if ((x & exponent) == exponent) return static_cast<std::int64_t>(i);
+    }
+    return -1;
+  };
+  switch (v.dtype) {
+    case Dtype::F16: return scan(std::uint16_t{}, std::uint16_t{0x7C00});
+    case Dtype::BF16: return scan(std::uint16_t{}, std::uint16_t{0x7F80});
+    case Dtype::F32: return scan(std::uint32_t{}, std::uint32_t{0x7F800000u});
+    case Dtype::F64: return scan(std::uint64_t{}, std::uint64_t{0x7FF0000000000000ull});
+    default: return -1;  // integers and bools are finite
+  }
+}
 std::vector<double> decode_f64(const TensorView& view) { return decode<double>(view); }
 std::vector<std::int64_t> decode_i64(const TensorView& view) {
   if (view.dtype == Dtype::F16 || view.dtype == Dtype::BF16 || view.dtype == Dtype::F32 ||

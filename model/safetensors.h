@@ -45,6 +45,9 @@ struct TensorView {
 std::vector<float> decode_f32(const TensorView& view);
 std::vector<double> decode_f64(const TensorView& view);
 std::vector<std::int64_t> decode_i64(const TensorView& view);
+// The index of the first infinite or NaN element of a float view (F16, BF16, F32, F64), read off
+// its bits without decoding; -1 when there is none (and for the integer dtypes).
+std::int64_t first_non_finite(const TensorView& view);
 
 // IEEE half <-> float. The encoder rounds to nearest even and saturates to infinity like a cast.
 float half_to_float(std::uint16_t bits);

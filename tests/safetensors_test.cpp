@@ -313,3 +313,39 @@ TEST(SafetensorsFixtures, OfficialFilesParse) {
   EXPECT_EQ(st::decode_i64(cases.at("text.cap_lens")), (std::vector<std::int64_t>{7, 5, 2}));
   EXPECT_EQ(cases.at("metrics.fid").dtype, st::Dtype::F64);
 }
+
+// first_non_finite reads the stored bits: for each float dtype, the first infinity or NaN wherever it
+// is (first, middle, last element, or none), the largest finite value and -0 not taken for one, and
+// the integer dtypes never.
+TEST(SafetensorsFinite, TheFirstNonFiniteElementOfEachFloatDtype) {
+  const float inf = std::numeric_limits<float>::infinity(), nan = std::numeric_limits<float>::quiet_NaN();
+  struct Case {
+    std::vector<float> values;
+    std::int64_t first;
+  };
+  const std::vector<Case> cases = {{{1.0f, -0.0f, 65504.0f, -65504.0f}, -1}, {{inf, 1.0f, nan}, 0},
+                                   {{1.0f, 2.0f, -inf, 3.0f}, 2},          {{0.0f, 0.5f, nan}, 2},
+                                   {{-inf}, 0},                            {{}, -1}};
+  for (const Case& c : cases) {
+    const auto n = static_cast<std::int64_t>(c.values.size());
+    std::vector<std::uint16_t> f16, bf16;
+    std::vector<double> f64;
+    for (float v : c.values) {
+      f16.push_back(st::float_to_half(v));
+      std::uint32_t bits;
+      std::memcpy(&bits, &v, 4);
+      bf16.push_back(static_cast<std::uint16_t>(bits >> 16));
+      f64.push_back(v);
+    }
+    st::Writer w;
+    w.add_copy("f16", st::Dtype::F16, {n}, f16.data(), f16.size() * 2);
+    w.add_copy("bf16", st::Dtype::BF16, {n}, bf16.data(), bf16.size() * 2);
+    w.add_copy("f32", st::Dtype::F32, {n}, c.values.data(), c.values.size() * 4);
+    w.add_copy("f64", st::Dtype::F64, {n}, f64.data(), f64.size() * 8);
+    const std::int32_t ints[2] = {-1, 0x7F800000};  // an infinity's bits as an integer stay an integer
+    w.add_copy("i32", st::Dtype::I32, {2}, ints, sizeof ints);
+    const st::File file = st::File::from_bytes(w.serialize(), "finite");
+    for (const char* name : {"f16", "bf16", "f32", "f64"}) EXPECT_EQ(st::first_non_finite(file.at(name)), c.first) << name;
+    EXPECT_EQ(st::first_non_finite(file.at("i32")), -1);
+  }
+}
