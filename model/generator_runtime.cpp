@@ -49,6 +49,11 @@ struct AlignedFloats {
   const float* get() const { return data.get(); }
 };
 
+// The step loop's buffers on cache lines, as torch's tensors were: the kernels' 64-byte loads of a
+// row then never straddle two lines (rows of float32 inputs read from 16-byte aligned vectors made
+// 4 motions in fp32 1.6 times as slow).
+using Buffer = std::vector<float, gemv::LineAligned<float>>;
+
 // One linear layer of the step loop: its float32 weight (N, K) and bias, and for the reduced
 // precisions a packed copy (fp16, int8, bf16) instead.
 struct StepLinear {
@@ -613,7 +618,7 @@ StepsOutput GeneratorRuntime::run_steps(const StepsInput& p, const Noise& noise,
     text_of[s] = p.text_of[static_cast<std::size_t>(order[s])];
   }
   auto in_order = [&](const std::vector<float>& v, std::int64_t width) {
-    std::vector<float> out(v.size());
+    Buffer out(v.size());
     for (std::int64_t s = 0; s < batch; ++s)
       std::copy_n(v.data() + order[static_cast<std::size_t>(s)] * width, width, out.data() + s * width);
     return out;
@@ -633,7 +638,7 @@ StepsOutput GeneratorRuntime::run_steps(const StepsInput& p, const Noise& noise,
   out.steps = steps;
   WordAttention attention(p.keys, p.values, att, text_of, threads);
   out.words = attention.words();
-  std::vector<std::vector<float>> h_pri, h_dec;  // updated in place by the steps
+  std::vector<Buffer> h_pri, h_dec;  // updated in place by the steps
   for (const auto& h : p.start.h_pri) h_pri.push_back(in_order(h, hid_pri));
   for (const auto& h : p.start.h_dec) h_dec.push_back(in_order(h, hid_dec));
   const rownorm::Norm ln_pri = m.ln_pri.norm(), ln_dec = m.ln_dec.norm(), ln_out = m.ln_out.norm();
@@ -641,14 +646,14 @@ StepsOutput GeneratorRuntime::run_steps(const StepsInput& p, const Noise& noise,
   // Buffers reused by every step. `in` = [mov_in | att_vec | z]: the prior reads its first two parts,
   // the generator all three (the official torch.cat inputs, without the copies).
   const std::int64_t in_width = lat + att + dz;
-  std::vector<float> in(static_cast<std::size_t>(batch * in_width));
+  Buffer in(static_cast<std::size_t>(batch * in_width));
   {
-    const std::vector<float> mov = in_order(p.start.mov_in, lat);
+    const Buffer mov = in_order(p.start.mov_in, lat);
     for (std::int64_t s = 0; s < batch; ++s) std::copy_n(mov.data() + s * lat, lat, in.data() + s * in_width);
   }
   const Rows in_pri{in.data(), in_width}, in_dec = in_pri, in_mov = in_pri, in_att{in.data() + lat, in_width};
   const Rows in_z{in.data() + lat + att, in_width};
-  std::deque<std::vector<float>> storage;  // what the Rows below point into
+  std::deque<Buffer> storage;  // what the Rows below point into
   auto buffer = [&](const StepLinear& l) {
     storage.emplace_back(static_cast<std::size_t>(batch * l.rows));
     return Rows{storage.back().data(), l.rows};
@@ -767,7 +772,7 @@ StepsOutput GeneratorRuntime::run_steps(const StepsInput& p, const Noise& noise,
   };
 
   const Rows codes{out.codes.data(), steps * lat};
-  std::vector<float> eps(static_cast<std::size_t>(batch * dz)), eps_in_order(static_cast<std::size_t>(batch * dz));
+  Buffer eps(static_cast<std::size_t>(batch * dz)), eps_in_order(static_cast<std::size_t>(batch * dz));
   if (p.snapshot) {
     for (const auto& h : h_pri) out.end.h_pri.emplace_back(h.size(), 0.0f);
     for (const auto& h : h_dec) out.end.h_dec.emplace_back(h.size(), 0.0f);
