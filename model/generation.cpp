@@ -10,6 +10,7 @@
 #include <thread>
 #include <utility>
 
+#include "model/batched_gemv.h"
 #include "model/generator_runtime.h"
 #include "model/length_estimator.h"
 #include "model/named_params.h"
@@ -606,7 +607,9 @@ std::vector<ItemResult> Pipeline::Impl::generate(const std::vector<TextInput>& t
     }
     // Each row's codes in place, its frames into its own buffer.
     std::vector<std::int64_t> lengths;
-    std::vector<std::vector<float>> decoded(decode_rows.size());
+    // On cache lines, as the decoder's kernels like their rows (see generator_runtime.cpp's Buffer).
+    using Buffer = std::vector<float, gemv::LineAligned<float>>;
+    std::vector<Buffer> decoded(decode_rows.size());
     std::vector<float*> to;
     const std::int64_t pose = gnet.pose();
     for (std::size_t r = 0; r < decode_rows.size(); ++r) {
@@ -614,7 +617,7 @@ std::vector<ItemResult> Pipeline::Impl::generate(const std::vector<TextInput>& t
       decoded[r].resize(static_cast<std::size_t>(lengths.back() * unit * pose));
       to.push_back(decoded[r].data());
     }
-    std::vector<float> codes;  // (rows, longest, latent), as decode_each reads them
+    Buffer codes;  // (rows, longest, latent), as decode_each reads them
     std::int64_t longest = 0;
     for (std::int64_t l : lengths) longest = std::max(longest, l);
     codes.assign(static_cast<std::size_t>(static_cast<std::int64_t>(decode_rows.size()) * longest * lat), 0.0f);
@@ -641,7 +644,7 @@ std::vector<ItemResult> Pipeline::Impl::generate(const std::vector<TextInput>& t
       }
       for (const auto& [r, j] : parts) {
         const SegmentPlan& p = plan[i][j];
-        const std::vector<float>& d = decoded[r];  // (frames, dim)
+        const Buffer& d = decoded[r];  // (frames, dim)
         const float* src = d.data();
         const auto d_frames = static_cast<int>(d.size() / static_cast<std::size_t>(dim));
         const int own = p.codes * unit;
