@@ -35,7 +35,7 @@ NoiseFn given_noise(torch::Tensor eps);
 //   kBf16: a bfloat16 copy (half the bytes); the layers' inputs are rounded to bfloat16, so each
 //          product is exact in float32, and they are summed in float32 in the fixed order of the
 //          other precisions (model/batched_gemv.h); everything between the layers stays float32.
-// The copies are snapshots taken by set_step_precision: take them again after changing the weights.
+// The copies belong to the module's runtime, rebuilt when a parameter changes (T2MGeneratorImpl::runtime).
 using StepPrecision = infer::StepPrecision;  // model/generator_runtime.h
 using infer::precision_name;
 
@@ -56,7 +56,6 @@ int num_threads();  // the runtime's count
 // that destroys its last pipeline, such as the viewer's worker, keeps no idle thread of theirs
 // (tests/generation_soak_test). OpenBLAS's own pool, started when the library loads, stays.
 using ThreadsLease = runtime::ThreadsLease;  // model/runtime/thread_pool.h
-
 
 // What a generation carries from one call into the next (a timeline's segment boundary): the
 // prior's and the generator's GRU states and the last snippet code, per sample.
@@ -148,7 +147,6 @@ class T2MGeneratorImpl : public torch::nn::Module {
   MovementConvDecoder mov_dec{nullptr};
 
  private:
-
   StepPrecision precision_ = StepPrecision::kFp32;
   // The inference runtime built from this module's parameters (the same code a bundle's pipeline
   // runs), taken again when a parameter changed (its version or storage) since it was built.
