@@ -5,9 +5,7 @@ add_executable(t2m
   cmd_info.cpp
   cmd_motion.cpp
 )
-# t2m itself never links libtorch: train and eval are t2m-torch's (app/torch_commands.h). `t2m
-# info` prints libtorch's version from its header alone.
-set_source_files_properties(cmd_info.cpp PROPERTIES INCLUDE_DIRECTORIES "${T2M_TORCH_VERSION_DIR}")
+# t2m itself never links libtorch: train and eval are t2m-torch's (app/torch_commands.h).
 target_include_directories(t2m PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(t2m PRIVATE T2M_VERSION="${PROJECT_VERSION}"
                                        T2M_BUILD_TYPE="${CMAKE_BUILD_TYPE}")
@@ -65,11 +63,11 @@ endif()
 # t2m-torch: `t2m train <stage>|all` (model/trainer.h) and `t2m eval` (model/evaluation.h), on
 # libtorch; t2m hands those two commands over to it (exec), so it is built beside t2m.
 if(TARGET t2m_trainer OR TARGET t2m_evaluation)
-  add_executable(t2m-torch main.cpp)
+  add_executable(t2m-torch main.cpp cmd_libraries.cpp)
   target_include_directories(t2m-torch PRIVATE ${PROJECT_SOURCE_DIR})
   target_compile_definitions(t2m-torch PRIVATE T2M_TORCH_PROGRAM=1 T2M_VERSION="${PROJECT_VERSION}"
                                                T2M_DEFAULT_BUNDLE="${PROJECT_SOURCE_DIR}/assets/default")
-  target_link_libraries(t2m-torch PRIVATE skeleton CLI11::CLI11)
+  target_link_libraries(t2m-torch PRIVATE skeleton model CLI11::CLI11)
   target_sources(t2m PRIVATE torch_commands.cpp)
   target_compile_definitions(t2m PRIVATE T2M_TORCH_COMMANDS_ELSEWHERE=1)
   add_dependencies(t2m t2m-torch)

@@ -17,7 +17,6 @@
 
 #ifdef T2M_HAVE_BUNDLE
 #include "model/batched_gemv.h"
-#include <torch/version.h>  // header only: TORCH_VERSION, without linking libtorch
 #include "model/runtime/system_info.h"
 #include "model/runtime/thread_pool.h"
 #endif
@@ -55,14 +54,16 @@ void add_info_command(CLI::App& root) {
     }
     std::printf("kernel path: %s\n", isa.c_str());
     std::printf("runtime threads: %d (step loop, attention, decoding)\n", runtime::threads());
-    std::printf("libtorch %s (t2m train and t2m eval, in %s; not loaded by the other commands)\n", TORCH_VERSION,
-                kTorchProgram);
     const std::string blas = runtime::blas_config();
     if (blas.empty()) {
-      std::printf("BLAS: none in this process (the runtime has its own kernels; libtorch links its BLAS in %s)\n", kTorchProgram);
+      std::printf("BLAS: none in this process (the runtime has its own kernels)\n");
     } else {
       std::printf("BLAS: %s, %d threads\n", blas.c_str(), runtime::blas_threads());
     }
+#endif
+#ifdef T2M_TORCH_COMMANDS_ELSEWHERE
+    // train and eval run in t2m-torch, on libtorch: what its own process finds.
+    for (const std::string& line : torch_program_libraries()) std::printf("%s (train, eval): %s\n", kTorchProgram, line.c_str());
 #endif
 #ifdef T2M_HAVE_RENDER
     try {

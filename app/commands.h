@@ -14,5 +14,6 @@ void add_bundle_commands(CLI::App& root);   // cmd_bundle.cpp: t2m bundle check
 void add_sample_commands(CLI::App& root);   // cmd_sample.cpp: t2m length, t2m sample
 void add_train_commands(CLI::App& root, int argc, char** argv);  // cmd_train.cpp: t2m train <stage>|all
 void add_eval_command(CLI::App& root);     // cmd_eval.cpp: t2m eval (the paper's metrics)
+void add_libraries_command(CLI::App& root);  // cmd_libraries.cpp: t2m-torch libraries (for t2m info)
 
 }  // namespace t2m::app

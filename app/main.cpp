@@ -24,6 +24,8 @@ int main(int argc, char** argv) {
 #ifndef T2M_TORCH_PROGRAM
   t2m::app::add_info_command(root);
   t2m::app::add_motion_commands(root);
+#else
+  t2m::app::add_libraries_command(root);
 #endif
 #ifdef T2M_HAVE_DATASET
   t2m::app::add_dataset_commands(root);

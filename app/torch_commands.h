@@ -5,6 +5,9 @@
 
 #include <CLI/CLI.hpp>
 
+#include <string>
+#include <vector>
+
 namespace t2m::app {
 
 inline constexpr const char* kTorchProgram = "t2m-torch";
@@ -20,5 +23,8 @@ bool is_torch_command(const char* command);
 int run_torch_command(int argc, char** argv);
 // train and eval as entries of `t2m --help` (the arguments go to t2m-torch before parsing).
 void add_torch_command_entries(CLI::App& root);
+// What `t2m-torch libraries` prints (libtorch's version and threads, the BLAS it links, found in
+// its own process), for `t2m info`: its lines, or one line saying why there are none.
+std::vector<std::string> torch_program_libraries();
 
 }  // namespace t2m::app

@@ -48,8 +48,6 @@ target_link_libraries(t2m_infer PUBLIC skeleton safetensors t2m_runtime t2m_gemv
 target_compile_options(t2m_infer PRIVATE -ffp-contract=off)
 
 find_package(Torch REQUIRED)
-# torch/version.h alone, for the version `t2m info` prints without linking libtorch.
-find_path(T2M_TORCH_VERSION_DIR torch/version.h PATHS ${TORCH_INCLUDE_DIRS} NO_DEFAULT_PATH)
 
 # Sources of the torch library; each unit adds its own line.
 set(T2M_MODEL_SOURCES
@@ -60,6 +58,7 @@ set(T2M_MODEL_SOURCES
   eval_table.cpp
   bundle_metrics.cpp
   bundle_weights.cpp
+  library_info.cpp
 )
 
 if(T2M_MODEL_SOURCES)
@@ -69,7 +68,7 @@ if(T2M_MODEL_SOURCES)
   target_link_libraries(model PUBLIC skeleton nlohmann_json::nlohmann_json PRIVATE ${TORCH_LIBRARIES})
   target_precompile_headers(model PRIVATE <torch/torch.h>)
   # The torch-free units of the library skip the torch header: it would triple their compile time.
-  set_source_files_properties(bundle_metrics.cpp eval_table.cpp PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
+  set_source_files_properties(bundle_metrics.cpp eval_table.cpp library_info.cpp PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
   # The torch modules (the reference and training) over the torch-free pipeline and runtime.
   target_link_libraries(model PUBLIC t2m_infer safetensors t2m_runtime t2m_gemv t2m_text)
 endif()

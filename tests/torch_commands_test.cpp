@@ -76,6 +76,10 @@ TEST_F(TorchCommands, HelpComesFromT2mTorchUnderT2msName) {
   const CliRun root = t2m("--help");
   EXPECT_EQ(root.code, 0);
   for (const char* listed : {"train", "eval", "sample", "view"}) EXPECT_NE(root.out.find(listed), std::string::npos) << listed;
+  // t2m info reports what t2m-torch's own process finds.
+  const CliRun info = t2m("info");
+  EXPECT_EQ(info.code, 0);
+  EXPECT_NE(info.out.find("t2m-torch (train, eval): libtorch 1."), std::string::npos) << info.out;
   // A bad stage is t2m-torch's error, through t2m.
   const CliRun bad = t2m("train nothing");
   EXPECT_NE(bad.code, 0);
@@ -99,7 +103,8 @@ TEST_F(TorchCommands, EvalOfTheBundledModelRunsThroughT2m) {
 }
 
 TEST_F(TorchCommands, T2msOwnCommandsLoadNoLibtorch) {
-  // The dynamic loader lists every library it maps (LD_DEBUG=files).
+  // The dynamic loader lists every library it maps (LD_DEBUG=files); `t2m info` quotes what
+  // t2m-torch's own process (which inherits LD_DEBUG) prints, prefixed "t2m-torch": not t2m's.
   for (const char* command : {"--version", "info", "sample --text 'a person walks forward' -n 1 --length 40 --out out"}) {
     const CliRun r = run_shell("cd " + quote(dir_.string()) + " && LD_DEBUG=files " + quote(T2M_CLI) + " " + command,
                                dir_ / "log.txt");
@@ -107,7 +112,7 @@ TEST_F(TorchCommands, T2msOwnCommandsLoadNoLibtorch) {
     std::istringstream lines(r.out);
     for (std::string line; std::getline(lines, line);)
       for (const char* library : {"file=libtorch", "file=libc10", "file=libgomp"})
-        EXPECT_EQ(line.find(library), std::string::npos) << command << ": " << line;
+        EXPECT_TRUE(line.rfind("t2m-torch", 0) == 0 || line.find(library) == std::string::npos) << command << ": " << line;
   }
 }
 
