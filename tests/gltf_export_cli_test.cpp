@@ -15,6 +15,7 @@
 #include <gtest/gtest.h>
 #include <glm/geometric.hpp>
 
+#include "cli_run.h"
 #include "shared_data.h"
 #include "skeleton/motion_file.h"
 #include "skeleton/npy.h"
@@ -25,27 +26,9 @@ namespace {
 
 const char* const kHumanML3D = "data/humanml3d/new_joints/012314.npy";
 
-struct CliRun {
-  int code = -1;
-  std::string out;
-};
-
-std::string quote(const std::string& s) {
-  std::string q = "'";
-  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return q + "'";
-}
-
-CliRun run_shell(const std::string& command, const fs::path& log) {
-  const int status = std::system((command + " >" + quote(log.string()) + " 2>&1").c_str());
-  CliRun r;
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  std::ifstream in(log);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  r.out = ss.str();
-  return r;
-}
+using t2m::test::CliRun;
+using t2m::test::run_shell;
+using t2m::test::shell_quote;
 
 class GltfExportCli : public ::testing::Test {
  protected:
@@ -71,7 +54,7 @@ class GltfExportCli : public ::testing::Test {
   }
   void TearDown() override { fs::remove_all(dir_); }
 
-  CliRun t2m(const std::string& args) { return run_shell(quote(T2M_CLI) + " " + args, dir_ / "log.txt"); }
+  CliRun t2m(const std::string& args) { return run_shell(shell_quote(T2M_CLI) + " " + args, dir_ / "log.txt"); }
   std::vector<std::string> outputs() const {
     std::vector<std::string> files;
     for (const auto& e : fs::recursive_directory_iterator(dir_ / "out")) files.push_back(e.path().filename().string());
@@ -81,26 +64,26 @@ class GltfExportCli : public ::testing::Test {
 };
 
 TEST_F(GltfExportCli, BadOutputsAreErrorsAndLeaveNoFile) {
-  const std::string in = quote(motion_.string());
+  const std::string in = shell_quote(motion_.string());
   struct Case { std::string args, message; };
   const fs::path out = dir_ / "out";
   const std::vector<Case> cases = {
-      {"motion convert " + in + " " + quote((out / "m.fbx").string()), "cannot write this file type"},
-      {"motion convert " + in + " " + quote((out / "m.bvh.gz").string()), "uncompressed"},
-      {"motion convert " + in + " " + quote((out / "m.txt").string()), "cannot write this file type"},
-      {"motion convert " + in + " " + quote((out / "m.glb").string()) + " --to joints", "--to joints is written as .npy"},
-      {"motion convert " + in + " " + quote((out / "m.npy").string()) + " --to gltf", ".glb or .gltf"},
-      {"motion convert " + in + " " + quote((out / "m.glb").string()) + " --fps 0", "--fps: 0 fps is out of range"},
-      {"motion convert " + in + " " + quote((out / "m.glb").string()) + " --fps=-30", "--fps: -30 fps is out of range"},
-      {"motion convert " + in + " " + quote((out / "m.glb").string()) + " --fps 241", "--fps: 241 fps is out of range"},
-      {"motion convert " + in + " " + quote((out / "m.bvh").string()) + " --fps 0", "out of range"},
-      {"motion convert " + in + " " + quote((out / "m.npy").string()) + " --to features --fps 30", "features are the model's own frames"},
-      {"motion convert " + quote((dir_ / "one.npy").string()) + " " + quote((out / "m.glb").string()), "1 frame(s)"},
-      {"motion convert " + quote((dir_ / "one.npy").string()) + " " + quote((out / "m.bvh").string()) + " --fps 30", "1 frame(s)"},
-      {"motion convert " + in + " " + quote((dir_ / "missing" / "m.glb").string()), (dir_ / "missing" / "m.glb").string()},
-      {"motion convert " + in + " " + quote((dir_ / "walk.npy" / "m.glb").string()), (dir_ / "walk.npy" / "m.glb").string()},
-      {"sample --text 'a person walks' --out " + quote(out.string()) + " --format npy,fbx", "unknown format 'fbx'"},
-      {"sample --text 'a person walks' --out " + quote(out.string()) + " --fps 0", "--fps: 0 fps"},
+      {"motion convert " + in + " " + shell_quote((out / "m.fbx").string()), "cannot write this file type"},
+      {"motion convert " + in + " " + shell_quote((out / "m.bvh.gz").string()), "uncompressed"},
+      {"motion convert " + in + " " + shell_quote((out / "m.txt").string()), "cannot write this file type"},
+      {"motion convert " + in + " " + shell_quote((out / "m.glb").string()) + " --to joints", "--to joints is written as .npy"},
+      {"motion convert " + in + " " + shell_quote((out / "m.npy").string()) + " --to gltf", ".glb or .gltf"},
+      {"motion convert " + in + " " + shell_quote((out / "m.glb").string()) + " --fps 0", "--fps: 0 fps is out of range"},
+      {"motion convert " + in + " " + shell_quote((out / "m.glb").string()) + " --fps=-30", "--fps: -30 fps is out of range"},
+      {"motion convert " + in + " " + shell_quote((out / "m.glb").string()) + " --fps 241", "--fps: 241 fps is out of range"},
+      {"motion convert " + in + " " + shell_quote((out / "m.bvh").string()) + " --fps 0", "out of range"},
+      {"motion convert " + in + " " + shell_quote((out / "m.npy").string()) + " --to features --fps 30", "features are the model's own frames"},
+      {"motion convert " + shell_quote((dir_ / "one.npy").string()) + " " + shell_quote((out / "m.glb").string()), "1 frame(s)"},
+      {"motion convert " + shell_quote((dir_ / "one.npy").string()) + " " + shell_quote((out / "m.bvh").string()) + " --fps 30", "1 frame(s)"},
+      {"motion convert " + in + " " + shell_quote((dir_ / "missing" / "m.glb").string()), (dir_ / "missing" / "m.glb").string()},
+      {"motion convert " + in + " " + shell_quote((dir_ / "walk.npy" / "m.glb").string()), (dir_ / "walk.npy" / "m.glb").string()},
+      {"sample --text 'a person walks' --out " + shell_quote(out.string()) + " --format npy,fbx", "unknown format 'fbx'"},
+      {"sample --text 'a person walks' --out " + shell_quote(out.string()) + " --fps 0", "--fps: 0 fps"},
   };
   for (const Case& c : cases) {
     const CliRun r = t2m(c.args);
@@ -112,7 +95,7 @@ TEST_F(GltfExportCli, BadOutputsAreErrorsAndLeaveNoFile) {
   if (::geteuid() != 0) {  // root writes anywhere
     fs::create_directories(dir_ / "ro");
     fs::permissions(dir_ / "ro", fs::perms::owner_read | fs::perms::owner_exec);
-    const CliRun r = t2m("motion convert " + in + " " + quote((dir_ / "ro" / "m.glb").string()));
+    const CliRun r = t2m("motion convert " + in + " " + shell_quote((dir_ / "ro" / "m.glb").string()));
     EXPECT_EQ(r.code, 1) << r.out;
     EXPECT_TRUE(fs::is_empty(dir_ / "ro"));
     fs::permissions(dir_ / "ro", fs::perms::owner_all);
@@ -120,14 +103,14 @@ TEST_F(GltfExportCli, BadOutputsAreErrorsAndLeaveNoFile) {
 }
 
 TEST_F(GltfExportCli, ConvertWritesGltfNotNpyUnderAGlbName) {
-  const CliRun r = t2m("motion convert " + quote(motion_.string()) + " " + quote((dir_ / "out" / "m.glb").string()));
+  const CliRun r = t2m("motion convert " + shell_quote(motion_.string()) + " " + shell_quote((dir_ / "out" / "m.glb").string()));
   ASSERT_EQ(r.code, 0) << r.out;
   std::ifstream in(dir_ / "out" / "m.glb", std::ios::binary);
   char magic[4] = {};
   in.read(magic, 4);
   EXPECT_EQ(std::string(magic, 4), "glTF");
   // And glTF is a motion the project reads: info, and back to joints.
-  const CliRun info = t2m("motion info " + quote((dir_ / "out" / "m.glb").string()));
+  const CliRun info = t2m("motion info " + shell_quote((dir_ / "out" / "m.glb").string()));
   ASSERT_EQ(info.code, 0) << info.out;
   EXPECT_NE(info.out.find("form:      gltf"), std::string::npos) << info.out;
   EXPECT_NE(info.out.find("frames:    12 at 20 fps"), std::string::npos) << info.out;
@@ -142,22 +125,22 @@ TEST_F(GltfExportCli, EveryWrittenGltfPassesTheKhronosValidator) {
   std::vector<fs::path> files;
   for (const std::string& name : {"m.glb", "m.gltf", "m30.glb", "m60.gltf"}) {
     const std::string fps = name.find("30") != std::string::npos ? " --fps 30" : name.find("60") != std::string::npos ? " --fps 60" : "";
-    const CliRun r = t2m("motion convert " + quote(in.string()) + " " + quote((out / name).string()) + fps);
+    const CliRun r = t2m("motion convert " + shell_quote(in.string()) + " " + shell_quote((out / name).string()) + fps);
     ASSERT_EQ(r.code, 0) << r.out;
     files.push_back(out / name);
   }
   // From the sampler with the bundled model: both forms, at 20 and at 30 fps.
   for (const std::string& fps : {"", "30"}) {
     const fs::path d = out / ("sample" + fps);
-    const CliRun r = t2m("sample --text 'a person walks forward and waves' --length 40 --seed 3 --out " + quote(d.string()) +
+    const CliRun r = t2m("sample --text 'a person walks forward and waves' --length 40 --seed 3 --out " + shell_quote(d.string()) +
                       " --format npy,bvh,glb,gltf" + (fps.empty() ? "" : " --fps " + fps));
     ASSERT_EQ(r.code, 0) << r.out;
     files.push_back(d / "sample_00.glb");
     files.push_back(d / "sample_00.gltf");
   }
   std::string args;
-  for (const fs::path& f : files) args += " " + quote(f.string());
-  const CliRun v = run_shell("node " + quote(script.string()) + args, dir_ / "validator.txt");
+  for (const fs::path& f : files) args += " " + shell_quote(f.string());
+  const CliRun v = run_shell("node " + shell_quote(script.string()) + args, dir_ / "validator.txt");
   if (v.code == 77) GTEST_SKIP() << v.out;
   EXPECT_EQ(v.code, 0) << v.out;
   for (const fs::path& f : files) EXPECT_NE(v.out.find(f.string() + ": 0 errors, 0 warnings"), std::string::npos) << v.out;
@@ -166,7 +149,7 @@ TEST_F(GltfExportCli, EveryWrittenGltfPassesTheKhronosValidator) {
 
 TEST_F(GltfExportCli, SampledGltfPutsEveryJointWhereItsBvhDoes) {
   const fs::path d = dir_ / "out" / "s";
-  const CliRun r = t2m("sample --text 'a person walks forward' --length 60 --seed 5 --out " + quote(d.string()) +
+  const CliRun r = t2m("sample --text 'a person walks forward' --length 60 --seed 5 --out " + shell_quote(d.string()) +
                     " --format joints,bvh,glb");
   ASSERT_EQ(r.code, 0) << r.out;
   const t2m::LoadedMotion gltf = t2m::load_motion(d / "sample_00.glb");
@@ -189,11 +172,11 @@ TEST_F(GltfExportCli, BlenderImportsEveryJointWhereTheProjectReadsIt) {
   fs::path in = motion_;
   if (fs::exists(t2m::test::shared_path(kHumanML3D))) in = t2m::test::shared_path(kHumanML3D);
   const fs::path glb = dir_ / "out" / "m.glb", back = dir_ / "out" / "back.npy";
-  ASSERT_EQ(t2m("motion convert " + quote(in.string()) + " " + quote(glb.string()) + " --fps 30").code, 0);
-  ASSERT_EQ(t2m("motion convert " + quote(glb.string()) + " " + quote(back.string()) + " --to joints").code, 0);
+  ASSERT_EQ(t2m("motion convert " + shell_quote(in.string()) + " " + shell_quote(glb.string()) + " --fps 30").code, 0);
+  ASSERT_EQ(t2m("motion convert " + shell_quote(glb.string()) + " " + shell_quote(back.string()) + " --to joints").code, 0);
   const CliRun r = run_shell("blender -b --factory-startup -P " +
-                                 quote(t2m::test::source_path("tools/render_gltf_blender.py").string()) + " -- " +
-                                 quote(glb.string()) + " - 0 " + quote(back.string()),
+                                 shell_quote(t2m::test::source_path("tools/render_gltf_blender.py").string()) + " -- " +
+                                 shell_quote(glb.string()) + " - 0 " + shell_quote(back.string()),
                              dir_ / "blender_log.txt");
   const auto at = r.out.find("t2m: Blender import vs t2m joints: ");
   ASSERT_NE(at, std::string::npos) << r.out;

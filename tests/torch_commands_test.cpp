@@ -11,33 +11,17 @@
 
 #include <gtest/gtest.h>
 
+#include "cli_run.h"
+
 #include "train_fixture.h"
 
 namespace fs = std::filesystem;
 
 namespace {
 
-struct CliRun {
-  int code = -1;
-  std::string out;
-};
-
-std::string quote(const std::string& s) {
-  std::string q = "'";
-  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return q + "'";
-}
-
-CliRun run_shell(const std::string& command, const fs::path& log) {
-  const int status = std::system((command + " >" + quote(log.string()) + " 2>&1").c_str());
-  CliRun r;
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  std::ifstream in(log);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  r.out = ss.str();
-  return r;
-}
+using t2m::test::CliRun;
+using t2m::test::run_shell;
+using t2m::test::shell_quote;
 
 class TorchCommands : public ::testing::Test {
  protected:
@@ -49,7 +33,7 @@ class TorchCommands : public ::testing::Test {
   }
   void TearDown() override { fs::remove_all(dir_); }
   CliRun t2m(const std::string& args, const std::string& program = T2M_CLI) {
-    return run_shell(quote(program) + " " + args, dir_ / "log.txt");
+    return run_shell(shell_quote(program) + " " + args, dir_ / "log.txt");
   }
   fs::path dir_;
 };
@@ -95,8 +79,8 @@ TEST_F(TorchCommands, EvalOfTheBundledModelRunsThroughT2m) {
     test << train.rdbuf() << val.rdbuf();
   }
   const fs::path json = dir_ / "metrics.json";
-  const CliRun r = t2m("eval --data " + quote(data.dir.string()) + " --replications 1 --diversity-times 3 --mm-samples 2 --mm-repeats 2 --mm-times 1 --json " +
-                       quote(json.string()));
+  const CliRun r = t2m("eval --data " + shell_quote(data.dir.string()) + " --replications 1 --diversity-times 3 --mm-samples 2 --mm-repeats 2 --mm-times 1 --json " +
+                       shell_quote(json.string()));
   ASSERT_EQ(r.code, 0) << r.out;
   EXPECT_TRUE(fs::exists(json)) << r.out;
   EXPECT_NE(r.out.find("FID"), std::string::npos) << r.out;
@@ -106,7 +90,7 @@ TEST_F(TorchCommands, T2msOwnCommandsLoadNoLibtorch) {
   // The dynamic loader lists every library it maps (LD_DEBUG=files); `t2m info` quotes what
   // t2m-torch's own process (which inherits LD_DEBUG) prints, prefixed "t2m-torch": not t2m's.
   for (const char* command : {"--version", "info", "sample --text 'a person walks forward' -n 1 --length 40 --out out"}) {
-    const CliRun r = run_shell("cd " + quote(dir_.string()) + " && LD_DEBUG=files " + quote(T2M_CLI) + " " + command,
+    const CliRun r = run_shell("cd " + shell_quote(dir_.string()) + " && LD_DEBUG=files " + shell_quote(T2M_CLI) + " " + command,
                                dir_ / "log.txt");
     EXPECT_EQ(r.code, 0) << command << ": " << r.out.substr(r.out.size() > 2000 ? r.out.size() - 2000 : 0);
     std::istringstream lines(r.out);
