@@ -507,13 +507,65 @@ T2M_AVX2 void int8_block(const Weights& w, std::int64_t block, const std::int16_
     for (std::int64_t r = first; r < end; ++r) y[s * y_stride + r] = finish_int(w, r, sums[s][r - r0], x_scale[s]);
 }
 
-// Block by block, the samples two at a time (four would need 16 accumulators, all the registers),
-// so a block's 16 rows are read from memory once and from the cache for the other pairs.
+// Four samples of one 16-row block, a half block (8 rows: quarters 2h, 2h + 1 of each group) at a
+// time: 8 accumulators, 2 widened quarters and 4 inputs fit the 16 registers, and each quarter is
+// widened once for all four samples (two pairs of samples widened it twice). vpmovsxbw and
+// vpmaddwd share the two vector multiply/shuffle pipes of the CPUs measured, so the widening was a
+// third of their work. A chunk's groups (256: 16 KB of the block) are read from memory by the first
+// half and from L1 by the second.
+T2M_AVX2 void int8_block4(const Weights& w, std::int64_t block, const std::int16_t* q, const float* x_scale, float* y,
+                          std::int64_t y_stride, std::int64_t row_begin, std::int64_t row_end) {
+  constexpr int S = 4;
+  const Int8Layout layout{w.rows, w.cols};
+  const std::int64_t cols = w.cols, full = cols / Int8Layout::kGroupCols;
+  const std::int64_t groups = layout.padded_cols() / Int8Layout::kGroupCols;
+  const auto* data = static_cast<const std::int8_t*>(w.data) + block * Int8Layout::kBlockRows * layout.padded_cols();
+  alignas(8) std::int16_t last[S][4] = {};  // a last group's columns past cols are zero
+  for (int s = 0; s < S; ++s)
+    for (std::int64_t k = full * 4; k < cols; ++k) last[s][k - full * 4] = q[s * cols + k];
+  std::int64_t sums[S][16] = {};
+  for (std::int64_t g0 = 0; g0 < groups; g0 += kAvx2GroupsPerChunk) {
+    const std::int64_t g1 = std::min(groups, g0 + kAvx2GroupsPerChunk);
+    for (int h = 0; h < 2; ++h) {
+      __m256i acc[2][S];
+      for (int i = 0; i < 2; ++i)
+        for (int s = 0; s < S; ++s) acc[i][s] = _mm256_setzero_si256();
+      for (std::int64_t g = g0; g < g1; ++g) {
+        const std::int8_t* p = data + g * 64 + 32 * h;
+        if (h == 0) _mm_prefetch(reinterpret_cast<const char*>(p) + kPrefetchAhead, _MM_HINT_T0);
+        const __m256i w0 = _mm256_cvtepi8_epi16(_mm_loadu_si128(reinterpret_cast<const __m128i*>(p)));
+        const __m256i w1 = _mm256_cvtepi8_epi16(_mm_loadu_si128(reinterpret_cast<const __m128i*>(p + 16)));
+        for (int s = 0; s < S; ++s) {
+          std::int64_t v;
+          std::memcpy(&v, g < full ? q + s * cols + g * 4 : last[s], sizeof v);
+          const __m256i x = _mm256_set1_epi64x(v);
+          acc[0][s] = _mm256_add_epi32(acc[0][s], _mm256_madd_epi16(w0, x));
+          acc[1][s] = _mm256_add_epi32(acc[1][s], _mm256_madd_epi16(w1, x));
+        }
+      }
+      for (int i = 0; i < 2; ++i)
+        for (int s = 0; s < S; ++s) {
+          alignas(32) std::int32_t lanes[8];
+          _mm256_store_si256(reinterpret_cast<__m256i*>(lanes), acc[i][s]);
+          for (int r = 0; r < 4; ++r) sums[s][8 * h + 4 * i + r] += std::int64_t{lanes[2 * r]} + lanes[2 * r + 1];
+        }
+    }
+  }
+  const std::int64_t r0 = block * Int8Layout::kBlockRows;
+  const std::int64_t first = std::max(row_begin, r0), end = std::min(row_end, r0 + Int8Layout::kBlockRows);
+  for (int s = 0; s < S; ++s)
+    for (std::int64_t r = first; r < end; ++r) y[s * y_stride + r] = finish_int(w, r, sums[s][r - r0], x_scale[s]);
+}
+
+// Block by block, four samples at a time by half blocks (int8_block4), then pairs and one, so a
+// block's 16 rows are read from memory once and from the cache for the other samples.
 T2M_AVX2 void run_avx2_int8(const Job& j) {
   const QuantizedInput in = quantized_inputs(j, quantize_avx2);
   const std::int64_t cols = j.weights.cols;
   for (std::int64_t b = j.row_begin / Int8Layout::kBlockRows; b * Int8Layout::kBlockRows < j.row_end; ++b) {
     std::int64_t s = 0;
+    for (; s + 4 <= j.batch; s += 4)
+      int8_block4(j.weights, b, in.q + s * cols, in.scale + s, j.y + s * j.y_stride, j.y_stride, j.row_begin, j.row_end);
     for (; s + 2 <= j.batch; s += 2)
       int8_block<2>(j.weights, b, in.q + s * cols, in.scale + s, j.y + s * j.y_stride, j.y_stride, j.row_begin, j.row_end);
     if (s < j.batch)
