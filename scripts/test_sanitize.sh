@@ -10,9 +10,9 @@
 # Leaks: LeakSanitizer stays on, with scripts/lsan.supp silencing libtorch's and Mesa's
 # process-lifetime allocations (registries, thread pools, JIT state: not built with ASan, so not
 # ours to fix); a leak in our code still fails the test.
-# TSan: libtorch is not TSan-instrumented and its OpenMP pool synchronises in ways TSan cannot
-# see, so torch code runs on one thread there (the worker test sets the sampler's threads to 1):
-# what is checked is our own threads, their queue and their status.
+# TSan: the tests it runs are torch-free (libtorch is not TSan-instrumented): our own threads, the
+# runtime's pool through a whole generation on two threads, the worker's queue and status (the
+# worker test keeps the sampler on one thread, its requests and cancels on the others).
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 what=${1:-all}
@@ -49,10 +49,11 @@ if [ "$what" = tsan ] || [ "$what" = all ]; then
   cmake -S "$root" -B "$root/build-tsan" "${common[@]}" -DT2M_TSAN=ON -DT2M_BUILD_MODEL=OFF \
     -DT2M_BUILD_RENDER=OFF >/dev/null
   ninja -C "$root/build-tsan" -j "$jobs" t2m fault_test
-  # The dataset builder's pool and the generation worker: model/ is configured (libtorch found);
-  # only these tests are built (the worker's pulls in the model library, uninstrumented torch).
-  model_tests=(dataset_build_test thread_pool_test)
-  model_filter='^DatasetBuild|^ThreadPool|^RuntimeThreads'
+  # The dataset builder's pool, the runtime's pool, the generation pipeline on two threads and the
+  # generation worker: model/ is configured (libtorch found); only these tests are built, all
+  # torch-free (generation runs without libtorch).
+  model_tests=(dataset_build_test thread_pool_test generation_torch_free_test)
+  model_filter='^DatasetBuild|^ThreadPool|^RuntimeThreads|^GenerationWithoutTorch'
   if [ -f "$root/tests/generation_worker_test.cpp" ]; then
     model_tests+=(generation_worker_test)
     model_filter+='|^GenerationWorker'

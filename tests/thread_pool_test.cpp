@@ -170,6 +170,9 @@ int process_threads() {
 // and they take part as before.
 TEST(ThreadPool, ParkedPoolHoldsNoThreadAndWakesAtTheNextStage) {
   if (!std::filesystem::exists("/proc/self/task")) GTEST_SKIP() << "no /proc/self/task";
+  // A thread started and joined first: ThreadSanitizer starts its own background thread with the
+  // process's first one, which the count would otherwise take for a worker.
+  std::thread([] {}).join();
   const int base = process_threads();
   ThreadPool p(3);
   p.set_adaptive(false);
