@@ -11,8 +11,8 @@
 # process-lifetime allocations (registries, thread pools, JIT state: not built with ASan, so not
 # ours to fix); a leak in our code still fails the test.
 # TSan: the tests it runs are torch-free (libtorch is not TSan-instrumented): our own threads, the
-# runtime's pool through a whole generation on two threads, the worker's queue and status (the
-# worker test keeps the sampler on one thread, its requests and cancels on the others).
+# runtime's pool through whole generations on two threads (the pipeline alone, and the viewer's
+# worker with its requests and cancels from the test's thread).
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 what=${1:-all}

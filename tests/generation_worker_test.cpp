@@ -73,7 +73,7 @@ class GenerationWorkerTest : public ::testing::Test {
   std::unique_ptr<GenerationWorker> worker() const {
     app::GenerationWorkerOptions o;
     o.bundle_dir = dir_;
-    o.sampler.threads = 1;
+    o.sampler.threads = 2;  // the viewer's: the worker's thread and the runtime pool's (the same motions as 1)
     return std::make_unique<GenerationWorker>(o);
   }
   test::TempDir tmp_;
@@ -444,7 +444,7 @@ TEST_F(GenerationWorkerTest, TimelineEqualsTimelineGenerateAndReproducesBySeed) 
   EXPECT_NE(out[0].timeline->samples[1].joints.positions, out[1].timeline->samples[1].joints.positions);
   // The function `t2m sample --timeline` calls, on a sampler of its own: the same motions, bit for bit.
   sampler::SamplerOptions so;
-  so.threads = 1;
+  so.threads = 2;  // as the worker's (the JSON records the count)
   sampler::Sampler direct(bundle::load_bundle(dir_), so);
   const timeline::TimelineResult d = timeline::generate(direct.pipeline(), app::timeline_request(rows, 2, 42));
   ASSERT_EQ(d.samples.size(), 2u);
@@ -488,7 +488,7 @@ TEST_F(GenerationWorkerTest, ViewerTimelineIsTheCliTimelineBitForBit) {
   const fs::path cli = tmp_.path / "cli", viewer = tmp_.path / "viewer";
   fs::create_directories(viewer);
   const std::string cmd = std::string("'") + T2M_CLI + "' sample --timeline '" + file.string() + "' --bundle '" +
-                          dir_.string() + "' -n 2 --seed " + std::to_string(kSeed) + " --threads 1 --out '" +
+                          dir_.string() + "' -n 2 --seed " + std::to_string(kSeed) + " --threads 2 --out '" +
                           cli.string() + "' >'" + (tmp_.path / "cli.log").string() + "' 2>&1";
   const int status = std::system(cmd.c_str());
   ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << file_bytes(tmp_.path / "cli.log");
