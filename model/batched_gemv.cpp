@@ -461,19 +461,44 @@ T2M_AVX2 float quantize_avx2(const float* x, std::int64_t cols, std::int16_t* q)
 // 512 products of 127 * 32767 < 2^31, then go into int64.
 constexpr std::int64_t kAvx2GroupsPerChunk = 256;
 
+// One 16-row block of int8 weights (Int8Layout) for S samples, as the AVX2 tiles read it: its
+// bytes, each sample's last group of 4 input values (the columns past cols zero), and the rows'
+// exact sums finished into y.
+template <int S>
+struct Avx2Int8Block {
+  Avx2Int8Block(const Weights& w, std::int64_t block, const std::int16_t* inputs)
+      : cols(w.cols), full(w.cols / Int8Layout::kGroupCols), q(inputs) {
+    const Int8Layout layout{w.rows, w.cols};
+    groups = layout.padded_cols() / Int8Layout::kGroupCols;
+    data = static_cast<const std::int8_t*>(w.data) + block * Int8Layout::kBlockRows * layout.padded_cols();
+    for (int s = 0; s < S; ++s)
+      for (std::int64_t k = full * 4; k < cols; ++k) last[s][k - full * 4] = q[s * cols + k];
+  }
+  // Rows [row_begin, row_end) of the block from sums[s][row - the block's first].
+  void finish(const Weights& w, std::int64_t block, const std::int64_t (&sums)[S][16], const float* x_scale, float* y,
+              std::int64_t y_stride, std::int64_t row_begin, std::int64_t row_end) const {
+    const std::int64_t r0 = block * Int8Layout::kBlockRows;
+    const std::int64_t first = std::max(row_begin, r0), end = std::min(row_end, r0 + Int8Layout::kBlockRows);
+    for (int s = 0; s < S; ++s)
+      for (std::int64_t r = first; r < end; ++r) y[s * y_stride + r] = finish_int(w, r, sums[s][r - r0], x_scale[s]);
+  }
+
+  std::int64_t cols, full, groups = 0;
+  const std::int16_t* q;
+  const std::int8_t* data = nullptr;
+  alignas(8) std::int16_t last[S][4] = {};
+};
+
 // Rows [row_begin, row_end) of one 16-row block (Int8Layout) for S samples. Each group's 64 bytes
 // are widened a quarter (4 rows x 4 columns) at a time and multiplied by the sample's 4 values
 // repeated: lanes 2i and 2i+1 of the product are row i's two pairs of columns.
 template <int S>
 T2M_AVX2 void int8_block(const Weights& w, std::int64_t block, const std::int16_t* q, const float* x_scale, float* y,
                          std::int64_t y_stride, std::int64_t row_begin, std::int64_t row_end) {
-  const Int8Layout layout{w.rows, w.cols};
-  const std::int64_t cols = w.cols, full = cols / Int8Layout::kGroupCols;
-  const std::int64_t groups = layout.padded_cols() / Int8Layout::kGroupCols;
-  const auto* data = static_cast<const std::int8_t*>(w.data) + block * Int8Layout::kBlockRows * layout.padded_cols();
-  alignas(8) std::int16_t last[S][4] = {};  // a last group's columns past cols are zero
-  for (int s = 0; s < S; ++s)
-    for (std::int64_t k = full * 4; k < cols; ++k) last[s][k - full * 4] = q[s * cols + k];
+  const Avx2Int8Block<S> b(w, block, q);
+  // As locals, so that the compiler keeps them in registers and splits the loop at `full`.
+  const std::int64_t groups = b.groups, full = b.full, cols = b.cols;
+  const std::int8_t* data = b.data;
   std::int64_t sums[S][16] = {};
   for (std::int64_t g0 = 0; g0 < groups; g0 += kAvx2GroupsPerChunk) {
     const std::int64_t g1 = std::min(groups, g0 + kAvx2GroupsPerChunk);
@@ -486,7 +511,7 @@ T2M_AVX2 void int8_block(const Weights& w, std::int64_t block, const std::int16_
       __m256i x[S];
       for (int s = 0; s < S; ++s) {
         std::int64_t v;
-        std::memcpy(&v, g < full ? q + s * cols + g * 4 : last[s], sizeof v);
+        std::memcpy(&v, g < full ? q + s * cols + g * 4 : b.last[s], sizeof v);
         x[s] = _mm256_set1_epi64x(v);
       }
       for (int i = 0; i < 4; ++i) {
@@ -501,10 +526,7 @@ T2M_AVX2 void int8_block(const Weights& w, std::int64_t block, const std::int16_
         for (int r = 0; r < 4; ++r) sums[s][4 * i + r] += std::int64_t{lanes[2 * r]} + lanes[2 * r + 1];
       }
   }
-  const std::int64_t r0 = block * Int8Layout::kBlockRows;
-  const std::int64_t first = std::max(row_begin, r0), end = std::min(row_end, r0 + Int8Layout::kBlockRows);
-  for (int s = 0; s < S; ++s)
-    for (std::int64_t r = first; r < end; ++r) y[s * y_stride + r] = finish_int(w, r, sums[s][r - r0], x_scale[s]);
+  b.finish(w, block, sums, x_scale, y, y_stride, row_begin, row_end);
 }
 
 // Four samples of one 16-row block, a half block (8 rows: quarters 2h, 2h + 1 of each group) at a
@@ -516,13 +538,10 @@ T2M_AVX2 void int8_block(const Weights& w, std::int64_t block, const std::int16_
 T2M_AVX2 void int8_block4(const Weights& w, std::int64_t block, const std::int16_t* q, const float* x_scale, float* y,
                           std::int64_t y_stride, std::int64_t row_begin, std::int64_t row_end) {
   constexpr int S = 4;
-  const Int8Layout layout{w.rows, w.cols};
-  const std::int64_t cols = w.cols, full = cols / Int8Layout::kGroupCols;
-  const std::int64_t groups = layout.padded_cols() / Int8Layout::kGroupCols;
-  const auto* data = static_cast<const std::int8_t*>(w.data) + block * Int8Layout::kBlockRows * layout.padded_cols();
-  alignas(8) std::int16_t last[S][4] = {};  // a last group's columns past cols are zero
-  for (int s = 0; s < S; ++s)
-    for (std::int64_t k = full * 4; k < cols; ++k) last[s][k - full * 4] = q[s * cols + k];
+  const Avx2Int8Block<S> b(w, block, q);
+  // As locals, so that the compiler keeps them in registers and splits the loop at `full`.
+  const std::int64_t groups = b.groups, full = b.full, cols = b.cols;
+  const std::int8_t* data = b.data;
   std::int64_t sums[S][16] = {};
   for (std::int64_t g0 = 0; g0 < groups; g0 += kAvx2GroupsPerChunk) {
     const std::int64_t g1 = std::min(groups, g0 + kAvx2GroupsPerChunk);
@@ -537,7 +556,7 @@ T2M_AVX2 void int8_block4(const Weights& w, std::int64_t block, const std::int16
         const __m256i w1 = _mm256_cvtepi8_epi16(_mm_loadu_si128(reinterpret_cast<const __m128i*>(p + 16)));
         for (int s = 0; s < S; ++s) {
           std::int64_t v;
-          std::memcpy(&v, g < full ? q + s * cols + g * 4 : last[s], sizeof v);
+          std::memcpy(&v, g < full ? q + s * cols + g * 4 : b.last[s], sizeof v);
           const __m256i x = _mm256_set1_epi64x(v);
           acc[0][s] = _mm256_add_epi32(acc[0][s], _mm256_madd_epi16(w0, x));
           acc[1][s] = _mm256_add_epi32(acc[1][s], _mm256_madd_epi16(w1, x));
@@ -551,10 +570,7 @@ T2M_AVX2 void int8_block4(const Weights& w, std::int64_t block, const std::int16
         }
     }
   }
-  const std::int64_t r0 = block * Int8Layout::kBlockRows;
-  const std::int64_t first = std::max(row_begin, r0), end = std::min(row_end, r0 + Int8Layout::kBlockRows);
-  for (int s = 0; s < S; ++s)
-    for (std::int64_t r = first; r < end; ++r) y[s * y_stride + r] = finish_int(w, r, sums[s][r - r0], x_scale[s]);
+  b.finish(w, block, sums, x_scale, y, y_stride, row_begin, row_end);
 }
 
 // Block by block, four samples at a time by half blocks (int8_block4), then pairs and one, so a
