@@ -298,9 +298,13 @@ Pipeline::Pipeline(bundle::Bundle b, const PipelineOptions& options) : impl_(std
   // from the mapped file (float16 storage decoded to float32 once); each network packs its own copy.
   const params::FileSource tensors(*m.bundle.weights);
   const nets::NetConfig& net = m.bundle.info.network;
+  // auto: fp16 where it is exact. A float16 bundle's weights are halves by construction; a float32
+  // one's are checked value by value.
   if (m.options.precision == Precision::kAuto)
-    m.options.precision =
-        infer::GeneratorRuntime::step_weights_fit_half(net, tensors) ? Precision::kFp16 : Precision::kFp32;
+    m.options.precision = m.bundle.info.weights_dtype == safetensors::Dtype::F16 ||
+                                  infer::GeneratorRuntime::step_weights_fit_half(net, tensors)
+                              ? Precision::kFp16
+                              : Precision::kFp32;
   m.generator = std::make_unique<infer::GeneratorRuntime>(net, tensors, step_precision(m.options.precision));
   if (m.bundle.info.has(bundle::Component::LengthEstimator))
     m.estimator = std::make_unique<lengthest::Estimator>(
@@ -608,7 +612,7 @@ std::vector<ItemResult> Pipeline::Impl::generate(const std::vector<TextInput>& t
     // Each row's codes in place, its frames into its own buffer.
     std::vector<std::int64_t> lengths;
     // On cache lines, as the decoder's kernels like their rows (see generator_runtime.cpp's Buffer).
-    using Buffer = std::vector<float, gemv::LineAligned<float>>;
+    using Buffer = gemv::AlignedVector<float>;
     std::vector<Buffer> decoded(decode_rows.size());
     std::vector<float*> to;
     const std::int64_t pose = gnet.pose();

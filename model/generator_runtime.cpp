@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdlib>
 #include <cstring>
 #include <deque>
 #include <functional>
@@ -13,6 +12,7 @@
 #include "model/gru_gates.h"
 #include "model/linear_rows.h"
 #include "model/row_norm.h"
+#include "model/safetensors.h"
 #include "model/runtime/thread_pool.h"
 #include "model/snippet_decoder.h"
 #include "model/snippet_encoder.h"
@@ -33,59 +33,21 @@ const char* precision_name(StepPrecision precision) {
 
 namespace {
 
-// float32 values on 64-byte lines, as torch allocates its tensors: the kernels read the rows of the
-// float32 step weights in place.
-struct AlignedFloats {
-  std::unique_ptr<float, decltype(&std::free)> data{nullptr, &std::free};
-  std::int64_t size = 0;
-
-  AlignedFloats() = default;
-  AlignedFloats(const float* from, std::int64_t n) : size(n) {
-    const std::size_t bytes = (static_cast<std::size_t>(n) * sizeof(float) + 63) / 64 * 64;
-    data.reset(static_cast<float*>(std::aligned_alloc(64, std::max<std::size_t>(bytes, 64))));
-    if (!data) throw std::bad_alloc();
-    if (n > 0) std::memcpy(data.get(), from, static_cast<std::size_t>(n) * sizeof(float));
-  }
-  const float* get() const { return data.get(); }
-};
-
 // The step loop's buffers on cache lines, as torch's tensors were: the kernels' 64-byte loads of a
 // row then never straddle two lines (rows of float32 inputs read from 16-byte aligned vectors made
 // 4 motions in fp32 1.6 times as slow).
-using Buffer = std::vector<float, gemv::LineAligned<float>>;
+using Buffer = gemv::AlignedVector<float>;
 
-// One linear layer of the step loop: its float32 weight (N, K) and bias, and for the reduced
-// precisions a packed copy (fp16, int8, bf16) instead.
-struct StepLinear {
-  AlignedFloats weight, bias;
-  std::int64_t rows = 0, cols = 0;
-  gemv::PackedWeights packed;
+// One linear layer of the step loop, packed at the step precision (float32 as it is, on cache lines).
+using StepLinear = gemv::PackedWeights;
 
-  gemv::Weights view() const {
-    if (packed.rows > 0) return packed.view();
-    gemv::Weights w;
-    w.rows = rows;
-    w.cols = cols;
-    w.data = weight.get();
-    w.bias = bias.get();
-    return w;
+gemv::WeightType weight_type(StepPrecision precision) {
+  switch (precision) {
+    case StepPrecision::kFp16: return gemv::WeightType::kF16;
+    case StepPrecision::kInt8: return gemv::WeightType::kI8;
+    case StepPrecision::kBf16: return gemv::WeightType::kBF16;
+    default: return gemv::WeightType::kF32;
   }
-};
-
-StepLinear step_linear(const textenc::LinearParams& p, StepPrecision precision, const std::string& name) {
-  StepLinear l;
-  l.rows = p.out;
-  l.cols = p.in;
-  if (precision == StepPrecision::kFp32) {
-    l.weight = AlignedFloats(p.weight, p.out * p.in);
-    l.bias = AlignedFloats(p.bias, p.out);
-    return l;
-  }
-  const gemv::WeightType type = precision == StepPrecision::kFp16   ? gemv::WeightType::kF16
-                                : precision == StepPrecision::kInt8 ? gemv::WeightType::kI8
-                                                                    : gemv::WeightType::kBF16;
-  l.packed = gemv::pack(p.weight, p.bias, p.out, p.in, type, name);
-  return l;
 }
 
 // The per-step layers of the prior (seq_pri) and the generator (seq_dec), and the attention query.
@@ -360,62 +322,47 @@ class WordAttention {
   std::vector<Scratch> scratch_;  // per worker of the pool
 };
 
-// The step loop's layers by their official names.
-StepWeights step_weights(const nets::NetConfig& c, const params::TensorSource& s, StepPrecision precision) {
+// The step loop's layers by their official names and shapes, in StepWeights' order: att_q, pri_emb,
+// pri_mu, pri_logvar, dec_emb, dec_out0, dec_out3, then per GRU layer pri_ih, pri_hh, dec_ih, dec_hh.
+std::vector<std::pair<std::string, textenc::LinearParams>> step_params(const nets::NetConfig& c,
+                                                                       const params::TensorSource& s) {
   const std::int64_t hp = c.dim_pri_hidden, hd = c.dim_dec_hidden;
-  auto lin = [&](const std::string& name, std::int64_t out, std::int64_t in) {
-    return step_linear(params::linear(s, name, out, in), precision, name);
+  std::vector<std::pair<std::string, textenc::LinearParams>> out;
+  auto lin = [&](const std::string& name, std::int64_t rows, std::int64_t cols) {
+    out.emplace_back(name, params::linear(s, name, rows, cols));
   };
-  StepWeights w;
-  w.att_q = lin("att_layer.W_q", c.dim_att_vec, hd);
-  w.pri_emb = lin("seq_pri.emb.0", hp, c.pri_input());
-  w.pri_mu = lin("seq_pri.mu_net", c.dim_z, hp);
-  w.pri_logvar = lin("seq_pri.logvar_net", c.dim_z, hp);
-  w.dec_emb = lin("seq_dec.emb.0", hd, c.dec_input());
-  w.dec_out0 = lin("seq_dec.output.0", hd, hd);
-  w.dec_out3 = lin("seq_dec.output.3", c.dim_movement_latent, hd);
+  lin("att_layer.W_q", c.dim_att_vec, hd);
+  lin("seq_pri.emb.0", hp, c.pri_input());
+  lin("seq_pri.mu_net", c.dim_z, hp);
+  lin("seq_pri.logvar_net", c.dim_z, hp);
+  lin("seq_dec.emb.0", hd, c.dec_input());
+  lin("seq_dec.output.0", hd, hd);
+  lin("seq_dec.output.3", c.dim_movement_latent, hd);
   for (std::int64_t i = 0; i < c.n_layers; ++i) {
     const std::string p = "seq_pri.gru." + std::to_string(i), d = "seq_dec.gru." + std::to_string(i);
-    w.pri_ih.push_back(step_linear(gru_half(s, p, "ih", hp, hp), precision, p + ".weight_ih"));
-    w.pri_hh.push_back(step_linear(gru_half(s, p, "hh", hp, hp), precision, p + ".weight_hh"));
-    w.dec_ih.push_back(step_linear(gru_half(s, d, "ih", hd, hd), precision, d + ".weight_ih"));
-    w.dec_hh.push_back(step_linear(gru_half(s, d, "hh", hd, hd), precision, d + ".weight_hh"));
-  }
-  return w;
-}
-
-// Every step layer's parameters, for the float16 check.
-std::vector<textenc::LinearParams> step_params(const nets::NetConfig& c, const params::TensorSource& s) {
-  const std::int64_t hp = c.dim_pri_hidden, hd = c.dim_dec_hidden;
-  std::vector<textenc::LinearParams> out{
-      params::linear(s, "att_layer.W_q", c.dim_att_vec, hd), params::linear(s, "seq_pri.emb.0", hp, c.pri_input()),
-      params::linear(s, "seq_pri.mu_net", c.dim_z, hp),      params::linear(s, "seq_pri.logvar_net", c.dim_z, hp),
-      params::linear(s, "seq_dec.emb.0", hd, c.dec_input()), params::linear(s, "seq_dec.output.0", hd, hd),
-      params::linear(s, "seq_dec.output.3", c.dim_movement_latent, hd)};
-  for (std::int64_t i = 0; i < c.n_layers; ++i) {
-    const std::string p = "seq_pri.gru." + std::to_string(i), d = "seq_dec.gru." + std::to_string(i);
-    for (const char* half : {"ih", "hh"}) {
-      out.push_back(gru_half(s, p, half, hp, hp));
-      out.push_back(gru_half(s, d, half, hd, hd));
-    }
+    out.emplace_back(p + ".weight_ih", gru_half(s, p, "ih", hp, hp));
+    out.emplace_back(p + ".weight_hh", gru_half(s, p, "hh", hp, hp));
+    out.emplace_back(d + ".weight_ih", gru_half(s, d, "ih", hd, hd));
+    out.emplace_back(d + ".weight_hh", gru_half(s, d, "hh", hd, hd));
   }
   return out;
 }
 
-// Whether x is exactly a float16 value (a float -> half -> float round trip returns it).
-bool fits_half(float x) {
-  std::uint32_t bits;
-  std::memcpy(&bits, &x, sizeof bits);
-  const std::uint32_t a = bits & 0x7FFFFFFFu;
-  if (a == 0) return true;
-  if (a >= 0x7F800000u) return a == 0x7F800000u;  // infinity survives, NaN never compares equal
-  const int e = static_cast<int>(a >> 23) - 127;
-  if (e > 15) return false;
-  if (e >= -14) return (a & 0x1FFFu) == 0;  // a normal half keeps 10 of the 23 significand bits
-  if (e < -24) return false;
-  const int dropped = 13 + (-14 - e);  // a subnormal half: multiples of 2^-24
-  return (a & ((1u << dropped) - 1u)) == 0;
+StepWeights step_weights(const nets::NetConfig& c, const params::TensorSource& s, StepPrecision precision) {
+  std::vector<StepLinear> packed;
+  for (const auto& [name, p] : step_params(c, s))
+    packed.push_back(gemv::pack(p.weight, p.bias, p.out, p.in, weight_type(precision), s.source() + " " + name));
+  StepWeights w;
+  auto next = packed.begin();
+  for (StepLinear* l : {&w.att_q, &w.pri_emb, &w.pri_mu, &w.pri_logvar, &w.dec_emb, &w.dec_out0, &w.dec_out3})
+    *l = std::move(*next++);
+  for (std::int64_t i = 0; i < c.n_layers; ++i)
+    for (std::vector<StepLinear>* group : {&w.pri_ih, &w.pri_hh, &w.dec_ih, &w.dec_hh}) group->push_back(std::move(*next++));
+  return w;
 }
+
+// Whether x is exactly a float16 value: a round trip through half (as torch's .to(kHalf)) returns it.
+bool fits_half(float x) { return safetensors::half_to_float(safetensors::float_to_half(x)) == x; }
 
 // The positional table (max_pe_len, hidden) of `prefix`.
 std::vector<float> owned_table(const params::TensorSource& s, const std::string& name, std::int64_t rows,
@@ -478,7 +425,7 @@ GeneratorRuntime::GeneratorRuntime(const nets::NetConfig& c, const params::Tenso
 GeneratorRuntime::~GeneratorRuntime() = default;
 
 bool GeneratorRuntime::step_weights_fit_half(const nets::NetConfig& config, const params::TensorSource& tensors) {
-  for (const textenc::LinearParams& p : step_params(config, tensors)) {
+  for (const auto& [name, p] : step_params(config, tensors)) {
     for (std::int64_t k = 0; k < p.out * p.in; ++k)
       if (!fits_half(p.weight[k])) return false;
     for (std::int64_t k = 0; k < p.out; ++k)
