@@ -16,7 +16,7 @@ int main(int argc, char** argv) {
   std::signal(SIGXFSZ, SIG_IGN);
 #ifdef T2M_TORCH_COMMANDS_ELSEWHERE
   // train and eval are t2m-torch's (app/torch_commands.h): handed over before anything is parsed.
-  if (argc > 1 && t2m::app::is_torch_command(argv[1])) return t2m::app::run_torch_command(argc, argv);
+  if (argc > 1 && t2m::app::is_torch_command(argv[1])) return t2m::app::run_torch_command(argv);
 #endif
   CLI::App root{"T2M Studio: text-to-motion (Guo et al., CVPR 2022) in C++", "t2m"};
   root.require_subcommand(1);

@@ -23,8 +23,7 @@ std::filesystem::path torch_program(const char* fallback) {
 }
 }  // namespace
 
-int run_torch_command(int argc, char** argv) {
-  (void)argc;
+int run_torch_command(char** argv) {
   const std::filesystem::path program = torch_program(argv[0]);
   ::execv(program.c_str(), argv);  // argv[0] stays "t2m": the usage lines and errors read as t2m's
   std::fprintf(stderr, "t2m: error: %s: cannot run it (%s); `t2m %s` runs there, beside t2m\n", program.c_str(),

@@ -20,7 +20,7 @@ inline constexpr const char* kEvalSummary =
 bool is_torch_command(const char* command);
 // Runs t2m-torch (beside this program) with the same arguments; returns only when it could not be
 // started (then 1, after an error naming its path).
-int run_torch_command(int argc, char** argv);
+int run_torch_command(char** argv);
 // train and eval as entries of `t2m --help` (the arguments go to t2m-torch before parsing).
 void add_torch_command_entries(CLI::App& root);
 // What `t2m-torch libraries` prints (libtorch's version and threads, the BLAS it links, found in

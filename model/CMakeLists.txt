@@ -70,7 +70,7 @@ if(T2M_MODEL_SOURCES)
   # The torch-free units of the library skip the torch header: it would triple their compile time.
   set_source_files_properties(bundle_metrics.cpp eval_table.cpp library_info.cpp PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
   # The torch modules (the reference and training) over the torch-free pipeline and runtime.
-  target_link_libraries(model PUBLIC t2m_infer safetensors t2m_runtime t2m_gemv t2m_text)
+  target_link_libraries(model PUBLIC t2m_infer)
 endif()
 
 # `t2m train`: the four training stages (trainer.h) on the torch-free data handling. Its own library,
