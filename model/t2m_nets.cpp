@@ -156,18 +156,15 @@ Generation T2MGeneratorImpl::generate_modules(const torch::Tensor& word_embs, co
 
 // ---- inference: the runtime (model/generator_runtime.h) over this module's parameters ----------
 
-std::int64_t T2MGeneratorImpl::parameter_signature() {
+std::vector<std::pair<std::int64_t, std::uintptr_t>> T2MGeneratorImpl::parameter_signature() {
   // Every in-place change (an optimiser step, load_state's copy_) bumps a tensor's version; a new
   // storage changes its address.
-  std::int64_t sig = 0;
-  for (const auto& t : named_parameters(true)) {
-    sig = sig * 31 + static_cast<std::int64_t>(t.value()._version());
-    sig = sig * 31 + static_cast<std::int64_t>(reinterpret_cast<std::uintptr_t>(t.value().data_ptr()));
-  }
-  for (const auto& t : named_buffers(true)) {
-    sig = sig * 31 + static_cast<std::int64_t>(t.value()._version());
-    sig = sig * 31 + static_cast<std::int64_t>(reinterpret_cast<std::uintptr_t>(t.value().data_ptr()));
-  }
+  std::vector<std::pair<std::int64_t, std::uintptr_t>> sig;
+  auto add = [&](const torch::Tensor& t) {
+    sig.emplace_back(t._version(), reinterpret_cast<std::uintptr_t>(t.data_ptr()));
+  };
+  for (const auto& t : named_parameters(true)) add(t.value());
+  for (const auto& t : named_buffers(true)) add(t.value());
   return sig;
 }
 

@@ -5,9 +5,12 @@
 // This header includes <torch/torch.h> (via nets.h): only model/*.cpp files and model tests include it.
 #pragma once
 
+#include <cstdint>
 #include <functional>
 #include <memory>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "model/generator_runtime.h"
 #include "model/nets.h"
@@ -151,8 +154,10 @@ class T2MGeneratorImpl : public torch::nn::Module {
   // The inference runtime built from this module's parameters (the same code a bundle's pipeline
   // runs), taken again when a parameter changed (its version or storage) since it was built.
   std::shared_ptr<const infer::GeneratorRuntime> runtime_;
-  std::int64_t runtime_signature_ = 0;
-  std::int64_t parameter_signature();
+  // Each parameter's and buffer's (version, data address) when runtime_ was built: compared whole,
+  // so no hash can collide.
+  std::vector<std::pair<std::int64_t, std::uintptr_t>> runtime_signature_;
+  std::vector<std::pair<std::int64_t, std::uintptr_t>> parameter_signature();
   const infer::GeneratorRuntime& runtime();
   void snapshot_runtime();
   Generation from_steps(infer::StepsOutput&& steps, const torch::Tensor& mov_in0, bool snapshot) const;
