@@ -48,7 +48,7 @@ void add_info_command(CLI::App& root) {
     try {
       isa = gemv::isa_name(gemv::chosen_isa());
       const char* env = std::getenv("T2M_ISA");
-      isa += env != nullptr && *env != '\0' ? std::string(" (T2M_ISA=") + env + ")" : " (auto; T2M_ISA=portable|avx2|avx512 forces one)";
+      isa += env != nullptr && *env != '\0' ? std::string(" (T2M_ISA=") + env + ")" : " (auto; T2M_ISA=portable|avx2|avxvnni|avx512 forces one)";
     } catch (const Error& e) {
       isa = std::string("error: ") + e.what();
     }

@@ -5,6 +5,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <limits>
+#include <tuple>
 #include <type_traits>
 #include <utility>
 
@@ -36,6 +37,7 @@ const char* isa_name(Isa isa) {
   switch (isa) {
     case Isa::kPortable: return "portable";
     case Isa::kAvx2: return "avx2";
+    case Isa::kAvxVnni: return "avxvnni";
     case Isa::kAvx512: return "avx512";
   }
   return "?";
@@ -612,6 +614,124 @@ void run_avx2(const Job& j) {
   }
 }
 
+// ---- AVX-VNNI: the AVX2 path with int8 products by vpdpbusd on 8 lanes -------------------------
+// The AVX-512 path's arithmetic on 256 bits: each sample's u = q + 32768 split in its low and high
+// bytes (QuantizedInput::planes), 4 of them broadcast to every lane and multiplied by a group's 4
+// columns of 8 rows (32 bytes, half a group), so no widening, no vpaddd and no sum across lanes:
+// 32 products an instruction against vpmaddwd's 16 (plus its vpaddd and the weights' vpmovsxbw).
+
+#define T2M_AVXVNNI __attribute__((target("avx2,fma,f16c,avxvnni")))
+
+// One sample's planes (split_planes), 32 values at a time: vpackuswb interleaves its two sources
+// by 128-bit lanes, which vpermq puts back in order.
+T2M_AVX2 void split_planes_avx2(const std::int16_t* q, std::int64_t cols, std::uint8_t* planes) {
+  const std::int64_t padded = input_plane_bytes(cols) / 2;
+  const __m256i flip = _mm256_set1_epi16(static_cast<std::int16_t>(0x8000));
+  const __m256i low = _mm256_set1_epi16(0xFF);
+  std::int64_t k = 0;
+  for (; k + 32 <= cols; k += 32) {
+    const __m256i a = _mm256_xor_si256(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(q + k)), flip);
+    const __m256i b = _mm256_xor_si256(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(q + k + 16)), flip);
+    const __m256i lo = _mm256_packus_epi16(_mm256_and_si256(a, low), _mm256_and_si256(b, low));
+    const __m256i hi = _mm256_packus_epi16(_mm256_srli_epi16(a, 8), _mm256_srli_epi16(b, 8));
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(planes + k), _mm256_permute4x64_epi64(lo, 0xD8));
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(planes + padded + k), _mm256_permute4x64_epi64(hi, 0xD8));
+  }
+  split_planes_from(q, cols, k, planes);
+}
+
+// Groups [g0, g1) of one 16-row block (Int8Layout) for S samples, H of its halves (8 rows each)
+// from half h0, added to sums (int64, [sample][row in the block]). A lane takes 4 products of at
+// most 255 * 127 a group, so a chunk of up to 4096 groups stays below 2^31. The accumulators leave
+// through memory, as in int8_chunk512 (GCC 12 otherwise keeps them on the stack).
+template <int H, int S>
+__attribute__((noinline)) T2M_AVXVNNI void int8_chunk_vnni(const std::int8_t* data, int h0, bool prefetch,
+                                                           const std::uint8_t* planes, std::int64_t plane_bytes,
+                                                           std::int64_t padded, std::int64_t g0, std::int64_t g1,
+                                                           std::int64_t (&sums)[S][16]) {
+  __m256i lo[H][S], hi[H][S];
+  unrolled<H>([&](auto h) T2M_AVXVNNI {
+    unrolled<S>([&](auto s) T2M_AVXVNNI { lo[h][s] = hi[h][s] = _mm256_setzero_si256(); });
+  });
+  for (std::int64_t g = g0; g < g1; ++g) {
+    const std::int8_t* p = data + g * 64 + 32 * h0;
+    if (prefetch) _mm_prefetch(reinterpret_cast<const char*>(p) + kPrefetchAhead, _MM_HINT_T0);
+    __m256i wv[H];
+    unrolled<H>([&](auto h) T2M_AVXVNNI { wv[h] = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(p + 32 * h)); });
+    unrolled<S>([&](auto s) T2M_AVXVNNI {
+      const std::uint8_t* ps = planes + s * plane_bytes + g * 4;
+      std::int32_t l, u;
+      std::memcpy(&l, ps, sizeof l);
+      std::memcpy(&u, ps + padded, sizeof u);
+      const __m256i xl = _mm256_set1_epi32(l), xh = _mm256_set1_epi32(u);
+      unrolled<H>([&](auto h) T2M_AVXVNNI {
+        lo[h][s] = _mm256_dpbusd_avx_epi32(lo[h][s], xl, wv[h]);
+        hi[h][s] = _mm256_dpbusd_avx_epi32(hi[h][s], xh, wv[h]);
+      });
+    });
+  }
+  alignas(32) std::int32_t lanes[H][S][2][8];
+  unrolled<H>([&](auto h) T2M_AVXVNNI {
+    unrolled<S>([&](auto s) T2M_AVXVNNI {
+      _mm256_store_si256(reinterpret_cast<__m256i*>(lanes[h][s][0]), lo[h][s]);
+      _mm256_store_si256(reinterpret_cast<__m256i*>(lanes[h][s][1]), hi[h][s]);
+    });
+  });
+  for (int h = 0; h < H; ++h)
+    for (int s = 0; s < S; ++s)
+      for (int i = 0; i < 8; ++i)
+        sums[s][8 * (h0 + h) + i] += std::int64_t{lanes[h][s][0][i]} + std::int64_t{lanes[h][s][1][i]} * 256;
+}
+
+// One 16-row block for S samples: both halves a pass (H = 2), or one half after the other over the
+// same chunk of 256 groups (H = 1: 16 KB of the block, read from memory by the first half and from
+// L1 by the second), then W.q = W.u - 32768 sum(W), exactly, and the rows asked for.
+template <int H, int S>
+T2M_AVXVNNI void int8_block_vnni(const Weights& w, std::int64_t block, const std::uint8_t* planes,
+                                 std::int64_t plane_bytes, const float* x_scale, float* y, std::int64_t y_stride,
+                                 std::int64_t row_begin, std::int64_t row_end) {
+  const Int8Layout layout{w.rows, w.cols};
+  const std::int64_t padded = layout.padded_cols(), groups = padded / Int8Layout::kGroupCols;
+  const auto* data = static_cast<const std::int8_t*>(w.data) + block * Int8Layout::kBlockRows * padded;
+  constexpr std::int64_t chunk = H == 2 ? 4096 : 256;
+  std::int64_t sums[S][16] = {};
+  for (std::int64_t g0 = 0; g0 < groups; g0 += chunk)
+    for (int h0 = 0; h0 < 2; h0 += H)
+      int8_chunk_vnni<H, S>(data, h0, h0 == 0, planes, plane_bytes, padded, g0, std::min(groups, g0 + chunk), sums);
+  const std::int64_t r0 = block * Int8Layout::kBlockRows;
+  const std::int64_t first = std::max(row_begin, r0), end = std::min(row_end, r0 + Int8Layout::kBlockRows);
+  for (int s = 0; s < S; ++s)
+    for (std::int64_t r = first; r < end; ++r)
+      y[s * y_stride + r] = finish_int(w, r, sums[s][r - r0] - std::int64_t{w.row_sum[r]} * 32768, x_scale[s]);
+}
+
+// Block by block: four or three samples by half blocks, two or one by whole blocks (8 or fewer
+// accumulators and the weights and broadcasts they need fit the 16 registers).
+T2M_AVXVNNI void run_avxvnni_int8(const Job& j) {
+  const QuantizedInput in = quantized_inputs(j, quantize_avx2, split_planes_avx2);
+  const std::int64_t plane = input_plane_bytes(j.weights.cols);
+  auto at = [&](std::int64_t s) { return std::make_tuple(in.planes + s * plane, in.scale + s, j.y + s * j.y_stride); };
+  for (std::int64_t b = j.row_begin / Int8Layout::kBlockRows; b * Int8Layout::kBlockRows < j.row_end; ++b) {
+    std::int64_t s = 0;
+    for (; s + 4 <= j.batch; s += 4) {
+      const auto [p, sc, y] = at(s);
+      int8_block_vnni<1, 4>(j.weights, b, p, plane, sc, y, j.y_stride, j.row_begin, j.row_end);
+    }
+    const auto [p, sc, y] = at(s);
+    switch (j.batch - s) {
+      case 3: int8_block_vnni<1, 3>(j.weights, b, p, plane, sc, y, j.y_stride, j.row_begin, j.row_end); break;
+      case 2: int8_block_vnni<2, 2>(j.weights, b, p, plane, sc, y, j.y_stride, j.row_begin, j.row_end); break;
+      case 1: int8_block_vnni<2, 1>(j.weights, b, p, plane, sc, y, j.y_stride, j.row_begin, j.row_end); break;
+      default: break;
+    }
+  }
+}
+
+void run_avxvnni(const Job& j) {
+  if (j.weights.type == WeightType::kI8) return run_avxvnni_int8(j);
+  run_avx2(j);
+}
+
 // ---- AVX-512 ----------------------------------------------------------------------------------
 // One 16-lane accumulator per (row, sample): lanes 0-7 hold the AVX2 code's first accumulator
 // (columns k..k+7 of each 16), lanes 8-15 its second, so adding the halves gives the AVX2 code's
@@ -854,6 +974,7 @@ bool cpu_has(Isa isa) {
   switch (isa) {
     case Isa::kPortable: return true;
     case Isa::kAvx2: return avx2;
+    case Isa::kAvxVnni: return avx2 && __builtin_cpu_supports("avxvnni");
     case Isa::kAvx512:
       return avx2 && __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
              __builtin_cpu_supports("avx512vl") && __builtin_cpu_supports("avx512dq") &&
@@ -866,6 +987,8 @@ bool cpu_has(Isa isa) {
 
 void run_avx2(const Job&) { fail("", "isa", "AVX2 code is not built for this processor"); }
 void run_avx512(const Job&) { fail("", "isa", "AVX-512 code is not built for this processor"); }
+void run_avxvnni(const Job&) { fail("", "isa", "AVX-VNNI code is not built for this processor"); }
+void split_planes_avx2(const std::int16_t* q, std::int64_t cols, std::uint8_t* planes) { split_planes(q, cols, planes); }
 float quantize_avx2(const float* x, std::int64_t cols, std::int16_t* q) { return quantize_portable(x, cols, q); }
 void split_planes_avx512(const std::int16_t* q, std::int64_t cols, std::uint8_t* planes) { split_planes(q, cols, planes); }
 bool cpu_has(Isa isa) { return isa == Isa::kPortable; }
@@ -873,14 +996,17 @@ bool cpu_has(Isa isa) { return isa == Isa::kPortable; }
 #endif
 
 const char* lacks(Isa isa) {
-  return isa == Isa::kAvx512 ? "this CPU lacks AVX-512 F/BW/VL/DQ/VNNI (or AVX2, FMA, F16C)"
-                             : "this CPU lacks AVX2, FMA or F16C";
+  switch (isa) {
+    case Isa::kAvx512: return "this CPU lacks AVX-512 F/BW/VL/DQ/VNNI (or AVX2, FMA, F16C)";
+    case Isa::kAvxVnni: return "this CPU lacks AVX-VNNI (or AVX2, FMA, F16C)";
+    default: return "this CPU lacks AVX2, FMA or F16C";
+  }
 }
 
 }  // namespace
 
 bool supports(Isa isa) {
-  static const bool has[3] = {true, cpu_has(Isa::kAvx2), cpu_has(Isa::kAvx512)};
+  static const bool has[4] = {true, cpu_has(Isa::kAvx2), cpu_has(Isa::kAvxVnni), cpu_has(Isa::kAvx512)};
   return has[static_cast<int>(isa)];
 }
 
@@ -890,18 +1016,19 @@ bool supports(Isa isa) {
 // docs/runtime.md has the figures.
 // Every path computes the same bits, so the choice changes only the time.
 Isa best_isa() {
-  if (supports(Isa::kAvx512)) return Isa::kAvx512;
-  return supports(Isa::kAvx2) ? Isa::kAvx2 : Isa::kPortable;
+  for (Isa isa : {Isa::kAvx512, Isa::kAvxVnni, Isa::kAvx2})
+    if (supports(isa)) return isa;
+  return Isa::kPortable;
 }
 
 Isa isa_from_setting(const char* value) {
   if (value == nullptr || *value == '\0' || std::strcmp(value, "auto") == 0) return best_isa();
-  for (Isa isa : {Isa::kPortable, Isa::kAvx2, Isa::kAvx512})
+  for (Isa isa : {Isa::kPortable, Isa::kAvx2, Isa::kAvxVnni, Isa::kAvx512})
     if (std::strcmp(value, isa_name(isa)) == 0) {
       if (!supports(isa)) fail("T2M_ISA", value, lacks(isa));
       return isa;
     }
-  fail("T2M_ISA", value, "not one of auto, portable, avx2, avx512");
+  fail("T2M_ISA", value, "not one of auto, portable, avx2, avxvnni, avx512");
 }
 
 Isa chosen_isa() {
@@ -911,7 +1038,7 @@ Isa chosen_isa() {
 
 std::int64_t input_plane_bytes(std::int64_t cols) { return 2 * Int8Layout{1, cols}.padded_cols(); }
 
-bool input_planes_read() { return chosen_isa() == Isa::kAvx512; }
+bool input_planes_read() { return chosen_isa() == Isa::kAvx512 || chosen_isa() == Isa::kAvxVnni; }
 
 void quantize_input(const float* x, std::int64_t x_stride, std::int64_t batch, std::int64_t cols, std::int16_t* q,
                     float* scale, std::uint8_t* planes) {
@@ -920,8 +1047,10 @@ void quantize_input(const float* x, std::int64_t x_stride, std::int64_t batch, s
     scale[s] = isa != Isa::kPortable ? quantize_avx2(x + s * x_stride, cols, q + s * cols)
                                      : quantize_portable(x + s * x_stride, cols, q + s * cols);
   if (planes == nullptr) return;
-  // Only the AVX-512 path reads them (input_planes_read()); for the others, the plain split.
-  const SplitPlanes split_one = isa == Isa::kAvx512 ? split_planes_avx512 : split_planes;
+  // Only the vpdpbusd paths read them (input_planes_read()); for the others, the plain split.
+  const SplitPlanes split_one = isa == Isa::kAvx512    ? split_planes_avx512
+                                : isa == Isa::kAvxVnni ? split_planes_avx2
+                                                       : split_planes;
   const std::int64_t plane = input_plane_bytes(cols);
   for (std::int64_t s = 0; s < batch; ++s) split_one(q + s * cols, cols, planes + s * plane);
 }
@@ -932,6 +1061,7 @@ void Job::run(Isa isa) const {
   if (!supports(isa)) fail("", "isa", lacks(isa));
   switch (isa) {
     case Isa::kAvx512: return run_avx512(*this);
+    case Isa::kAvxVnni: return run_avxvnni(*this);
     case Isa::kAvx2: return run_avx2(*this);
     case Isa::kPortable: return run_portable(*this);
   }

@@ -100,14 +100,16 @@ PackedWeights pack(const float* weights, const float* bias, std::int64_t rows, s
 
 // The kernel paths. Every path computes the same bits for every weight type (the sums' order is
 // fixed above; int8's sums are exact integers), so a path changes the speed only.
-//   kAvx2:   AVX2 + FMA + F16C, 8-lane vectors
-//   kAvx512: AVX-512 F/BW/VL/DQ + VNNI (and the AVX2 set): one 16-lane accumulator holds what the
-//            AVX2 code's two 8-lane ones hold (so the same sums), int8 products by vpdpbusd
-enum class Isa { kPortable, kAvx2, kAvx512 };
-const char* isa_name(Isa isa);        // "portable", "avx2", "avx512"
+//   kAvx2:    AVX2 + FMA + F16C, 8-lane vectors
+//   kAvxVnni: the AVX2 path, int8 products by vpdpbusd on 8 lanes (AVX-VNNI: the CPUs with AVX2
+//             and no AVX-512 that have it, e.g. Intel's since Alder Lake)
+//   kAvx512:  AVX-512 F/BW/VL/DQ + VNNI (and the AVX2 set): one 16-lane accumulator holds what the
+//             AVX2 code's two 8-lane ones hold (so the same sums), int8 products by vpdpbusd
+enum class Isa { kPortable, kAvx2, kAvxVnni, kAvx512 };
+const char* isa_name(Isa isa);        // "portable", "avx2", "avxvnni", "avx512"
 bool supports(Isa isa);               // the CPU has what the path needs (checked once)
-Isa best_isa();                       // the path auto takes: the widest the CPU has (kAvx512, kAvx2, kPortable)
-// The path Job::run() takes: T2M_ISA=portable|avx2|avx512 if set (a path the CPU lacks, or another
+Isa best_isa();                       // the path auto takes: the widest the CPU has (kAvx512, kAvxVnni, kAvx2, kPortable)
+// The path Job::run() takes: T2M_ISA=portable|avx2|avxvnni|avx512 if set (a path the CPU lacks, or another
 // value: t2m::Error naming T2M_ISA), else best_isa(). Read once, at the first call.
 Isa chosen_isa();
 // The environment setting's meaning, for a value read elsewhere (nullptr or "" or "auto": best_isa()).
@@ -115,7 +117,7 @@ Isa isa_from_setting(const char* value);
 
 // int8 weights' inputs, rounded once for all the jobs of a layer: `batch` rows of `cols` int16
 // values (row s at q + s * cols) and one scale per sample (peak / 32767; 0 for a zero input, NaN
-// for a non-finite one). Optionally the same values as the AVX-512 path reads them: for each
+// for a non-finite one). Optionally the same values as the vpdpbusd paths (avxvnni, avx512) read them: for each
 // sample, input_plane_bytes(cols) bytes at planes + s * input_plane_bytes(cols), the low bytes of
 // u = q + 32768 (as unsigned 16-bit) for the columns padded to a multiple of 4, then their high
 // bytes (padding: u = 32768). Without them that path splits q itself, job by job.
@@ -125,7 +127,7 @@ struct QuantizedInput {
   const std::uint8_t* planes = nullptr;
 };
 std::int64_t input_plane_bytes(std::int64_t cols);
-// Whether the path Job::run() takes reads the planes (the AVX-512 one); the others ignore them, so a
+// Whether the path Job::run() takes reads the planes (avxvnni, avx512); the others ignore them, so a
 // caller need not split them.
 bool input_planes_read();
 // Rounds x_s = x + s * x_stride for s < batch into q and scale (batch * cols and batch values),

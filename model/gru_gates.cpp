@@ -56,6 +56,7 @@ void update(gemv::Isa isa, const float* gi, const float* gh, std::int64_t hidden
   if (gi == nullptr || gh == nullptr || h == nullptr || h_next == nullptr) fail("", "GRU update", "no data");
   switch (isa) {
     case gemv::Isa::kPortable: return update_portable(gi, gh, hidden, begin, end, h, h_next);
+    case gemv::Isa::kAvxVnni:  // the AVX2 code (only int8 products differ)
     case gemv::Isa::kAvx2: return update_avx2(gi, gh, hidden, begin, end, h, h_next);
     case gemv::Isa::kAvx512: return update_avx512(gi, gh, hidden, begin, end, h, h_next);
   }

@@ -181,6 +181,7 @@ void Job::run(gemv::Isa isa) const {
   if (!gemv::supports(isa)) fail("", "isa", std::string("this CPU lacks the ") + gemv::isa_name(isa) + " path's instructions");
   switch (isa) {
     case gemv::Isa::kAvx512: return run_avx512(*this);
+    case gemv::Isa::kAvxVnni:  // the AVX2 code (only int8 products differ)
     case gemv::Isa::kAvx2: return run_avx2(*this);
     case gemv::Isa::kPortable: return run_portable(*this);
   }

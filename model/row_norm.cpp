@@ -82,6 +82,7 @@ void norm_leaky(gemv::Isa isa, const float* x, std::int64_t n, const Norm& norm,
   if (!(norm.slope > 0.0f && norm.slope < 1.0f)) fail("", "row norm slope", "must be in (0, 1)");
   switch (isa) {
     case gemv::Isa::kPortable: return row_portable(x, n, norm, pe, y);
+    case gemv::Isa::kAvxVnni:  // the AVX2 code (only int8 products differ)
     case gemv::Isa::kAvx2: return row_avx2(x, n, norm, pe, y);
     case gemv::Isa::kAvx512: return row_avx512(x, n, norm, pe, y);
   }

@@ -15,12 +15,14 @@ bash "$root/scripts/build.sh" -DT2M_BUILD_BENCH=OFF
 (cd "$T2M_BUILD_DIR" && ctest --output-on-failure -j "$(nproc)" --timeout 900)
 # The exactness tests (kernels, the official fixtures within 1e-5, sample k independent of N and
 # threads, auto = fp32 bit for bit) once more on each other kernel path forced (T2M_ISA): portable,
-# as a CPU without AVX2 runs them, and avx2 where the CPU has AVX-512 (auto, run above, is then
-# avx512; on a CPU with AVX2 only it is avx2). About a minute a path.
+# as a CPU without AVX2 runs them; avx2 where a wider path is auto (AVX-512 or AVX-VNNI); avxvnni
+# where the CPU has it and auto is avx512. About a minute a path.
+has() { grep -qw "$1" /proc/cpuinfo 2>/dev/null; }
+avx512=0
+if has avx512_vnni && has avx512bw && has avx512vl && has avx512dq; then avx512=1; fi
 isas=(portable)
-if grep -qw avx512_vnni /proc/cpuinfo 2>/dev/null && grep -qw avx512bw /proc/cpuinfo && grep -qw avx512vl /proc/cpuinfo; then
-  isas+=(avx2)
-fi
+if has avx2 && { [ "$avx512" = 1 ] || has avx_vnni; }; then isas+=(avx2); fi
+if [ "$avx512" = 1 ] && has avx_vnni; then isas+=(avxvnni); fi
 for isa in "${isas[@]}"; do
   for t in batched_gemv_test panel_gemm_test linear_rows_test snippet_decoder_test snippet_encoder_test bigru_test text_gru_encoder_test length_estimator_test matching_encoders_test nets_test sampler_test; do
     echo "T2M_ISA=$isa $t"

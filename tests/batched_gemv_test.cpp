@@ -31,7 +31,7 @@ using t2m::gemv::WeightType;
 using t2m::test::expect_error_with;
 
 constexpr WeightType kTypes[] = {WeightType::kF32, WeightType::kF16, WeightType::kI8, WeightType::kBF16};
-constexpr Isa kIsas[] = {Isa::kPortable, Isa::kAvx2, Isa::kAvx512};
+constexpr Isa kIsas[] = {Isa::kPortable, Isa::kAvx2, Isa::kAvxVnni, Isa::kAvx512};
 
 // Every row of `p` for `batch` inputs x (x_stride apart) into y (y_stride apart).
 Job whole_job(const PackedWeights& p, std::int64_t batch, const float* x, std::int64_t x_stride, float* y,
@@ -328,6 +328,7 @@ void expect_path_equals_portable(Isa isa) {
         }
 }
 TEST(BatchedGemvRun, Avx2EqualsPortableBitForBit) { expect_path_equals_portable(Isa::kAvx2); }
+TEST(BatchedGemvRun, AvxVnniEqualsPortableBitForBit) { expect_path_equals_portable(Isa::kAvxVnni); }
 TEST(BatchedGemvRun, Avx512EqualsPortableBitForBit) { expect_path_equals_portable(Isa::kAvx512); }
 
 // T2M_ISA's values: auto (or unset) is the best path; a path the CPU lacks and any other word are
@@ -336,10 +337,12 @@ TEST(BatchedGemvIsa, SettingNamesAPathTheCpuHas) {
   EXPECT_EQ(t2m::gemv::isa_from_setting(nullptr), t2m::gemv::best_isa());
   EXPECT_EQ(t2m::gemv::isa_from_setting(""), t2m::gemv::best_isa());
   EXPECT_EQ(t2m::gemv::isa_from_setting("auto"), t2m::gemv::best_isa());
-  // auto is the widest path the CPU has (all compute the same bits; AVX-512 measured fastest).
-  const Isa widest = t2m::gemv::supports(Isa::kAvx512) ? Isa::kAvx512
-                     : t2m::gemv::supports(Isa::kAvx2) ? Isa::kAvx2
-                                                       : Isa::kPortable;
+  // auto is the widest path the CPU has (all compute the same bits; AVX-512 measured fastest, then
+  // AVX-VNNI's int8).
+  const Isa widest = t2m::gemv::supports(Isa::kAvx512)    ? Isa::kAvx512
+                     : t2m::gemv::supports(Isa::kAvxVnni) ? Isa::kAvxVnni
+                     : t2m::gemv::supports(Isa::kAvx2)    ? Isa::kAvx2
+                                                          : Isa::kPortable;
   EXPECT_EQ(t2m::gemv::best_isa(), widest);
   expect_error_with([] { t2m::gemv::isa_from_setting("sse2"); }, {"T2M_ISA", "sse2"});
   expect_error_with([] { t2m::gemv::isa_from_setting("AVX2"); }, {"not one of"});

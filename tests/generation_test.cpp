@@ -490,8 +490,8 @@ TEST(GenerationCli, SampleFilesDoNotDependOnTheBlasCoreOrTheKernelPath) {
   const fs::path dir = fs::temp_directory_path() / ("t2m_generation_cli_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   fs::create_directories(dir);
-  auto sample = [&](const std::string& name, const std::string& env) {
-    const fs::path out = dir / name;
+  auto sample = [&](const std::string& name, const std::string& env, const std::string& precision) {
+    const fs::path out = dir / (name + "-" + precision);
     const std::string cmd = "env -u OPENBLAS_CORETYPE " + env + " " + T2M_CLI + " sample --bundle " + bundle.string() +
                             " --text 'a person walks forward and waves' -n 3 --seed 7 --threads 2 --out " + out.string() +
                             " >" + (dir / (name + ".log")).string() + " 2>&1";
@@ -502,22 +502,27 @@ TEST(GenerationCli, SampleFilesDoNotDependOnTheBlasCoreOrTheKernelPath) {
     std::ifstream in(f, std::ios::binary);
     return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
   };
-  const fs::path reference = sample("default", "");
   std::vector<std::pair<std::string, std::string>> runs = {{"nehalem", "OPENBLAS_CORETYPE=NEHALEM"},
                                                            {"portable", "T2M_ISA=portable"}};
   if (gemv::supports(gemv::Isa::kAvx2)) {
     runs.push_back({"haswell", "OPENBLAS_CORETYPE=HASWELL"});
     runs.push_back({"avx2", "T2M_ISA=avx2"});
   }
+  if (gemv::supports(gemv::Isa::kAvxVnni)) runs.push_back({"avxvnni", "T2M_ISA=avxvnni"});
+  // auto (the bundle's float16: fp16) and int8, whose products each path makes its own way.
   std::size_t files = 0;
-  for (const auto& [name, env] : runs) {
-    const fs::path other = sample(name, env);
-    for (const auto& e : fs::directory_iterator(reference)) {
-      ++files;
-      EXPECT_EQ(bytes(e.path()), bytes(other / e.path().filename())) << env << ": " << e.path().filename();
+  for (const std::string precision : {"auto", "int8"}) {
+    const fs::path reference = sample("default", "", precision);
+    for (const auto& [name, env] : runs) {
+      const fs::path other = sample(name, env, precision);
+      for (const auto& e : fs::directory_iterator(reference)) {
+        ++files;
+        EXPECT_EQ(bytes(e.path()), bytes(other / e.path().filename()))
+            << env << " " << precision << ": " << e.path().filename();
+      }
     }
   }
-  EXPECT_GE(files, runs.size() * 3 * 3);  // BVH, JSON and .npy files of 3 samples a run
+  EXPECT_GE(files, 2 * runs.size() * 3 * 3);  // BVH, JSON and .npy files of 3 samples a run
   fs::remove_all(dir);
 }
 #endif

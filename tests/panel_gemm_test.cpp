@@ -26,7 +26,7 @@ using t2m::gemm::PanelWeights;
 using t2m::gemv::Isa;
 using t2m::test::expect_error_with;
 
-constexpr Isa kIsas[] = {Isa::kPortable, Isa::kAvx2, Isa::kAvx512};
+constexpr Isa kIsas[] = {Isa::kPortable, Isa::kAvx2, Isa::kAvxVnni, Isa::kAvx512};
 constexpr float kUnwritten = -12345.0f;
 
 // Weights (rows, cols), `count` input rows with padded strides, an output buffer marked unwritten.

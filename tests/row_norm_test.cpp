@@ -22,7 +22,7 @@ namespace {
 using t2m::gemv::Isa;
 namespace rownorm = t2m::rownorm;
 
-constexpr Isa kIsas[] = {Isa::kPortable, Isa::kAvx2, Isa::kAvx512};
+constexpr Isa kIsas[] = {Isa::kPortable, Isa::kAvx2, Isa::kAvxVnni, Isa::kAvx512};
 
 std::uint32_t bits(float v) {
   std::uint32_t u;

@@ -31,6 +31,7 @@ std::vector<std::string> cpu_features() {
   T2M_FEATURE("avx2")
   T2M_FEATURE("fma")
   T2M_FEATURE("f16c")
+  T2M_FEATURE("avxvnni")
   T2M_FEATURE("avx512f")
   T2M_FEATURE("avx512bw")
   T2M_FEATURE("avx512vl")
