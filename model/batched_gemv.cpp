@@ -19,6 +19,7 @@
 #endif
 
 #include "model/safetensors.h"
+#include "model/unrolled.h"
 #include "skeleton/error.h"
 
 namespace t2m::gemv {
@@ -320,18 +321,6 @@ void run_portable(const Job& j) {
       y[r] = finish_row(w, r, sum, x);
     }
   }
-}
-
-// f(std::integral_constant<int, i>) for i = 0 .. N-1, written out at compile time: array indices
-// in a kernel's loops over rows and samples are then constants before GCC decides which arrays
-// live in registers.
-template <typename F, int... I>
-__attribute__((always_inline)) inline void unrolled_over(F&& f, std::integer_sequence<int, I...>) {
-  (f(std::integral_constant<int, I>{}), ...);
-}
-template <int N, typename F>
-__attribute__((always_inline)) inline void unrolled(F&& f) {
-  unrolled_over(f, std::make_integer_sequence<int, N>{});
 }
 
 #ifdef T2M_GEMV_X86

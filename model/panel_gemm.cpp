@@ -10,6 +10,7 @@
 #define T2M_GEMM_X86 1
 #endif
 
+#include "model/unrolled.h"
 #include "skeleton/error.h"
 
 namespace t2m::gemm {
@@ -93,27 +94,25 @@ constexpr int kRows2 = 6;
 template <int MR>
 T2M_AVX2 void tile2(const float* panel, std::int64_t cols, const float* x, std::int64_t x_stride, float* y,
                     std::int64_t y_stride, int valid) {
+  // unrolled(), and the accumulators leave through memory after the loop: with plain loops GCC 12
+  // stored all 12 to the stack at every column, and the decoder ran at half the FMA rate (one
+  // 196-frame sample on one thread 4.2 ms against 1.2 on the AVX-512 tile, Zen 5).
   __m256 acc[MR][2];
-  for (int m = 0; m < MR; ++m) acc[m][0] = acc[m][1] = _mm256_setzero_ps();
+  unrolled<MR>([&](auto m) T2M_AVX2 { acc[m][0] = acc[m][1] = _mm256_setzero_ps(); });
   for (std::int64_t k = 0; k < cols; ++k) {
     const __m256 w0 = _mm256_load_ps(panel + k * kPanel), w1 = _mm256_load_ps(panel + k * kPanel + 8);
-    for (int m = 0; m < MR; ++m) {
+    unrolled<MR>([&](auto m) T2M_AVX2 {
       const __m256 xv = _mm256_broadcast_ss(x + m * x_stride + k);
       acc[m][0] = _mm256_fmadd_ps(xv, w0, acc[m][0]);
       acc[m][1] = _mm256_fmadd_ps(xv, w1, acc[m][1]);
-    }
+    });
   }
-  for (int m = 0; m < MR; ++m) {
-    if (valid == kPanel) {
-      _mm256_storeu_ps(y + m * y_stride, acc[m][0]);
-      _mm256_storeu_ps(y + m * y_stride + 8, acc[m][1]);
-    } else {
-      alignas(32) float out[kPanel];
-      _mm256_store_ps(out, acc[m][0]);
-      _mm256_store_ps(out + 8, acc[m][1]);
-      std::copy(out, out + valid, y + m * y_stride);
-    }
-  }
+  alignas(32) float out[MR][kPanel];
+  unrolled<MR>([&](auto m) T2M_AVX2 {
+    _mm256_store_ps(out[m], acc[m][0]);
+    _mm256_store_ps(out[m] + 8, acc[m][1]);
+  });
+  for (int m = 0; m < MR; ++m) std::copy(out[m], out[m] + valid, y + m * y_stride);
 }
 
 template <std::size_t... I>
