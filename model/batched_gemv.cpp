@@ -452,9 +452,56 @@ T2M_AVX2 float quantize_avx2(const float* x, std::int64_t cols, std::int16_t* q)
 // 512 products of 127 * 32767 < 2^31, then go into int64.
 constexpr std::int64_t kAvx2GroupsPerChunk = 256;
 
+// Four exact int64 sums as floats, static_cast<float>'s one rounding: below 2^51 in magnitude
+// (every row's sum: cols * 127 * 65535 at most) an int64 added to the bits of 1.5 * 2^52 is that
+// double plus the integer, exactly, and the double's conversion is the only rounding. AVX2 has no
+// int64 -> float instruction.
+T2M_AVX2 inline __m128 int64_to_float(__m256i v) {
+  const __m256i magic_bits = _mm256_set1_epi64x(0x4338000000000000LL);
+  const __m256d magic = _mm256_castsi256_pd(magic_bits);
+  return _mm256_cvtpd_ps(_mm256_sub_pd(_mm256_castsi256_pd(_mm256_add_epi64(v, magic_bits)), magic));
+}
+
+// Rows [row_begin, row_end) of one 16-row block from S samples' exact sums (sums[s][row - the
+// block's first]; with `offset`, sums of W.u, u = q + 32768, from which 32768 sum(W) is taken):
+// finish_int's float(sum) * row scale * input scale + bias, 8 rows at a time where all 8 are asked
+// for (the scalar loop was 5 % of int8 x 4 motions on the AVX2 path).
+template <int S>
+T2M_AVX2 void finish_block_avx2(const Weights& w, std::int64_t block, const std::int64_t (&sums)[S][16], bool offset,
+                                const float* x_scale, float* y, std::int64_t y_stride, std::int64_t row_begin,
+                                std::int64_t row_end) {
+  const std::int64_t r0 = block * Int8Layout::kBlockRows;
+  for (std::int64_t a = r0; a < r0 + Int8Layout::kBlockRows; a += 8) {
+    const std::int64_t i = a - r0;
+    if (a >= row_begin && a + 8 <= row_end) {
+      const __m256 rs = _mm256_loadu_ps(w.row_scale + a);
+      __m256i c0 = _mm256_setzero_si256(), c1 = _mm256_setzero_si256();
+      if (offset) {
+        const __m256i rsum = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(w.row_sum + a));
+        c0 = _mm256_slli_epi64(_mm256_cvtepi32_epi64(_mm256_castsi256_si128(rsum)), 15);
+        c1 = _mm256_slli_epi64(_mm256_cvtepi32_epi64(_mm256_extracti128_si256(rsum, 1)), 15);
+      }
+      for (int s = 0; s < S; ++s) {
+        const __m256i s0 = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(sums[s] + i));
+        const __m256i s1 = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(sums[s] + i + 4));
+        const __m256 f = _mm256_set_m128(int64_to_float(_mm256_sub_epi64(s1, c1)), int64_to_float(_mm256_sub_epi64(s0, c0)));
+        __m256 v = _mm256_mul_ps(_mm256_mul_ps(f, rs), _mm256_set1_ps(x_scale[s]));
+        if (w.bias != nullptr) v = _mm256_add_ps(v, _mm256_loadu_ps(w.bias + a));
+        _mm256_storeu_ps(y + s * y_stride + a, v);
+      }
+      continue;
+    }
+    const std::int64_t first = std::max(row_begin, a), end = std::min({row_end, a + 8, w.rows});
+    for (int s = 0; s < S; ++s)
+      for (std::int64_t r = first; r < end; ++r) {
+        const std::int64_t sum = sums[s][r - r0] - (offset ? std::int64_t{w.row_sum[r]} * 32768 : 0);
+        y[s * y_stride + r] = finish_int(w, r, sum, x_scale[s]);
+      }
+  }
+}
+
 // One 16-row block of int8 weights (Int8Layout) for S samples, as the AVX2 tiles read it: its
-// bytes, each sample's last group of 4 input values (the columns past cols zero), and the rows'
-// exact sums finished into y.
+// bytes and each sample's last group of 4 input values (the columns past cols zero).
 template <int S>
 struct Avx2Int8Block {
   Avx2Int8Block(const Weights& w, std::int64_t block, const std::int16_t* inputs)
@@ -465,15 +512,6 @@ struct Avx2Int8Block {
     for (int s = 0; s < S; ++s)
       for (std::int64_t k = full * 4; k < cols; ++k) last[s][k - full * 4] = q[s * cols + k];
   }
-  // Rows [row_begin, row_end) of the block from sums[s][row - the block's first].
-  void finish(const Weights& w, std::int64_t block, const std::int64_t (&sums)[S][16], const float* x_scale, float* y,
-              std::int64_t y_stride, std::int64_t row_begin, std::int64_t row_end) const {
-    const std::int64_t r0 = block * Int8Layout::kBlockRows;
-    const std::int64_t first = std::max(row_begin, r0), end = std::min(row_end, r0 + Int8Layout::kBlockRows);
-    for (int s = 0; s < S; ++s)
-      for (std::int64_t r = first; r < end; ++r) y[s * y_stride + r] = finish_int(w, r, sums[s][r - r0], x_scale[s]);
-  }
-
   std::int64_t cols, full, groups = 0;
   const std::int16_t* q;
   const std::int8_t* data = nullptr;
@@ -517,7 +555,7 @@ T2M_AVX2 void int8_block(const Weights& w, std::int64_t block, const std::int16_
         for (int r = 0; r < 4; ++r) sums[s][4 * i + r] += std::int64_t{lanes[2 * r]} + lanes[2 * r + 1];
       }
   }
-  b.finish(w, block, sums, x_scale, y, y_stride, row_begin, row_end);
+  finish_block_avx2<S>(w, block, sums, false, x_scale, y, y_stride, row_begin, row_end);
 }
 
 // Four samples of one 16-row block, a half block (8 rows: quarters 2h, 2h + 1 of each group) at a
@@ -561,7 +599,7 @@ T2M_AVX2 void int8_block4(const Weights& w, std::int64_t block, const std::int16
         }
     }
   }
-  b.finish(w, block, sums, x_scale, y, y_stride, row_begin, row_end);
+  finish_block_avx2<S>(w, block, sums, false, x_scale, y, y_stride, row_begin, row_end);
 }
 
 // Block by block, four samples at a time by half blocks (int8_block4), then pairs and one, so a
@@ -687,11 +725,7 @@ T2M_AVXVNNI void int8_block_vnni(const Weights& w, std::int64_t block, const std
   for (std::int64_t g0 = 0; g0 < groups; g0 += chunk)
     for (int h0 = 0; h0 < 2; h0 += H)
       int8_chunk_vnni<H, S>(data, h0, h0 == 0, planes, plane_bytes, padded, g0, std::min(groups, g0 + chunk), sums);
-  const std::int64_t r0 = block * Int8Layout::kBlockRows;
-  const std::int64_t first = std::max(row_begin, r0), end = std::min(row_end, r0 + Int8Layout::kBlockRows);
-  for (int s = 0; s < S; ++s)
-    for (std::int64_t r = first; r < end; ++r)
-      y[s * y_stride + r] = finish_int(w, r, sums[s][r - r0] - std::int64_t{w.row_sum[r]} * 32768, x_scale[s]);
+  finish_block_avx2<S>(w, block, sums, true, x_scale, y, y_stride, row_begin, row_end);
 }
 
 // Block by block: four or three samples by half blocks, two or one by whole blocks (8 or fewer
