@@ -65,6 +65,9 @@ int count_entries(const char* dir) {
 // The UI polls once a frame; a short sleep keeps the driver from taking a core the worker needs.
 constexpr auto kPollInterval = std::chrono::milliseconds(2);
 constexpr int kUnit = 4;  // frames per snippet code (the t2m bundles)
+constexpr int kMaxSamples = 8;  // a request's samples: 1 .. 8
+constexpr int kProbesFirst = 3;  // the run opens with this many probes (run_soak)
+constexpr int kProbesRead = 5;   // RSS: the median of this many probe readings, early and late
 
 const char* kNoKnownWord = "qwxz vbnmk ptkfh";
 
@@ -236,10 +239,31 @@ SoakReport run_soak(const SoakOptions& options) {
       }
       return false;
     };
+    // The probe: the most any request asks for (8 samples of 196 frames of the longest text), one
+    // seed. The run opens with it, so that every buffer the threads keep from call to call is at
+    // its high-water mark before the baseline; and the generations the memory is read after (the
+    // warm-up's last, the run's last) are it, so that the result the viewer holds is the same
+    // both times (up to 2 MB of the fixture's 30: a reading after a random request moved by 5-10 %).
+    const std::string& longest = *std::max_element(
+        texts.begin(), texts.end(), [](const std::string& a, const std::string& b) { return a.size() < b.size(); });
+    // Every warmup-th generation is the probe too; RSS is the median of kProbesRead probe readings
+    // from the warm-up's last on, and of the last kProbesRead (one reading still moved by up to
+    // 2.7 MB of 28 on the fixture, heap unchanged: freed pages resident or not).
+    const int every = std::max(options.warmup, 1);
+    auto is_probe = [&](int i) { return i < kProbesFirst || (i + 1) % every == 0 || i + 1 == options.generations; };
+    std::vector<long> probe_rss;  // after each probe from the warm-up's last on
+    auto probe = [&]() {
+      GenerationRequest r;
+      r.text = longest;
+      r.num_samples = kMaxSamples;
+      r.seed = options.seed;
+      r.length_frames = 196;
+      return r;
+    };
     auto make_request = [&](bool bad) {
       GenerationRequest r;
       r.text = bad ? kNoKnownWord : texts[static_cast<std::size_t>(uniform(0, static_cast<int>(texts.size()) - 1))];
-      r.num_samples = uniform(1, 8);
+      r.num_samples = uniform(1, kMaxSamples);
       r.seed = rng() >> 1;
       const int pick = uniform(0, 8);
       if (pick <= 2) {
@@ -255,11 +279,11 @@ SoakReport run_soak(const SoakOptions& options) {
     };
 
     for (int i = 0; i < options.generations; ++i) {
-      const bool bad = one_in(options.bad_every);
-      const GenerationRequest r = make_request(bad);
+      const bool bad = one_in(options.bad_every) && !is_probe(i);
+      const GenerationRequest r = is_probe(i) ? probe() : make_request(bad);
       if (one_in(2)) worker.estimate(r.text);  // typed before Generate
       const std::uint64_t id = worker.submit(r);
-      const int kind = bad || i + 1 == options.generations ? 0 : uniform(0, 2 * std::max(options.cancel_every, 1) - 1);
+      const int kind = bad || is_probe(i) ? 0 : uniform(0, 2 * std::max(options.cancel_every, 1) - 1);
       if (kind == 1 || kind == 2) {
         // Inside the networks: the Cancel button (1), or Generate again (2: the viewer cancels, and
         // the next iteration submits at once). cancel() says whether the result was still to come.
@@ -276,14 +300,23 @@ SoakReport run_soak(const SoakOptions& options) {
       const ProcessUsage u = process_usage();
       rep.peak_rss_kb = std::max(rep.peak_rss_kb, u.rss_kb);
       if (rep.generations == options.warmup) rep.after_warmup = u;
+      if (rep.generations >= options.warmup && is_probe(i)) probe_rss.push_back(u.rss_kb);
       if (options.progress) options.progress(rep.generations, u);
       if (rep.problems.size() > 20) break;  // something is badly wrong; report what there is
     }
     if (!worker.wait_idle(options.request_timeout_seconds)) problem("the worker did not become idle at the end");
     while (std::optional<GenerationOutcome> o = worker.poll()) check(*o, false);
     rep.seconds = seconds_since(t0);
+    rep.end = process_usage();  // holding the last probe's result, as the baseline holds the warm-up's
     current.reset();
-    rep.end = process_usage();
+    if (probe_rss.size() >= 2 * static_cast<std::size_t>(kProbesRead)) {
+      auto median = [](std::vector<long> v) {
+        std::nth_element(v.begin(), v.begin() + static_cast<long>(v.size() / 2), v.end());
+        return v[v.size() / 2];
+      };
+      rep.after_warmup.rss_kb = median({probe_rss.begin(), probe_rss.begin() + kProbesRead});
+      rep.end.rss_kb = median({probe_rss.end() - kProbesRead, probe_rss.end()});
+    }
     if (rep.after_warmup.rss_kb == 0 && rep.after_warmup.heap_bytes == 0) rep.after_warmup = rep.end;
   }
   rep.after = process_usage();

@@ -2,10 +2,13 @@
 // (app/generation_worker.h), driven as the viewer drives it (submit, poll each "frame", hold the
 // current result, cancel and supersede), with varied texts (unknown words, a text too long for 20
 // tokens, one without any known word), sample counts (1..8) and lengths (drawn, the minimum, the
-// maximum, others, some not a multiple of the unit). It measures what the issue bounds:
+// maximum, others, some not a multiple of the unit; the largest request, the probe, opens the run,
+// and every `warmup`-th generation is the probe too, so the memory is read holding the same result).
+// It measures what the issue bounds:
 //   - the heap in use (bytes allocated and not freed: glibc's mallinfo2, or ASan's own count in a
-//     sanitizer build) and resident memory (VmRSS of /proc/self/status) after the first `warmup`
-//     generations and at the end: each must grow by less than 5 % between them. Under ASan, RSS
+//     sanitizer build) after the first `warmup` generations and after the last, and resident memory
+//     (VmRSS of /proc/self/status: the median of 5 probe readings from the warm-up's last on, and of
+//     the last 5): each must grow by less than 5 % between them. Under ASan, RSS
 //     holds the quarantine of freed blocks (up to 256 MB, filling as the run goes) and the shadow,
 //     so there only the heap is bounded (LeakSanitizer checks the rest at exit);
 //   - threads (/proc/self/task) and open file descriptors (/proc/self/fd) before the worker starts
@@ -56,8 +59,8 @@ std::vector<std::string> soak_texts();
 
 struct SoakReport {
   ProcessUsage before;        // before the worker is constructed
-  ProcessUsage after_warmup;  // after generation `warmup`
-  ProcessUsage end;           // after the last generation, the worker still alive
+  ProcessUsage after_warmup;  // after generation `warmup` (rss_kb: the early probes' median)
+  ProcessUsage end;           // after the last generation, the worker still alive (rss_kb: the last probes')
   ProcessUsage after;         // after the worker is destroyed
   long peak_rss_kb = 0;       // highest VmRSS seen after a generation
   int generations = 0;        // submitted
