@@ -241,14 +241,13 @@ SoakReport run_soak(const SoakOptions& options) {
     };
     // The probe: the most any request asks for (8 samples of 196 frames of the longest text), one
     // seed. The run opens with it, so that every buffer the threads keep from call to call is at
-    // its high-water mark before the baseline; and the generations the memory is read after (the
-    // warm-up's last, the run's last) are it, so that the result the viewer holds is the same
-    // both times (up to 2 MB of the fixture's 30: a reading after a random request moved by 5-10 %).
+    // its high-water mark before the baseline, and every warmup-th generation is it, so that the
+    // memory is read holding the same result each time. RSS is the median of kProbesRead probe
+    // readings from the warm-up's last on and of the last kProbesRead: on the fixture one reading
+    // after a random request moved by 5-10 % of the process's 28 MB, and one after the probe still
+    // by up to 2.7 MB, with the heap in use unchanged (freed pages resident or not).
     const std::string& longest = *std::max_element(
         texts.begin(), texts.end(), [](const std::string& a, const std::string& b) { return a.size() < b.size(); });
-    // Every warmup-th generation is the probe too; RSS is the median of kProbesRead probe readings
-    // from the warm-up's last on, and of the last kProbesRead (one reading still moved by up to
-    // 2.7 MB of 28 on the fixture, heap unchanged: freed pages resident or not).
     const int every = std::max(options.warmup, 1);
     auto is_probe = [&](int i) { return i < kProbesFirst || (i + 1) % every == 0 || i + 1 == options.generations; };
     std::vector<long> probe_rss;  // after each probe from the warm-up's last on
