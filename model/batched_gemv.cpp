@@ -5,7 +5,6 @@
 #include <cstdlib>
 #include <cstring>
 #include <limits>
-#include <tuple>
 #include <type_traits>
 #include <utility>
 
@@ -733,18 +732,21 @@ T2M_AVXVNNI void int8_block_vnni(const Weights& w, std::int64_t block, const std
 T2M_AVXVNNI void run_avxvnni_int8(const Job& j) {
   const QuantizedInput in = quantized_inputs(j, quantize_avx2, split_planes_avx2);
   const std::int64_t plane = input_plane_bytes(j.weights.cols);
-  auto at = [&](std::int64_t s) { return std::make_tuple(in.planes + s * plane, in.scale + s, j.y + s * j.y_stride); };
+  // S samples from s of block b, H halves a pass.
+  auto block = [&](auto h, auto samples, std::int64_t b, std::int64_t s) T2M_AVXVNNI {
+    int8_block_vnni<decltype(h)::value, decltype(samples)::value>(j.weights, b, in.planes + s * plane, plane,
+                                                                  in.scale + s, j.y + s * j.y_stride, j.y_stride,
+                                                                  j.row_begin, j.row_end);
+  };
+  using One = std::integral_constant<int, 1>;
+  using Two = std::integral_constant<int, 2>;
   for (std::int64_t b = j.row_begin / Int8Layout::kBlockRows; b * Int8Layout::kBlockRows < j.row_end; ++b) {
     std::int64_t s = 0;
-    for (; s + 4 <= j.batch; s += 4) {
-      const auto [p, sc, y] = at(s);
-      int8_block_vnni<1, 4>(j.weights, b, p, plane, sc, y, j.y_stride, j.row_begin, j.row_end);
-    }
-    const auto [p, sc, y] = at(s);
+    for (; s + 4 <= j.batch; s += 4) block(One{}, std::integral_constant<int, 4>{}, b, s);
     switch (j.batch - s) {
-      case 3: int8_block_vnni<1, 3>(j.weights, b, p, plane, sc, y, j.y_stride, j.row_begin, j.row_end); break;
-      case 2: int8_block_vnni<2, 2>(j.weights, b, p, plane, sc, y, j.y_stride, j.row_begin, j.row_end); break;
-      case 1: int8_block_vnni<2, 1>(j.weights, b, p, plane, sc, y, j.y_stride, j.row_begin, j.row_end); break;
+      case 3: block(One{}, std::integral_constant<int, 3>{}, b, s); break;
+      case 2: block(Two{}, Two{}, b, s); break;
+      case 1: block(Two{}, One{}, b, s); break;
       default: break;
     }
   }
