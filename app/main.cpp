@@ -3,17 +3,27 @@
 #include <cstdlib>
 #include <cstdio>
 #include <exception>
+#include <string>
 
 #include <CLI/CLI.hpp>
 
 #include "app/commands.h"
 #include "app/torch_commands.h"
+#include "model/runtime/huge_pages.h"
 #include "skeleton/error.h"
 
 int main(int argc, char** argv) {
   // A file-size limit (ulimit -f, quotas) then fails the write with EFBIG, which AtomicFile turns
   // into an error naming the file and a removed temporary, instead of killing the process.
   std::signal(SIGXFSZ, SIG_IGN);
+#ifndef T2M_TORCH_PROGRAM
+  // t2m's one-shot commands load a model and exit: their heap on huge pages, 23 k page faults ->
+  // 5.6 k and 0.43 -> 0.28 s for `t2m sample -n 4` of the bundled model. Not the viewer (it runs
+  // for hours; its worker thread allocates from its own arena anyway) nor t2m-torch's train and
+  // eval, whose tensors come and go for hours and minutes.
+  const bool viewer = argc == 1 || std::string(argv[1]) == "view";
+  if (!viewer) t2m::runtime::heap_on_huge_pages(std::size_t{256} << 20);
+#endif
 #ifdef T2M_TORCH_COMMANDS_ELSEWHERE
   // train and eval are t2m-torch's (app/torch_commands.h): handed over before anything is parsed.
   if (argc > 1 && t2m::app::is_torch_command(argv[1])) return t2m::app::run_torch_command(argv);

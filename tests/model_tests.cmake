@@ -7,6 +7,7 @@ t2m_add_test(linear_rows_test SOURCES linear_rows_test.cpp LIBS t2m_gemv)
 t2m_add_test(generation_torch_free_test SOURCES generation_torch_free_test.cpp LIBS t2m_infer)
 # The inference runtime's thread pool, linked without libtorch (model/runtime is torch-free).
 t2m_add_test(thread_pool_test SOURCES thread_pool_test.cpp LIBS t2m_runtime)
+t2m_add_test(huge_pages_test SOURCES huge_pages_test.cpp LIBS t2m_runtime)
 # The runtime's header-only exp, sigmoid and tanh (model/vector_math.h; t2m_gemv for the include path).
 t2m_add_test(vector_math_test SOURCES vector_math_test.cpp LIBS t2m_gemv)
 # The step loop's GRU update on every kernel path (model/gru_gates.h).
