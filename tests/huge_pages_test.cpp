@@ -3,6 +3,9 @@
 #include "model/runtime/huge_pages.h"
 
 #include <gtest/gtest.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <cstdint>
 #include <cstdio>
@@ -42,6 +45,29 @@ HeapMapping heap_mapping() {
     }
   }
   return h;
+}
+
+// Under `ulimit -v` (or -d) the reserve would take address space the model's mappings need: a
+// child process with a limit gets false and an unchanged heap.
+TEST(HeapOnHugePages, NothingUnderAnAddressSpaceLimit) {
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+  GTEST_SKIP() << "a sanitizer reserves address space far beyond any limit a test could set";
+#endif
+  const pid_t child = ::fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    rlimit limit{};
+    ::getrlimit(RLIMIT_AS, &limit);
+    limit.rlim_cur = std::uint64_t{4} << 30;  // 4 GB: far above what the test uses
+    if (::setrlimit(RLIMIT_AS, &limit) != 0) ::_exit(3);
+    const std::uint64_t before = heap_mapping().bytes;
+    const bool took = t2m::runtime::heap_on_huge_pages(std::size_t{96} << 20);
+    ::_exit(took ? 1 : heap_mapping().bytes == before ? 0 : 2);
+  }
+  int status = 0;
+  ASSERT_EQ(::waitpid(child, &status, 0), child);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 0) << "1: it reserved anyway; 2: the heap grew; 3: setrlimit failed";
 }
 
 TEST(HeapOnHugePages, TheHeapIsAdvisedAndAllocationsWork) {

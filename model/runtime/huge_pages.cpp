@@ -10,11 +10,18 @@
 #include <malloc.h>
 #endif
 #include <sys/mman.h>
+#include <sys/resource.h>
 
 namespace t2m::runtime {
 
 bool heap_on_huge_pages(std::size_t reserve) {
 #if defined(__GLIBC__) && defined(MADV_HUGEPAGE)
+  // Under a limit on address space or data (ulimit -v, -d: clusters set them) the reserve would
+  // take room the model's own mappings need: nothing then.
+  for (int resource : {RLIMIT_AS, RLIMIT_DATA}) {
+    rlimit limit{};
+    if (::getrlimit(resource, &limit) != 0 || limit.rlim_cur != RLIM_INFINITY) return false;
+  }
   // Blocks below 64 MB from the heap; freed memory kept (a one-shot command exits soon).
   constexpr std::size_t kBlock = std::size_t{32} << 20;
   if (mallopt(M_MMAP_THRESHOLD, 64 << 20) != 1 || mallopt(M_TRIM_THRESHOLD, 1 << 30) != 1) return false;

@@ -8,10 +8,12 @@
 namespace t2m::runtime {
 
 // Keeps blocks below 64 MB in the main heap (glibc's mmap threshold) and what is freed there (its
-// trim threshold: 1 GB), grows the heap by `reserve` bytes of address space up front and asks for huge pages over it
-// (madvise MADV_HUGEPAGE; used only where THP is "always" or "madvise"). Best effort: false
-// where the heap or the kernel did not take it. Call it early on the main thread, once; the
-// freed blocks then stay with the process until it exits, so not for long-running ones.
+// trim threshold: 1 GB), grows the heap by `reserve` bytes of address space up front and asks for
+// huge pages over it (madvise MADV_HUGEPAGE; used only where THP is "always" or "madvise").
+// Best effort: false, and nothing done, under a limit on address space or data (RLIMIT_AS,
+// RLIMIT_DATA); false where the heap or the kernel did not take it. Call it early on the main
+// thread, once; freed blocks then stay with the process until it exits, so not for long-running
+// ones.
 bool heap_on_huge_pages(std::size_t reserve);
 
 }  // namespace t2m::runtime
