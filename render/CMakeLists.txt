@@ -5,6 +5,17 @@ find_package(glfw3 3.3 REQUIRED)
 find_package(GIF 5 REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
+# libOSMesa is opened at run time by its soname (render/osmesa_library.h), not linked: linked, it maps
+# Mesa and LLVM into every t2m process. The soname is the one of the library found here.
+find_library(T2M_OSMESA_LIBRARY_PATH NAMES ${OSMESA_LIBRARIES} HINTS ${OSMESA_LIBRARY_DIRS} REQUIRED)
+file(REAL_PATH ${T2M_OSMESA_LIBRARY_PATH} T2M_OSMESA_REAL)
+get_filename_component(T2M_OSMESA_REAL_NAME ${T2M_OSMESA_REAL} NAME)
+if(T2M_OSMESA_REAL_NAME MATCHES "^(lib[^/]*\\.so\\.[0-9]+)")
+  set(T2M_OSMESA_SONAME ${CMAKE_MATCH_1})
+else()
+  set(T2M_OSMESA_SONAME ${T2M_OSMESA_REAL_NAME})
+endif()
+message(STATUS "OSMesa, opened at run time: ${T2M_OSMESA_SONAME}")
 find_program(GLAD_EXECUTABLE glad REQUIRED)  # Debian python3-glad (glad 2)
 find_path(STB_INCLUDE_DIR stb_image_write.h PATH_SUFFIXES stb REQUIRED)  # Debian libstb-dev
 
@@ -53,6 +64,7 @@ add_library(render STATIC
   input_queue.cpp
   inputs.cpp
   osmesa_context.cpp
+  osmesa_library.cpp
   playback.cpp
   render_target.cpp
   renderer.cpp
@@ -62,4 +74,7 @@ add_library(render STATIC
 )
 target_include_directories(render PUBLIC ${PROJECT_SOURCE_DIR})
 target_include_directories(render SYSTEM PRIVATE ${STB_INCLUDE_DIR})
-target_link_libraries(render PUBLIC skeleton t2m_glad PRIVATE PkgConfig::OSMESA glfw GIF::GIF)
+target_include_directories(render SYSTEM PRIVATE ${OSMESA_INCLUDE_DIRS})
+set_source_files_properties(osmesa_library.cpp PROPERTIES
+                            COMPILE_DEFINITIONS "T2M_OSMESA_SONAME=\"${T2M_OSMESA_SONAME}\"")
+target_link_libraries(render PUBLIC skeleton t2m_glad PRIVATE glfw GIF::GIF ${CMAKE_DL_LIBS})

@@ -3,13 +3,15 @@
 #include <vector>
 
 #include "render/gl.h"  // before osmesa.h: glad's header must come first
-#include <GL/osmesa.h>
+#include <GL/osmesa.h>  // its constants; the functions come from osmesa_library(), not the linker
 
+#include "render/osmesa_library.h"
 #include "skeleton/error.h"
 
 namespace t2m::render {
 
 struct OsmesaContext::Impl {
+  const OsmesaLibrary& lib = osmesa_library();  // opened at the first context (throws if absent)
   OSMesaContext context = nullptr;
   std::vector<unsigned char> buffer;  // RGBA8, the default framebuffer's storage
 };
@@ -24,22 +26,22 @@ OsmesaContext::OsmesaContext(glm::ivec2 size) : impl_(std::make_unique<Impl>()),
                          OSMESA_CONTEXT_MAJOR_VERSION, 3,
                          OSMESA_CONTEXT_MINOR_VERSION, 3,
                          0};
-  impl_->context = OSMesaCreateContextAttribs(attribs, nullptr);
+  impl_->context = impl_->lib.create_context_attribs(attribs, nullptr);
   if (!impl_->context)
     fail("", "OSMesa", "cannot create an OpenGL 3.3 core profile context (is libosmesa6 installed?)");
   make_current();
-  load_gl(reinterpret_cast<GlProcLoader>(&OSMesaGetProcAddress), backend_name());
+  load_gl(impl_->lib.get_proc_address, backend_name());
   // OSMesa's buffer already has GL's bottom-up row order; keep it so read_framebuffer's flip applies.
-  OSMesaPixelStore(OSMESA_Y_UP, 1);
+  impl_->lib.pixel_store(OSMESA_Y_UP, 1);
 }
 
 OsmesaContext::~OsmesaContext() {
-  if (impl_->context) OSMesaDestroyContext(impl_->context);
+  if (impl_->context) impl_->lib.destroy_context(impl_->context);
 }
 
 void OsmesaContext::make_current() {
   impl_->buffer.resize(static_cast<std::size_t>(size_.x) * size_.y * 4);
-  if (!OSMesaMakeCurrent(impl_->context, impl_->buffer.data(), GL_UNSIGNED_BYTE, size_.x, size_.y))
+  if (!impl_->lib.make_current(impl_->context, impl_->buffer.data(), GL_UNSIGNED_BYTE, size_.x, size_.y))
     fail("", "OSMesa", "cannot make the context current");
 }
 

@@ -5,6 +5,7 @@ t2m_add_test(render_scene_test SOURCES render_scene_test.cpp LIBS render)
 t2m_add_test(render_inputs_test SOURCES render_inputs_test.cpp LIBS render GIF::GIF)
 t2m_add_test(render_playback_test SOURCES render_playback_test.cpp LIBS render)
 t2m_add_test(render_input_queue_test SOURCES render_input_queue_test.cpp LIBS render)
+t2m_add_test(osmesa_library_test SOURCES osmesa_library_test.cpp LIBS render)
 # Under ASan, Mesa's GLX driver (loaded for the Xvfb window) leaks 240 bytes and is unloaded
 # before LeakSanitizer looks, so its frames are "<unknown module>" that no suppression can name:
 # leak checking is off for this one test; every other ASan and UBSan check stays on.
