@@ -1,8 +1,8 @@
 #include "model/text/wordnet_lexicon.h"
 
 #include <algorithm>
+#include <charconv>
 #include <fstream>
-#include <sstream>
 #include <utility>
 
 #include "skeleton/error.h"
@@ -38,17 +38,54 @@ bool ends_with(std::string_view s, std::string_view suffix) {
   return s.size() >= suffix.size() && s.substr(s.size() - suffix.size()) == suffix;
 }
 
-std::ifstream open_or_fail(const std::filesystem::path& path) {
-  std::ifstream in(path);
+// The whole file in one read; its lines are then taken as views. (A getline and an istringstream per
+// line took 50 ms for the 190 k lines, a quarter of `t2m sample`'s start.)
+std::string read_or_fail(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary | std::ios::ate);
   if (!in)
     fail(path.string(), "", "cannot open the WordNet file (install Debian's wordnet-base or "
                             "point WordNetConfig::dir at a WordNet 3.0 dict folder)");
-  return in;
+  const std::streamoff size = in.tellg();
+  std::string text(size > 0 ? static_cast<std::size_t>(size) : 0, '\0');
+  in.seekg(0);
+  if (size < 0 || !in.read(text.data(), static_cast<std::streamsize>(text.size())))
+    fail(path.string(), "", "cannot read the WordNet file");
+  return text;
+}
+
+// Calls f(line, line number from 1) for each '\n'-separated line, without its '\n'.
+template <typename F>
+void for_each_line(std::string_view text, F&& f) {
+  std::size_t line_no = 0;
+  while (!text.empty()) {
+    const std::size_t end = text.find('\n');
+    f(text.substr(0, end), ++line_no);
+    if (end == std::string_view::npos) break;
+    text.remove_prefix(end + 1);
+  }
+}
+
+bool is_space(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\v' || c == '\f'; }
+
+// The next whitespace-separated field of `rest` (as operator>> reads a string), empty at the end.
+std::string_view next_field(std::string_view& rest) {
+  std::size_t begin = 0;
+  while (begin < rest.size() && is_space(rest[begin])) ++begin;
+  std::size_t end = begin;
+  while (end < rest.size() && !is_space(rest[end])) ++end;
+  const std::string_view field = rest.substr(begin, end - begin);
+  rest.remove_prefix(end);
+  return field;
+}
+
+bool parse_long(std::string_view field, long& out) {
+  const auto [ptr, ec] = std::from_chars(field.data(), field.data() + field.size(), out);
+  return !field.empty() && ec == std::errc() && ptr == field.data() + field.size();
 }
 
 // Only single lower-case words matter to the tagger; multi-word lemmas (with '_') are skipped.
-bool single_word(const std::string& lemma) {
-  return lemma.find('_') == std::string::npos;
+bool single_word(std::string_view lemma) {
+  return lemma.find('_') == std::string_view::npos;
 }
 
 }  // namespace
@@ -62,56 +99,46 @@ WordNetLexicon WordNetLexicon::load(const WordNetConfig& config) {
   for (int ci = 0; ci < kWordClassCount; ++ci) {
     ClassTables& t = lex.tables_[ci];
     const auto index_path = config.dir / (std::string("index.") + kFileSuffix[ci]);
-    std::ifstream index = open_or_fail(index_path);
-    std::string line;
-    std::size_t line_no = 0;
-    while (std::getline(index, line)) {
-      ++line_no;
-      if (line.empty() || line[0] == ' ') continue;  // the licence header lines start with spaces
-      std::istringstream fields(line);
-      std::string lemma, pos;
-      fields >> lemma >> pos;
+    for_each_line(read_or_fail(index_path), [&](std::string_view line, std::size_t line_no) {
+      if (line.empty() || line[0] == ' ') return;  // the licence header lines start with spaces
+      std::string_view rest = line;
+      const std::string_view lemma = next_field(rest);
+      const std::string_view pos = next_field(rest);
       if (pos.size() != 1 || pos[0] != kIndexPos[ci])
         fail(index_path.string(), "line " + std::to_string(line_no),
-             "expected '<lemma> " + std::string(1, kIndexPos[ci]) + " ...', got '" + line + "'");
-      if (single_word(lemma)) t.lemmas.insert(std::move(lemma));
-    }
+             "expected '<lemma> " + std::string(1, kIndexPos[ci]) + " ...', got '" + std::string(line) + "'");
+      if (single_word(lemma)) t.lemmas.emplace(lemma);
+    });
     if (t.lemmas.empty()) fail(index_path.string(), "", "no lemmas in the index file");
 
     const auto exc_path = config.dir / (std::string(kFileSuffix[ci]) + ".exc");
-    std::ifstream exc = open_or_fail(exc_path);
-    line_no = 0;
-    while (std::getline(exc, line)) {
-      ++line_no;
-      std::istringstream fields(line);
-      std::string form, base;
-      if (!(fields >> form)) continue;
-      if (!(fields >> base))
+    for_each_line(read_or_fail(exc_path), [&](std::string_view line, std::size_t line_no) {
+      std::string_view rest = line;
+      const std::string_view form = next_field(rest);
+      if (form.empty()) return;
+      std::string_view base = next_field(rest);
+      if (base.empty())
         fail(exc_path.string(), "line " + std::to_string(line_no),
-             "expected '<inflected form> <base form>...', got '" + line + "'");
-      do {
-        if (single_word(base)) t.exceptions[form].push_back(base);
-      } while (fields >> base);
-    }
+             "expected '<inflected form> <base form>...', got '" + std::string(line) + "'");
+      for (; !base.empty(); base = next_field(rest))
+        if (single_word(base)) t.exceptions[std::string(form)].emplace_back(base);
+    });
   }
 
   const auto cnt_path = config.dir / "cntlist.rev";
-  std::ifstream cnt = open_or_fail(cnt_path);
-  std::string line;
-  std::size_t line_no = 0;
-  while (std::getline(cnt, line)) {
-    ++line_no;
+  for_each_line(read_or_fail(cnt_path), [&](std::string_view line, std::size_t line_no) {
     // "<lemma>%<ss_type>:<lex_filenum>:<lex_id>:<head>:<head_id> <sense_number> <tag_cnt>"
-    std::istringstream fields(line);
-    std::string key;
+    std::string_view rest = line;
+    const std::string_view key = next_field(rest);
+    if (key.empty()) return;
     long sense = 0, count = 0;
-    if (!(fields >> key)) continue;
     const auto pct = key.find('%');
-    if (!(fields >> sense >> count) || pct == std::string::npos || pct + 1 >= key.size())
+    if (!parse_long(next_field(rest), sense) || !parse_long(next_field(rest), count) ||
+        pct == std::string_view::npos || pct + 1 >= key.size())
       fail(cnt_path.string(), "line " + std::to_string(line_no),
-           "expected '<sense key> <sense number> <count>', got '" + line + "'");
-    const std::string lemma = key.substr(0, pct);
-    if (!single_word(lemma)) continue;
+           "expected '<sense key> <sense number> <count>', got '" + std::string(line) + "'");
+    const std::string_view lemma = key.substr(0, pct);
+    if (!single_word(lemma)) return;
     int ci = -1;
     switch (key[pct + 1]) {
       case '1': ci = 0; break;
@@ -120,10 +147,10 @@ WordNetLexicon WordNetLexicon::load(const WordNetConfig& config) {
       case '4': ci = 3; break;
       default:
         fail(cnt_path.string(), "line " + std::to_string(line_no),
-             "unknown synset type in sense key '" + key + "'");
+             "unknown synset type in sense key '" + std::string(key) + "'");
     }
-    lex.tables_[ci].frequency[lemma] += static_cast<int>(count);
-  }
+    lex.tables_[ci].frequency[std::string(lemma)] += static_cast<int>(count);
+  });
   return lex;
 }
 
