@@ -201,6 +201,33 @@ TEST(ThreadPool, ParkedPoolHoldsNoThreadAndWakesAtTheNextStage) {
   EXPECT_EQ(process_threads(), base + 1);
 }
 
+// The stage that starts the workers (the first after construction, a park or a resize) is shared
+// as well: a worker whose thread begins after the stage was published still takes part. (It did
+// not: the first stage of a parked pool ran on the caller alone, 2 chunks of 20 ms in 40 ms.)
+TEST(ThreadPool, TheStageThatStartsTheWorkersIsShared) {
+  auto first_stage_shared = [](ThreadPool& p) {
+    // Chunk 0 (the caller's) waits, up to 10 s, until chunk 1 has begun on a worker.
+    std::atomic<int> second_worker{-1};
+    p.run(2, [&](std::int64_t c, int worker) {
+      if (c == 1) {
+        second_worker = worker;
+        return;
+      }
+      const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+      while (second_worker.load() < 0 && std::chrono::steady_clock::now() < until)
+        std::this_thread::sleep_for(std::chrono::microseconds(100));
+    });
+    return second_worker.load() > 0;
+  };
+  ThreadPool p(2);
+  p.set_adaptive(false);
+  EXPECT_TRUE(first_stage_shared(p)) << "after construction";
+  p.park();
+  EXPECT_TRUE(first_stage_shared(p)) << "after park()";
+  p.resize(3);
+  EXPECT_TRUE(first_stage_shared(p)) << "after resize()";
+}
+
 // A stage whose claimed chunk keeps the caller waiting long (here: a chunk that sleeps 5 ms on the
 // worker) counts as a stall and puts the pool into solo mode: the next stages run on the caller.
 TEST(ThreadPool, AStallSendsTheNextStagesSolo) {

@@ -189,9 +189,9 @@ struct ThreadPool::State {
     }
   }
 
-  void worker_loop(int worker) {
-    std::uint32_t seen = wake.load();
-    std::uint32_t last = static_cast<std::uint32_t>(claim.load() >> 32);
+  // `seen` and `last` are the wake count and the stage as start() found them: a worker whose thread
+  // begins after the stage that started it was published still takes part in that stage.
+  void worker_loop(int worker, std::uint32_t seen, std::uint32_t last) {
     for (;;) {
       // stop is checked too: a worker that starts after halt() bumped `wake` has seen the new value.
       if (!spin_until([&] { return wake.load() != seen || stop.load(); }, kWorkerSpin)) {
@@ -212,7 +212,9 @@ struct ThreadPool::State {
   void start(int n) {
     threads = n;
     stop.store(false);
-    for (int w = 1; w < n; ++w) workers.emplace_back([this, w] { worker_loop(w); });
+    const std::uint32_t seen = wake.load();
+    const auto last = static_cast<std::uint32_t>(claim.load() >> 32);
+    for (int w = 1; w < n; ++w) workers.emplace_back([this, w, seen, last] { worker_loop(w, seen, last); });
   }
 
   void halt() {
