@@ -15,6 +15,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "model/runtime/thread_pool.h"
 #include "skeleton/atomic_file.h"
 #include "skeleton/error.h"
 #include "skeleton/npy.h"
@@ -622,6 +623,8 @@ CheckReport check_bundle(const fs::path& dir, const LoadOptions& options) {
   }
 
   // Manifest: sizes always, hashes on request.
+  std::vector<fs::path> to_hash;
+  std::vector<std::string> expected_hash;
   for (const FileEntry& f : b.info.manifest) {
     const fs::path path = dir / f.name;
     if (!fs::is_regular_file(path, ec)) continue;
@@ -632,59 +635,76 @@ CheckReport check_bundle(const fs::path& dir, const LoadOptions& options) {
       continue;
     }
     if (options.verify_checksums && !f.sha256.empty()) {
+      to_hash.push_back(path);
+      expected_hash.push_back(f.sha256);
+    }
+  }
+  // The hashes (SHA-256 of a bundle's 40 MB, ~20 ms) run beside the rest of the checks, as the
+  // runtime pool's second chunk; their problems take the place in the report they had in the loop.
+  const std::size_t hash_errors_at = errors.size();
+  std::vector<std::string> hash_errors;
+  auto hash_files = [&] {
+    for (std::size_t i = 0; i < to_hash.size(); ++i) {
       try {
-        const std::string h = sha256_file(path);
-        if (h != f.sha256)
-          errors.push_back(error_message(path.string(), "", "SHA-256 " + h + " differs from the manifest's " + f.sha256));
+        const std::string h = sha256_file(to_hash[i]);
+        if (h != expected_hash[i])
+          hash_errors.push_back(error_message(to_hash[i].string(), "",
+                                              "SHA-256 " + h + " differs from the manifest's " + expected_hash[i]));
+      } catch (const Error& e) {
+        hash_errors.push_back(e.what());
+      }
+    }
+  };
+  auto check_contents = [&] {
+    const int dim = b.info.feature_dim;
+    if (fs::is_regular_file(dir / kMeanFile, ec)) b.mean = read_stat(dir / kMeanFile, dim, false, errors);
+    if (fs::is_regular_file(dir / kStdFile, ec)) b.std = read_stat(dir / kStdFile, dim, true, errors);
+
+    if (fs::is_regular_file(dir / kWordsFile, ec)) {
+      b.vocabulary.words = read_words(dir / kWordsFile, errors);
+      if (static_cast<int>(b.vocabulary.words.size()) != b.info.vocabulary_size)
+        errors.push_back(error_message(json_path.string(), "vocabulary.size",
+                                       std::to_string(b.info.vocabulary_size) + " but words.txt has " +
+                                           std::to_string(b.vocabulary.words.size()) + " words"));
+    }
+    if (fs::is_regular_file(dir / kVectorsFile, ec)) {
+      const fs::path vp = dir / kVectorsFile;
+      try {
+        NpyArray a = read_npy(vp);
+        const auto dw = static_cast<std::size_t>(b.info.network.dim_word);
+        if (a.ndim() != 2 || a.shape[1] != dw || a.shape[0] != b.vocabulary.words.size()) {
+          std::string shape;
+          for (auto s : a.shape) shape += (shape.empty() ? "" : ", ") + std::to_string(s);
+          errors.push_back(error_message(vp.string(), "shape",
+                                         "(" + shape + "), expected (" + std::to_string(b.vocabulary.words.size()) +
+                                             ", " + std::to_string(dw) + ") (words in words.txt, network.dim_word)"));
+        } else {
+          b.vocabulary.vectors = a.as_float();
+          b.vocabulary.dim = static_cast<int>(dw);
+          std::size_t bad = 0;
+          if (!all_finite(b.vocabulary.vectors, &bad))
+            errors.push_back(error_message(vp.string(), "row " + std::to_string(bad / dw), "is not finite"));
+        }
       } catch (const Error& e) {
         errors.push_back(e.what());
       }
     }
-  }
 
-  const int dim = b.info.feature_dim;
-  if (fs::is_regular_file(dir / kMeanFile, ec)) b.mean = read_stat(dir / kMeanFile, dim, false, errors);
-  if (fs::is_regular_file(dir / kStdFile, ec)) b.std = read_stat(dir / kStdFile, dim, true, errors);
-
-  if (fs::is_regular_file(dir / kWordsFile, ec)) {
-    b.vocabulary.words = read_words(dir / kWordsFile, errors);
-    if (static_cast<int>(b.vocabulary.words.size()) != b.info.vocabulary_size)
-      errors.push_back(error_message(json_path.string(), "vocabulary.size",
-                                     std::to_string(b.info.vocabulary_size) + " but words.txt has " +
-                                         std::to_string(b.vocabulary.words.size()) + " words"));
-  }
-  if (fs::is_regular_file(dir / kVectorsFile, ec)) {
-    const fs::path vp = dir / kVectorsFile;
-    try {
-      NpyArray a = read_npy(vp);
-      const auto dw = static_cast<std::size_t>(b.info.network.dim_word);
-      if (a.ndim() != 2 || a.shape[1] != dw || a.shape[0] != b.vocabulary.words.size()) {
-        std::string shape;
-        for (auto s : a.shape) shape += (shape.empty() ? "" : ", ") + std::to_string(s);
-        errors.push_back(error_message(vp.string(), "shape",
-                                       "(" + shape + "), expected (" + std::to_string(b.vocabulary.words.size()) +
-                                           ", " + std::to_string(dw) + ") (words in words.txt, network.dim_word)"));
-      } else {
-        b.vocabulary.vectors = a.as_float();
-        b.vocabulary.dim = static_cast<int>(dw);
-        std::size_t bad = 0;
-        if (!all_finite(b.vocabulary.vectors, &bad))
-          errors.push_back(error_message(vp.string(), "row " + std::to_string(bad / dw), "is not finite"));
+    if (fs::is_regular_file(dir / kWeightsFile, ec)) {
+      try {
+        auto file = std::make_shared<const safetensors::File>(dir / kWeightsFile);
+        check_weights(*file, b.info, options, errors);
+        b.weights = std::move(file);
+      } catch (const Error& e) {
+        errors.push_back(e.what());
       }
-    } catch (const Error& e) {
-      errors.push_back(e.what());
     }
+  };
+  {
+    runtime::ThreadsLease lease;  // the pool's workers are let go afterwards if nothing else holds them
+    runtime::pool().run(2, [&](std::int64_t chunk, int) { chunk == 0 ? check_contents() : hash_files(); });
   }
-
-  if (fs::is_regular_file(dir / kWeightsFile, ec)) {
-    try {
-      auto file = std::make_shared<const safetensors::File>(dir / kWeightsFile);
-      check_weights(*file, b.info, options, errors);
-      b.weights = std::move(file);
-    } catch (const Error& e) {
-      errors.push_back(e.what());
-    }
-  }
+  errors.insert(errors.begin() + static_cast<std::ptrdiff_t>(hash_errors_at), hash_errors.begin(), hash_errors.end());
   if (errors.empty()) report.bundle = std::move(b);
   return report;
 }
