@@ -239,7 +239,7 @@ File::File(const std::filesystem::path& path) : path_(path) {
                         " bytes is too short for a safetensors header length (8 bytes)");
   }
   auto mapping = std::make_shared<Mapping>();
-  void* address = ::mmap(nullptr, size, PROT_READ, MAP_PRIVATE, fd, 0);
+  void* address = ::mmap(nullptr, size, PROT_READ, MAP_PRIVATE | MAP_POPULATE, fd, 0);
   const int err = errno;
   ::close(fd);  // the mapping keeps the file contents reachable
   if (address == MAP_FAILED) fail(label, "", std::string("cannot mmap: ") + std::strerror(err));
