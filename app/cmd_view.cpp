@@ -62,6 +62,7 @@ std::unique_ptr<GenerationWorker> make_worker(const ViewArgs& a) {
   o.bundle_dir = dir;
   o.sampler.threads = a.threads;
   o.on_change = [] { render::GlfwContext::wake(); };  // a result or estimate: draw it
+  o.load_on_request = true;                           // after the first frame (below)
   return std::make_unique<GenerationWorker>(o);
 }
 
@@ -176,6 +177,9 @@ void run_view(const ViewArgs& a) {
       }
       window.swap_buffers();
     }
+    // The first frame is on screen (or skipped for a generation, which waits for the model): the
+    // model may take the cores now. Loading beside that frame delayed it by 15-40 ms.
+    worker->start_loading();
     if (!state_file.empty()) {
       // For scripted users: the UI's state after each frame that changed it.
       std::string state = viewer.state_json();

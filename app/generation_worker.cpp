@@ -36,7 +36,17 @@ double GenerationStatus::fraction() const {
 }
 
 GenerationWorker::GenerationWorker(GenerationWorkerOptions options) : options_(std::move(options)) {
+  load_released_ = !options_.load_on_request;
   thread_ = std::thread([this] { run(); });
+}
+
+void GenerationWorker::start_loading() {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (load_released_) return;
+    load_released_ = true;
+  }
+  wake_.notify_all();
 }
 
 void GenerationWorker::coverage(const sampler::TextInput& text, std::vector<bundle::WordCoverage>& untrained,
@@ -163,7 +173,9 @@ bool GenerationWorker::wait_idle(double timeout_seconds) {
 void GenerationWorker::run() {
   bool load = false;
   {
-    std::lock_guard<std::mutex> lock(mutex_);
+    std::unique_lock<std::mutex> lock(mutex_);
+    wake_.wait(lock, [this] { return load_released_ || stop_ || phase_ != GenerationPhase::Loading; });
+    if (stop_) return;
     load = phase_ == GenerationPhase::Loading;
   }
   if (load) {

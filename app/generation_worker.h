@@ -108,6 +108,9 @@ struct GenerationWorkerOptions {
   std::filesystem::path bundle_dir;  // the bundle to load (on the worker thread)
   sampler::SamplerOptions sampler;
   std::function<void()> on_change;   // called on the worker thread; must not block
+  // The thread waits for start_loading() before it loads: the viewer lets it begin once the window
+  // shows its first frame, so loading does not take the cores that frame needs.
+  bool load_on_request = false;
 };
 
 class GenerationWorker {
@@ -119,6 +122,9 @@ class GenerationWorker {
   ~GenerationWorker();
   GenerationWorker(const GenerationWorker&) = delete;
   GenerationWorker& operator=(const GenerationWorker&) = delete;
+
+  // Lets a worker made with load_on_request begin loading (once; later calls do nothing).
+  void start_loading();
 
   // Queues a request; returns its id (1, 2, ...). Never blocks on the networks.
   std::uint64_t submit(GenerationRequest request);
@@ -160,6 +166,7 @@ class GenerationWorker {
   std::condition_variable wake_;  // new job or stop, for the worker
   std::condition_variable idle_;  // a job finished, for wait_idle
   bool stop_ = false;
+  bool load_released_ = false;  // start_loading() called (or load_on_request unset)
   bool discard_running_ = false;
   std::deque<Job> jobs_;
   std::deque<GenerationOutcome> done_;

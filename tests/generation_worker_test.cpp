@@ -275,6 +275,30 @@ TEST_F(GenerationWorkerTest, DestroyingWhileLoadingOrSamplingIsSafe) {
 }
 
 
+// load_on_request (the viewer's: it loads once its window shows the first frame): nothing is loaded
+// until start_loading(), requests wait for it, and a worker destroyed before it ends at once.
+TEST_F(GenerationWorkerTest, LoadOnRequestWaitsForStartLoading) {
+  app::GenerationWorkerOptions o;
+  o.bundle_dir = dir_;
+  o.sampler.threads = 2;
+  o.load_on_request = true;
+  { GenerationWorker never(o); }  // destroyed before it was let load: no hang
+  GenerationWorker w(o);
+  const std::uint64_t id = w.submit(request(2, 5, 64));
+  EXPECT_FALSE(w.wait_idle(0.3));  // 0.3 s: the fixture loads in a few ms once allowed
+  EXPECT_EQ(w.status().phase, GenerationPhase::Loading);
+  EXPECT_EQ(w.bundle_dir(), fs::path());
+  EXPECT_FALSE(w.poll().has_value());
+  w.start_loading();
+  w.start_loading();  // twice: nothing more
+  ASSERT_TRUE(w.wait_idle(kTimeout));
+  EXPECT_EQ(w.bundle_dir(), dir_);
+  const std::optional<GenerationOutcome> out = w.poll();
+  ASSERT_TRUE(out.has_value());
+  EXPECT_EQ(out->id, id);
+  EXPECT_TRUE(out->ok) << out->error;
+}
+
 // ---- estimates of the typed text -------------------------------------------------------------------
 
 TEST_F(GenerationWorkerTest, EstimatesFollowTheTextAheadOfGenerations) {
