@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <exception>
 #include <string>
+#include <malloc.h>
 
 #include <CLI/CLI.hpp>
 
@@ -17,12 +18,14 @@ int main(int argc, char** argv) {
   // into an error naming the file and a removed temporary, instead of killing the process.
   std::signal(SIGXFSZ, SIG_IGN);
 #ifndef T2M_TORCH_PROGRAM
-  // t2m's one-shot commands load a model and exit: their heap on huge pages, 23 k page faults ->
-  // 5.6 k and 0.43 -> 0.28 s for `t2m sample -n 4` of the bundled model. Not the viewer (it runs
-  // for hours; its worker thread allocates from its own arena anyway) nor t2m-torch's train and
-  // eval, whose tensors come and go for hours and minutes.
+  // The heap on huge pages: `t2m sample -n 4` of the bundled model took 23 k page faults -> 5.6 k
+  // and 0.43 -> 0.28 s. The viewer's threads share the main heap (one arena), so that its worker's
+  // model load lands there too: launch -> first frame 0.39 -> 0.31 s, -> model ready 0.50 -> 0.47 s.
+  // Freed memory stays with the process (up to 1 GB), which suits a viewer whose peak recurs at
+  // each generation. Not t2m-torch's train and eval, whose tensors come and go for hours.
   const bool viewer = argc == 1 || std::string(argv[1]) == "view";
-  if (!viewer) t2m::runtime::heap_on_huge_pages(std::size_t{256} << 20);
+  if (viewer) mallopt(M_ARENA_MAX, 1);
+  t2m::runtime::heap_on_huge_pages(std::size_t{256} << 20);
 #endif
 #ifdef T2M_TORCH_COMMANDS_ELSEWHERE
   // train and eval are t2m-torch's (app/torch_commands.h): handed over before anything is parsed.
