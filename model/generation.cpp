@@ -234,6 +234,16 @@ struct Pipeline::Impl {
     runtime::set_blas_threads(1);
   }
 
+  // The tokenizer (WordNet's lexicon, ~10 ms), made once: beside the networks' build, or at the
+  // first encode() if that failed (a missing WordNet is encode()'s error, not the pipeline's).
+  void load_tokenizer() const {
+    std::call_once(tokenizer_once, [this] {
+      text::CaptionTokenizerConfig cfg;
+      cfg.wordnet.dir = options.wordnet_dir;
+      tokenizer = std::make_unique<text::CaptionTokenizer>(cfg);
+    });
+  }
+
 
   void check_text(const TextInput& in, const std::string& where) const {
     const auto dim = static_cast<std::size_t>(bundle.info.network.dim_word);
@@ -288,28 +298,40 @@ Pipeline::Pipeline(bundle::Bundle b, const PipelineOptions& options) : impl_(std
   m.threads = options.threads > 0 ? options.threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   m.skeleton = &skeleton_by_name(m.bundle.info.skeleton);
 
-  m.vectors.dim = static_cast<std::size_t>(m.bundle.vocabulary.dim);
-  for (std::size_t i = 0; i < m.bundle.vocabulary.words.size(); ++i)
-    m.vectors.add(m.bundle.vocabulary.words[i], m.bundle.vocabulary.vectors.data() + i * m.vectors.dim, m.vectors.dim);
-  m.vectorizer = std::make_unique<text::WordVectorizer>(m.vectors);
-
   m.use_threads();
-  // The runtime reads the generator's and the estimator's tensors by their official names, straight
-  // from the mapped file (float16 storage decoded to float32 once); each network packs its own copy.
-  const params::FileSource tensors(*m.bundle.weights);
-  const nets::NetConfig& net = m.bundle.info.network;
-  // auto: fp16 where it is exact. A float16 bundle's weights are halves by construction; a float32
-  // one's are checked value by value.
-  if (m.options.precision == Precision::kAuto)
-    m.options.precision = m.bundle.info.weights_dtype == safetensors::Dtype::F16 ||
-                                  infer::GeneratorRuntime::step_weights_fit_half(net, tensors)
-                              ? Precision::kFp16
-                              : Precision::kFp32;
-  m.generator = std::make_unique<infer::GeneratorRuntime>(net, tensors, step_precision(m.options.precision));
-  if (m.bundle.info.has(bundle::Component::LengthEstimator))
-    m.estimator = std::make_unique<lengthest::Estimator>(
-        params::estimator(tensors, net.dim_word, net.dim_pos_ohot, net.dim_len_hidden, net.num_classes),
-        (m.bundle.dir / bundle::kWeightsFile).string() + " estimator");
+  // The networks on the calling thread; the word vectors and the tokenizer beside them, as the
+  // runtime pool's second chunk (`t2m sample`'s start: 20 ms less on 2 cores).
+  auto build_networks = [&] {
+    // The runtime reads the generator's and the estimator's tensors by their official names, straight
+    // from the mapped file (float16 storage decoded to float32 once); each network packs its own copy.
+    const params::FileSource tensors(*m.bundle.weights);
+    const nets::NetConfig& net = m.bundle.info.network;
+    // auto: fp16 where it is exact. A float16 bundle's weights are halves by construction; a float32
+    // one's are checked value by value.
+    if (m.options.precision == Precision::kAuto)
+      m.options.precision = m.bundle.info.weights_dtype == safetensors::Dtype::F16 ||
+                                    infer::GeneratorRuntime::step_weights_fit_half(net, tensors)
+                                ? Precision::kFp16
+                                : Precision::kFp32;
+    m.generator = std::make_unique<infer::GeneratorRuntime>(net, tensors, step_precision(m.options.precision));
+    if (m.bundle.info.has(bundle::Component::LengthEstimator))
+      m.estimator = std::make_unique<lengthest::Estimator>(
+          params::estimator(tensors, net.dim_word, net.dim_pos_ohot, net.dim_len_hidden, net.num_classes),
+          (m.bundle.dir / bundle::kWeightsFile).string() + " estimator");
+  };
+  auto build_text = [&] {
+    m.vectors.dim = static_cast<std::size_t>(m.bundle.vocabulary.dim);
+    for (std::size_t i = 0; i < m.bundle.vocabulary.words.size(); ++i)
+      m.vectors.add(m.bundle.vocabulary.words[i], m.bundle.vocabulary.vectors.data() + i * m.vectors.dim,
+                    m.vectors.dim);
+    m.vectorizer = std::make_unique<text::WordVectorizer>(m.vectors);
+    try {
+      m.load_tokenizer();
+    } catch (const Error&) {
+      // encode() makes it again and reports why
+    }
+  };
+  runtime::pool().run(2, [&](std::int64_t chunk, int) { chunk == 0 ? build_networks() : build_text(); });
 }
 
 Pipeline::~Pipeline() = default;
@@ -321,11 +343,7 @@ Precision Pipeline::precision() const { return impl_->options.precision; }
 TextInput Pipeline::encode(const std::string& text, const std::string& source) const {
   const bool blank = std::all_of(text.begin(), text.end(), [](unsigned char c) { return std::isspace(c); });
   if (blank) fail(source, "", "the text is empty");
-  std::call_once(impl_->tokenizer_once, [this] {
-    text::CaptionTokenizerConfig cfg;
-    cfg.wordnet.dir = impl_->options.wordnet_dir;
-    impl_->tokenizer = std::make_unique<text::CaptionTokenizer>(cfg);
-  });
+  impl_->load_tokenizer();
   std::vector<std::string> tokens;
   for (const text::CaptionToken& t : impl_->tokenizer->tokenize(text, source)) tokens.push_back(t.token());
   return encode_tokens(text, tokens, source);

@@ -101,6 +101,20 @@ void expect_same(const ItemResult& a, const ItemResult& b, const std::string& wh
 
 // ---- bad input -------------------------------------------------------------------------------------
 
+// The tokenizer is made beside the networks; without WordNet the pipeline still builds, takes
+// tokens, and encode() names the missing folder, every time it is asked.
+TEST_F(GenerationTest, WithoutWordNetOnlyEncodeFailsAndSaysWhy) {
+  generation::PipelineOptions o;
+  o.threads = 2;
+  o.wordnet_dir = (tmp_.path / "no_wordnet").string();
+  Pipeline p(bundle::load_bundle(dir_), o);
+  const TextInput in = p.encode_tokens("a man kicks", kTokensB);
+  EXPECT_EQ(in.cap_len, texts_[1].cap_len);
+  EXPECT_EQ(in.word_emb, texts_[1].word_emb);
+  for (int attempt = 0; attempt < 2; ++attempt)
+    expect_error_with([&] { p.encode("a man kicks", "prompt"); }, {"no_wordnet", "WordNet"});
+}
+
 TEST_F(GenerationTest, BadItems) {
   expect_error_with([&] { p_->generate(texts_, {item(1, 0, {})}); }, {"item 0 has no segment"});
   expect_error_with([&] { p_->generate(texts_, {item(1, 0, {{3, std::nullopt, "tl.txt: line 4"}})}); },
