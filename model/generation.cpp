@@ -299,13 +299,14 @@ Pipeline::Pipeline(bundle::Bundle b, const PipelineOptions& options) : impl_(std
   m.skeleton = &skeleton_by_name(m.bundle.info.skeleton);
 
   m.use_threads();
-  // The networks on the calling thread; the word vectors and the tokenizer beside them, as the
-  // runtime pool's second chunk (`t2m sample`'s start: 20 ms less on 2 cores).
-  auto build_networks = [&] {
-    // The runtime reads the generator's and the estimator's tensors by their official names, straight
-    // from the mapped file (float16 storage decoded to float32 once); each network packs its own copy.
+  // The generator on the calling thread; the length estimator, the word vectors and the tokenizer
+  // beside it, as the runtime pool's second chunk (`t2m sample`'s start: 20 ms less on 2 cores).
+  // Each reads the mapped file through its own FileSource (which decodes on first use, unlocked).
+  const nets::NetConfig& net = m.bundle.info.network;
+  auto build_generator = [&] {
+    // The runtime reads the networks' tensors by their official names, straight from the mapped
+    // file (float16 storage decoded to float32 once); each network packs its own copy.
     const params::FileSource tensors(*m.bundle.weights);
-    const nets::NetConfig& net = m.bundle.info.network;
     // auto: fp16 where it is exact. A float16 bundle's weights are halves by construction; a float32
     // one's are checked value by value.
     if (m.options.precision == Precision::kAuto)
@@ -314,12 +315,14 @@ Pipeline::Pipeline(bundle::Bundle b, const PipelineOptions& options) : impl_(std
                                 ? Precision::kFp16
                                 : Precision::kFp32;
     m.generator = std::make_unique<infer::GeneratorRuntime>(net, tensors, step_precision(m.options.precision));
-    if (m.bundle.info.has(bundle::Component::LengthEstimator))
+  };
+  auto build_estimator_and_text = [&] {
+    if (m.bundle.info.has(bundle::Component::LengthEstimator)) {
+      const params::FileSource tensors(*m.bundle.weights);
       m.estimator = std::make_unique<lengthest::Estimator>(
           params::estimator(tensors, net.dim_word, net.dim_pos_ohot, net.dim_len_hidden, net.num_classes),
           (m.bundle.dir / bundle::kWeightsFile).string() + " estimator");
-  };
-  auto build_text = [&] {
+    }
     m.vectors.dim = static_cast<std::size_t>(m.bundle.vocabulary.dim);
     for (std::size_t i = 0; i < m.bundle.vocabulary.words.size(); ++i)
       m.vectors.add(m.bundle.vocabulary.words[i], m.bundle.vocabulary.vectors.data() + i * m.vectors.dim,
@@ -331,7 +334,7 @@ Pipeline::Pipeline(bundle::Bundle b, const PipelineOptions& options) : impl_(std
       // encode() makes it again and reports why
     }
   };
-  runtime::pool().run(2, [&](std::int64_t chunk, int) { chunk == 0 ? build_networks() : build_text(); });
+  runtime::pool().run(2, [&](std::int64_t chunk, int) { chunk == 0 ? build_generator() : build_estimator_and_text(); });
 }
 
 Pipeline::~Pipeline() = default;
