@@ -19,12 +19,13 @@ int main(int argc, char** argv) {
   std::signal(SIGXFSZ, SIG_IGN);
 #ifndef T2M_TORCH_PROGRAM
   // The heap on huge pages: `t2m sample -n 4` of the bundled model took 23 k page faults -> 5.6 k
-  // and 0.43 -> 0.28 s. The viewer's threads share the main heap (one arena), so that its worker's
-  // model load lands there too: launch -> first frame 0.39 -> 0.31 s, -> model ready 0.50 -> 0.47 s.
-  // Freed memory stays with the process (up to 1 GB), which suits a viewer whose peak recurs at
-  // each generation. Not t2m-torch's train and eval, whose tensors come and go for hours.
-  const bool viewer = argc == 1 || std::string(argv[1]) == "view";
-  if (viewer) mallopt(M_ARENA_MAX, 1);
+  // and 0.43 -> 0.28 s. Every thread allocates from it (one malloc arena): the runtime pool's
+  // worker builds networks beside the caller (0.16 s in its own arena of 4 KB pages, 0.116 s
+  // here), and the viewer's worker loads the model (launch -> first frame 0.39 -> 0.31 s, -> model
+  // ready 0.50 -> 0.47 s). Freed memory stays with the process (up to 1 GB), which suits a viewer
+  // whose peak recurs at each generation. Not t2m-torch's train and eval, whose tensors come and go
+  // for hours.
+  mallopt(M_ARENA_MAX, 1);
   t2m::runtime::heap_on_huge_pages(std::size_t{256} << 20);
 #endif
 #ifdef T2M_TORCH_COMMANDS_ELSEWHERE
