@@ -640,7 +640,7 @@ CheckReport check_bundle(const fs::path& dir, const LoadOptions& options) {
     }
   }
   // The hashes (SHA-256 of a bundle's 40 MB, ~20 ms) run beside the rest of the checks, as the
-  // runtime pool's second chunk; their problems take the place in the report they had in the loop.
+  // runtime pool's second task; their problems take the place in the report they had in the loop.
   const std::size_t hash_errors_at = errors.size();
   std::vector<std::string> hash_errors;
   auto hash_files = [&] {
@@ -702,7 +702,7 @@ CheckReport check_bundle(const fs::path& dir, const LoadOptions& options) {
   };
   {
     runtime::ThreadsLease lease;  // the pool's workers are let go afterwards if nothing else holds them
-    runtime::pool().run(2, [&](std::int64_t chunk, int) { chunk == 0 ? check_contents() : hash_files(); });
+    runtime::pool().run_tasks(2, [&](std::int64_t task, int) { task == 0 ? check_contents() : hash_files(); });
   }
   errors.insert(errors.begin() + static_cast<std::ptrdiff_t>(hash_errors_at), hash_errors.begin(), hash_errors.end());
   if (errors.empty()) report.bundle = std::move(b);

@@ -300,7 +300,7 @@ Pipeline::Pipeline(bundle::Bundle b, const PipelineOptions& options) : impl_(std
 
   m.use_threads();
   // The generator on the calling thread; the length estimator, the word vectors and the tokenizer
-  // beside it, as the runtime pool's second chunk (`t2m sample`'s start: 20 ms less on 2 cores).
+  // beside it, as the runtime pool's second task (`t2m sample`'s start: 20 ms less on 2 cores).
   // Each reads the mapped file through its own FileSource (which decodes on first use, unlocked).
   const nets::NetConfig& net = m.bundle.info.network;
   auto build_generator = [&] {
@@ -334,7 +334,7 @@ Pipeline::Pipeline(bundle::Bundle b, const PipelineOptions& options) : impl_(std
       // encode() makes it again and reports why
     }
   };
-  runtime::pool().run(2, [&](std::int64_t chunk, int) { chunk == 0 ? build_generator() : build_estimator_and_text(); });
+  runtime::pool().run_tasks(2, [&](std::int64_t task, int) { task == 0 ? build_generator() : build_estimator_and_text(); });
 }
 
 Pipeline::~Pipeline() = default;

@@ -255,6 +255,40 @@ TEST(ThreadPool, AStallSendsTheNextStagesSolo) {
   EXPECT_EQ(p.stats().solo - before.solo, 10u);
 }
 
+// run_tasks: the same wait, stage after stage, is not overload: no stall, and the stages after it
+// are still shared. (Loading's two tasks of unequal length had sent the next 512 stages of the
+// generation solo.)
+TEST(ThreadPool, TasksOfUnequalLengthAreNotOverload) {
+  ThreadPool p(2);
+  int on_worker_tasks = 0;
+  for (int repeat = 0; repeat < 10; ++repeat) {
+    std::atomic<bool> worker_in{false};
+    std::atomic<int> worker_ran{0};
+    p.run_tasks(2, [&](std::int64_t, int worker) {
+      if (worker == 1) {
+        worker_in = true;
+        ++worker_ran;
+        std::this_thread::sleep_for(std::chrono::milliseconds(5));
+      } else {
+        const auto until = std::chrono::steady_clock::now() + std::chrono::milliseconds(100);
+        while (!worker_in && std::chrono::steady_clock::now() < until) std::this_thread::yield();
+      }
+    });
+    on_worker_tasks += worker_ran.load();
+  }
+  ASSERT_GT(on_worker_tasks, 1) << "the worker never took a task";
+  EXPECT_EQ(p.stats().stalls, 0u);
+  const auto before = p.stats();
+  std::atomic<int> on_worker{0};
+  for (int r = 0; r < 20 && on_worker == 0; ++r)
+    p.run(16, [&](std::int64_t, int worker) {
+      std::this_thread::sleep_for(std::chrono::microseconds(300));
+      on_worker += worker != 0;
+    });
+  EXPECT_GT(on_worker.load(), 0);
+  EXPECT_EQ(p.stats().solo, before.solo);
+}
+
 TEST(RuntimeThreads, TheProcessPoolFollowsSetThreads) {
   t2m::runtime::set_threads(1);
   EXPECT_EQ(t2m::runtime::threads(), 1);

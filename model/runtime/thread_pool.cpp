@@ -225,6 +225,18 @@ struct ThreadPool::State {
     workers.clear();
   }
 
+  // The stage behind run() and run_tasks(); `measured`: it feeds the overload detection.
+  void run(std::int64_t chunks, const ChunkFn& fn, bool measured);
+
+  void rethrow_first_error() {
+    std::exception_ptr first;
+    {
+      std::lock_guard<std::mutex> guard(error_mutex);
+      std::swap(first, error);
+    }
+    if (first) std::rethrow_exception(first);
+  }
+
   void inline_run(std::int64_t chunks, const ChunkFn& fn) {
     const bool nested = t_in_chunk;
     t_in_chunk = true;
@@ -285,10 +297,14 @@ ThreadPool::Stats ThreadPool::stats() const {
   return {state_->stages.load(), state_->solo.load(), state_->stalls.load()};
 }
 
-void ThreadPool::run(std::int64_t chunks, const ChunkFn& fn) {
+void ThreadPool::run(std::int64_t chunks, const ChunkFn& fn) { state_->run(chunks, fn, true); }
+
+void ThreadPool::run_tasks(std::int64_t tasks, const ChunkFn& fn) { state_->run(tasks, fn, false); }
+
+void ThreadPool::State::run(std::int64_t chunks, const ChunkFn& fn, bool measured) {
   if (chunks <= 0) return;
   if (chunks > INT_MAX) fail("", "chunks", "at most 2^31 - 1 chunks a stage");
-  State& st = *state_;
+  State& st = *this;
   if (t_in_chunk) return st.inline_run(chunks, fn);
   std::unique_lock<std::mutex> lock(st.run_mutex, std::try_to_lock);
   if (!lock.owns_lock()) return st.inline_run(chunks, fn);
@@ -298,7 +314,8 @@ void ThreadPool::run(std::int64_t chunks, const ChunkFn& fn) {
     st.solo.fetch_add(1, std::memory_order_relaxed);
     return st.inline_run(chunks, fn);
   }
-  if (st.since_solo < kProbeStages && ++st.since_solo == kProbeStages) st.solo_length = kSoloStages;  // a probe without a stall
+  if (measured && st.since_solo < kProbeStages && ++st.since_solo == kProbeStages)
+    st.solo_length = kSoloStages;  // a probe without a stall
   if (st.parked) {  // back from park(): the workers again (a thread start each, once)
     st.parked = false;
     st.start(st.threads);
@@ -327,6 +344,10 @@ void ThreadPool::run(std::int64_t chunks, const ChunkFn& fn) {
     }
     waited = Clock::now() - start;
   }
+  if (!measured) {
+    rethrow_first_error();
+    return;
+  }
   // One stall alone can be a hiccup of the host (seen on an idle VM: a few a second); a second
   // within kStallPair stages is a worker losing its core to other work.
   const std::uint64_t stage = st.stages.load(std::memory_order_relaxed);
@@ -347,12 +368,7 @@ void ThreadPool::run(std::int64_t chunks, const ChunkFn& fn) {
       if (slower) st.go_solo();
     }
   }
-  std::exception_ptr error;
-  {
-    std::lock_guard<std::mutex> guard(st.error_mutex);
-    std::swap(error, st.error);
-  }
-  if (error) std::rethrow_exception(error);
+  rethrow_first_error();
 }
 
 int hardware_threads() { return static_cast<int>(std::max(1u, std::thread::hardware_concurrency())); }

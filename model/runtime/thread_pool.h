@@ -46,6 +46,10 @@ class ThreadPool {
   // exception a chunk throws is rethrown here (the other chunks still run). A call from inside a
   // chunk, or while another thread's call is running, runs all its chunks on its calling thread.
   void run(std::int64_t chunks, const ChunkFn& fn);
+  // As run(), for a few independent tasks of unequal length (loading: a bundle's hash beside its
+  // checks, one network's build beside another's): the caller waiting for the longer one says
+  // nothing of overload, so the stage is left out of its detection (counted in stats().stages).
+  void run_tasks(std::int64_t tasks, const ChunkFn& fn);
 
   // Counters since construction, for benchmarks and tests: stages run, stages run solo (overload or
   // a single chunk), stalls acted on (the caller waited long for claimed chunks twice in a short time).
