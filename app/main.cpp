@@ -4,7 +4,10 @@
 #include <cstdio>
 #include <exception>
 #include <string>
+
+#if defined(__GLIBC__)
 #include <malloc.h>
+#endif
 
 #include <CLI/CLI.hpp>
 
@@ -18,14 +21,15 @@ int main(int argc, char** argv) {
   // into an error naming the file and a removed temporary, instead of killing the process.
   std::signal(SIGXFSZ, SIG_IGN);
 #ifndef T2M_TORCH_PROGRAM
-  // The heap on huge pages: `t2m sample -n 4` of the bundled model took 23 k page faults -> 5.6 k
-  // and 0.43 -> 0.28 s. Every thread allocates from it (one malloc arena): the runtime pool's
-  // worker builds networks beside the caller (0.16 s in its own arena of 4 KB pages, 0.116 s
-  // here), and the viewer's worker loads the model (launch -> first frame 0.39 -> 0.31 s, -> model
-  // ready 0.50 -> 0.47 s). Freed memory stays with the process (up to 1 GB), which suits a viewer
-  // whose peak recurs at each generation. Not t2m-torch's train and eval, whose tensors come and go
-  // for hours.
+  // The heap on huge pages (23 k page faults of 4 KB were 5.6 k), and every thread allocating from
+  // it (one malloc arena): the runtime pool's worker builds networks beside the caller (in its own
+  // arena the start of `t2m sample -n 4` took 0.164 s, here 0.116 s), and the viewer's worker loads
+  // the model (first frame 0.34 -> 0.29 s, model ready 0.49 -> 0.45 s). Freed memory stays with the
+  // process (up to 1 GB), which suits a viewer whose peak recurs at each generation. Not t2m-torch's
+  // train and eval, whose tensors come and go for hours.
+#if defined(__GLIBC__)
   mallopt(M_ARENA_MAX, 1);
+#endif
   t2m::runtime::heap_on_huge_pages(std::size_t{256} << 20);
 #endif
 #ifdef T2M_TORCH_COMMANDS_ELSEWHERE

@@ -300,7 +300,7 @@ Pipeline::Pipeline(bundle::Bundle b, const PipelineOptions& options) : impl_(std
 
   m.use_threads();
   // The generator on the calling thread; the length estimator, the word vectors and the tokenizer
-  // beside it, as the runtime pool's second task (`t2m sample`'s start: 20 ms less on 2 cores).
+  // beside it, as the runtime pool's second task (on 2 cores the start is shorter by the latter).
   // Each reads the mapped file through its own FileSource (which decodes on first use, unlocked).
   const nets::NetConfig& net = m.bundle.info.network;
   auto build_generator = [&] {
