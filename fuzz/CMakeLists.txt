@@ -19,6 +19,12 @@ if(NOT TARGET safetensors)
   target_include_directories(safetensors PUBLIC ${PROJECT_SOURCE_DIR})
   target_link_libraries(safetensors PUBLIC skeleton PRIVATE nlohmann_json::nlohmann_json)
 endif()
+# The runtime's thread pool alone (check_bundle hashes the files beside its other checks on it;
+# the rest of model/runtime/ names CPU features clang 14's __builtin_cpu_supports does not know).
+find_package(Threads REQUIRED)
+add_library(t2m_fuzz_pool STATIC ${PROJECT_SOURCE_DIR}/model/runtime/thread_pool.cpp)
+target_include_directories(t2m_fuzz_pool PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(t2m_fuzz_pool PUBLIC skeleton Threads::Threads)
 # bundle.json's parser lives in model/bundle.cpp, which is torch-free, and so is the table of the
 # weights it checks (model/weight_names.cpp); built here on their own for the bundle_json target.
 find_package(OpenSSL REQUIRED)
@@ -26,7 +32,7 @@ add_library(t2m_fuzz_bundle STATIC ${PROJECT_SOURCE_DIR}/model/bundle.cpp ${PROJ
                                      ${PROJECT_SOURCE_DIR}/model/caption_words.cpp
                                      ${PROJECT_SOURCE_DIR}/model/weight_names.cpp)
 target_include_directories(t2m_fuzz_bundle PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(t2m_fuzz_bundle PUBLIC safetensors skeleton nlohmann_json::nlohmann_json OpenSSL::Crypto)
+target_link_libraries(t2m_fuzz_bundle PUBLIC safetensors skeleton t2m_fuzz_pool nlohmann_json::nlohmann_json OpenSSL::Crypto)
 
 # t2m_add_fuzzer(<name> LIBS ...): executable fuzz_<name> from <name>_fuzz.cpp; its seed corpus is
 # fuzz/corpus/<name>/.
