@@ -4,7 +4,7 @@
 find_package(glfw3 3.3 REQUIRED)
 find_package(GIF 5 REQUIRED)
 find_package(PkgConfig REQUIRED)
-pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
+pkg_check_modules(OSMESA REQUIRED osmesa)  # its header and library path; the library is not linked
 # libOSMesa is opened at run time by its soname (render/osmesa_library.h), not linked: linked, it maps
 # Mesa and LLVM into every t2m process. The soname is the one of the library found here.
 find_library(T2M_OSMESA_LIBRARY_PATH NAMES ${OSMESA_LIBRARIES} HINTS ${OSMESA_LIBRARY_DIRS} REQUIRED)
